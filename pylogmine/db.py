@@ -1,0 +1,100 @@
+"""Connecting to a pylogmine database and bringing its schema up to date.
+
+Files are written with storage_compatibility_version 'v1.5.0' so the duckdb CLI from PyPI (1.5.x) opens
+them; the migrations in migrations/ run in order, each in one transaction, and `schema_version` records
+which ran so an old file is migrated forward and a newer one is refused instead of misread.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import duckdb
+import sqlglot
+
+from .resources import migrations_dir
+
+STORAGE_COMPATIBILITY = "v1.5.0"
+_MIGRATION_NAME = re.compile(r"^(\d{4})_([a-z0-9_]+)\.sql$")
+
+
+class SchemaError(RuntimeError):
+    """The database was written by a newer pylogmine, or its schema history is inconsistent."""
+
+
+@dataclass(frozen=True)
+class Migration:
+    version: int
+    name: str
+    path: Path
+
+
+def migrations() -> list[Migration]:
+    found = []
+    for path in sorted(migrations_dir().glob("*.sql")):
+        match = _MIGRATION_NAME.match(path.name)
+        if not match:
+            raise SchemaError(f"{path}: migration files are named NNNN_name.sql")
+        found.append(Migration(int(match.group(1)), match.group(2), path))
+    versions = [m.version for m in found]
+    if versions != list(range(1, len(found) + 1)):
+        raise SchemaError(f"migrations must be numbered 0001.. without gaps, found {versions}")
+    return found
+
+
+def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.DuckDBPyConnection:
+    """Open (or create) a database and migrate it to the current schema."""
+    if path is None:
+        con = duckdb.connect(":memory:")
+    else:
+        path = Path(path)
+        config = {} if path.exists() else {"storage_compatibility_version": STORAGE_COMPATIBILITY}
+        con = duckdb.connect(str(path), read_only=read_only, config=config)
+    if not read_only:
+        migrate(con)
+    return con
+
+
+def current_version(con: duckdb.DuckDBPyConnection) -> int:
+    exists = con.execute(
+        "select count(*) from information_schema.tables where table_name = 'schema_version'"
+    ).fetchone()[0]
+    if not exists:
+        return 0
+    return con.execute("select coalesce(max(version), 0) from schema_version").fetchone()[0]
+
+
+def migrate(con: duckdb.DuckDBPyConnection) -> int:
+    """Apply every migration newer than the database's version; return the new version."""
+    known = migrations()
+    con.execute(
+        """
+        create table if not exists schema_version (
+            version integer primary key,
+            name varchar not null,
+            applied_at timestamp not null default current_timestamp,
+            sqlglot_version varchar not null
+        )
+        """
+    )
+    version = current_version(con)
+    if version > len(known):
+        raise SchemaError(
+            f"this database has schema version {version}, newer than this pylogmine knows "
+            f"({len(known)}): upgrade pylogmine to open it"
+        )
+    for migration in known[version:]:
+        con.execute("begin transaction")
+        try:
+            con.execute(migration.path.read_text())
+            con.execute(
+                "insert into schema_version (version, name, sqlglot_version) values (?, ?, ?)",
+                [migration.version, migration.name, sqlglot.__version__],
+            )
+            con.execute("commit")
+        except Exception:
+            con.execute("rollback")
+            raise
+    return len(known)

@@ -1,0 +1,65 @@
+"""A workspace: one DuckDB database of matches plus the views rendered from one domain file.
+
+It is the Python face of the project; everything it does is also reachable as SQL on the same file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Iterable
+
+import duckdb
+import pandas as pd
+
+from . import db, views
+from .domain import load_domain
+
+if TYPE_CHECKING:
+    from .ingest import IngestResult
+
+
+class Workspace:
+    """Matches in a DuckDB file (or in memory), with the domain's views on top."""
+
+    def __init__(self, path: str | Path | None = None, domain: str | Path | None = None) -> None:
+        self.path = Path(path) if path is not None else None
+        self.con: duckdb.DuckDBPyConnection = db.connect(self.path)
+        self.domain: dict[str, Any] = load_domain(domain)
+
+    # -- SQL -------------------------------------------------------------------------------------
+    def sql(self, query: str, params: Iterable[Any] | None = None) -> pd.DataFrame:
+        """Run a query and return its rows as a DataFrame."""
+        return self.con.execute(query, list(params) if params is not None else None).df()
+
+    def table(self, name: str) -> pd.DataFrame:
+        """A whole table or view as a DataFrame."""
+        return self.con.execute(f'select * from "{name}"').df()
+
+    def build_views(self, names: Iterable[str] | None = None) -> list[str]:
+        """Create the domain's views (default: all) in the database."""
+        return views.create_views(self.con, self.domain, names)
+
+    # -- ingest ----------------------------------------------------------------------------------
+    def ingest(self, paths: Iterable[str | Path] | str | Path, replace: bool = False,
+               lenient: bool = False) -> list["IngestResult"]:
+        """Load match files (.rcg/.rcl/.jsonl, plain or .gz), one transaction per match."""
+        from .ingest import ingest_paths
+
+        if isinstance(paths, (str, Path)):
+            paths = [paths]
+        return ingest_paths(self.con, [Path(p) for p in paths], replace=replace, lenient=lenient)
+
+    def close(self) -> None:
+        self.con.close()
+
+    def __enter__(self) -> "Workspace":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def open(path: str | Path | None = None, domain: str | Path | None = None) -> Workspace:  # noqa: A001
+    """Open a workspace on a .duckdb file (created if missing), or in memory when no path is given."""
+    return Workspace(path, domain)
+
