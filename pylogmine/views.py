@@ -93,8 +93,14 @@ def render_all(domain: dict[str, Any], names: Iterable[str] | None = None) -> li
     return [rendered[n] for n in order]
 
 
+def _is_statement(sql: str) -> bool:
+    """A file whose first statement (after its header comments) is `create ...` (a macro, a table) runs as is."""
+    body = "\n".join(line for line in sql.splitlines() if not line.lstrip().startswith("--"))
+    return body.lower().lstrip().startswith("create ")
+
+
 def _statement(view: RenderedView) -> str:
-    if view.sql.lower().lstrip().startswith("create "):
+    if _is_statement(view.sql):
         return view.sql
     return f"create or replace view {view.name} as\n{view.sql}"
 

@@ -1,0 +1,351 @@
+"""The rcssserver game record (.rcg, text formats ULG4, ULG5 and ULG6) into staging tables.
+
+Every line is matched by a full regular expression in DuckDB (RE2, linear time) before any value is
+taken from it, so a malformed, truncated or foreign line is reported by number instead of being half
+read. Values are cast from the text exactly as the server printed them.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import duckdb
+
+from .source import LogFormatError, SourceText
+
+NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_N = f"({NUM})"
+PLAYER_BLOCK = r"\(\([lr] \d+\)[^()]*(?:\([^()]*\)[^()]*)*\)"
+SHOW_LINE = rf"\(show \d+ \(\(b\)(?: {NUM}){{4}}\)(?: {PLAYER_BLOCK})*\)"
+PLAYER_FIELDS = [
+    "side", "unum", "player_type", "state", "x", "y", "vx", "vy", "body", "neck", "point_x", "point_y",
+    "view_quality", "view_width", "focus_dist", "focus_dir", "stamina", "effort", "recovery", "capacity",
+    "attention_side", "attention_unum", "counts",
+]
+PLAYER_RE = (
+    rf"^\(\(([lr]) (\d+)\) (\d+) (0x[0-9a-fA-F]+|0) {_N} {_N} {_N} {_N} {_N} {_N}(?: {_N} {_N})?"
+    rf" \(v ([hl]) {_N}\)(?: \(fp {_N} {_N}\))? \(s {_N} {_N} {_N}(?: {_N})?\)"
+    rf"(?: \(f ([lr]) (\d+)\))? \(c (\d+(?: \d+)*)\)\)$"
+)
+COUNTERS = [
+    "kick", "dash", "turn", "catch", "move", "turn_neck", "change_view", "say", "tackle", "pointto",
+    "attentionto", "change_focus",
+]
+KNOWN_PREFIXES = ("(show ", "(playmode ", "(team ", "(msg ", "(server_param ", "(player_param ", "(player_type ")
+PARAM_LINE = r"\((server_param|player_param|player_type)((?: ?\([a-z_0-9]+ (?:\"[^\"]*\"|[^()\" ]+)\))*)\)"
+PARAM_PAIR = r"\(([a-z_0-9]+) (\"[^\"]*\"|[^()\" ]+)\)"
+PLAYER_TYPE_COLUMNS = [
+    "player_speed_max", "stamina_inc_max", "player_decay", "inertia_moment", "dash_power_rate", "player_size",
+    "kickable_margin", "kick_rand", "extra_stamina", "effort_max", "effort_min", "kick_power_rate",
+    "foul_detect_probability", "catchable_area_l_stretch",
+]
+# Values outside these bounds are not something a server writes: treat them as corrupt.
+LIMITS = {"position": 1000.0, "velocity": 100.0, "angle": 360.0, "stamina": 1e7}
+
+
+@dataclass
+class RcgInfo:
+    version: int
+    server_param: dict[str, Any]
+    player_param: dict[str, Any]
+    team_l: str | None
+    team_r: str | None
+    final_team: dict[str, Any] | None
+    first_cycle: int | None
+    last_cycle: int | None
+    show_count: int
+    skipped: list[tuple[int, str]]
+
+
+def _version(source: SourceText) -> int:
+    head = source.text[:16].split("\n", 1)[0].strip()
+    if head in ("ULG4", "ULG5", "ULG6"):
+        return int(head[3])
+    if head.startswith("ULG"):
+        raise LogFormatError(source.path, 1, f"unsupported version {head[:4]!r}: only the text formats ULG4, ULG5 and ULG6 are read")
+    if head.startswith(("{", "[", "JSON")):
+        raise LogFormatError(source.path, 1, "unsupported version: JSON game logs (rcssserver 18+) are not read; write ULG6 (game_log_version 6)")
+    raise LogFormatError(source.path, 1, f"not an rcg game log: the first line is {head[:20]!r}, expected ULG4, ULG5 or ULG6")
+
+
+def _raise_or_skip(source: SourceText, bad: list[tuple[int, str]], lenient: bool, skipped: list[tuple[int, str]]) -> None:
+    if not bad:
+        return
+    if not lenient:
+        line, reason = bad[0]
+        more = f" ({len(bad) - 1} more bad lines)" if len(bad) > 1 else ""
+        raise LogFormatError(source.path, line, reason + more)
+    skipped.extend(bad)
+
+
+def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RcgInfo:
+    """Parse into temp tables _rcg_env, _rcg_agent, _rcg_event, _rcg_player_type (log_id left out)."""
+    version = _version(source)
+    skipped: list[tuple[int, str]] = []
+    con.execute(
+        """
+        create or replace temp table _rcg_line as
+        with split as (select string_split(?, chr(10)) as lines)
+        select unnest(range(1, len(lines) + 1)) as line_no, unnest(lines) as line from split
+        """,
+        [source.text],
+    )
+    n_lines = con.execute("select max(line_no) from _rcg_line").fetchone()[0]
+    # a final newline leaves one empty last element: that is not a line
+    con.execute("delete from _rcg_line where line_no = ? and line = ''", [n_lines])
+
+    kinds = " or ".join(f"starts_with(line, '{p}')" for p in KNOWN_PREFIXES)
+    bad = con.execute(
+        f"""
+        select line_no, case
+            when line = '' then 'empty line'
+            when not ({kinds}) then 'unrecognised line: ' || left(line, 60)
+            when starts_with(line, '(show ') and not regexp_full_match(line, $show) then
+                case when not ends_with(line, ')') then 'truncated show line' else 'malformed show line' end
+            when starts_with(line, '(playmode ') and not regexp_full_match(line, '\\(playmode \\d+ [a-z_]+\\)') then 'malformed playmode line'
+            when starts_with(line, '(team ') and not regexp_full_match(line, '\\(team \\d+ \\S+ \\S+ \\d+ \\d+(?: \\d+ \\d+ \\d+ \\d+)?\\)') then 'malformed team line'
+            when starts_with(line, '(msg ') and not regexp_full_match(line, '\\(msg \\d+ \\d+ ".*"\\)') then 'malformed msg line'
+            when regexp_matches(line, '^\\((server_param|player_param|player_type) ') and not regexp_full_match(line, $param) then 'malformed parameter line'
+        end as reason
+        from _rcg_line
+        where line_no > 1 and reason is not null
+        order by line_no
+        """,
+        {"show": SHOW_LINE, "param": PARAM_LINE},
+    ).fetchall()
+    _raise_or_skip(source, bad, lenient, skipped)
+    if bad:
+        con.execute("delete from _rcg_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
+
+    params = _parse_params(con)
+    _parse_events(con)
+    _parse_shows(con, source, version, lenient, skipped)
+
+    teams = con.execute(
+        "select team_l, team_r, score_l, score_r, pen_score_l, pen_miss_l, pen_score_r, pen_miss_r "
+        "from _rcg_event where kind = 'team' order by line_no desc limit 1"
+    ).fetchone()
+    final_team = None
+    if teams:
+        keys = ["team_l", "team_r", "score_l", "score_r", "pen_score_l", "pen_miss_l", "pen_score_r", "pen_miss_r"]
+        final_team = dict(zip(keys, teams))
+    first, last, count = con.execute("select min(cycle), max(cycle), count(*) from _rcg_env").fetchone()
+    return RcgInfo(
+        version=version,
+        server_param=params.get("server_param", {}),
+        player_param=params.get("player_param", {}),
+        team_l=final_team["team_l"] if final_team else None,
+        team_r=final_team["team_r"] if final_team else None,
+        final_team=final_team,
+        first_cycle=first,
+        last_cycle=last,
+        show_count=count,
+        skipped=skipped,
+    )
+
+
+def _typed(value: str) -> Any:
+    if value.startswith('"'):
+        return value[1:-1]
+    try:
+        number = float(value)
+    except ValueError:
+        return value
+    return int(number) if number.is_integer() and "." not in value and "e" not in value.lower() else number
+
+
+def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
+    rows = con.execute(
+        """
+        select line_no, regexp_extract(line, '^\\(([a-z_]+)', 1) as kind,
+               regexp_extract_all(line, $pair, 1) as names,
+               regexp_extract_all(line, $pair, 2) as values
+        from _rcg_line
+        where regexp_matches(line, '^\\((server_param|player_param|player_type) ')
+        order by line_no
+        """,
+        {"pair": PARAM_PAIR},
+    ).fetchall()
+    out: dict[str, dict[str, Any]] = {}
+    types = []
+    for _, kind, names, values in rows:
+        record = {n: _typed(v) for n, v in zip(names, values)}
+        if kind == "player_type":
+            types.append(record)
+        else:
+            out[kind] = record
+    con.execute(
+        "create or replace temp table _rcg_player_type as select * from (select 0 as id, ''::json as params) where false"
+    )
+    if types:
+        con.execute(
+            "create or replace temp table _rcg_player_type as "
+            "select cast(unnest(?) as integer) as id, cast(unnest(?) as json) as params",
+            [[int(t.get("id", i)) for i, t in enumerate(types)], [json.dumps(t) for t in types]],
+        )
+    return out
+
+
+def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
+    con.execute(
+        """
+        create or replace temp table _rcg_event as
+        with
+        playmode as (
+            select line_no, cast(regexp_extract(line, '^\\(playmode (\\d+)', 1) as integer) as cycle,
+                   'playmode' as kind, regexp_extract(line, '^\\(playmode \\d+ ([a-z_]+)', 1) as playmode,
+                   null::varchar as team_l, null::varchar as team_r, null::integer as score_l, null::integer as score_r,
+                   null::integer as pen_score_l, null::integer as pen_miss_l, null::integer as pen_score_r,
+                   null::integer as pen_miss_r, null::integer as board, null::varchar as message
+            from _rcg_line where starts_with(line, '(playmode ')
+        ),
+        team as (
+            select line_no, t.cycle::integer, 'team', null, t.team_l, t.team_r, t.score_l::integer, t.score_r::integer,
+                   nullif(t.psl, '')::integer, nullif(t.pml, '')::integer, nullif(t.psr, '')::integer,
+                   nullif(t.pmr, '')::integer, null, null
+            from (
+                select line_no, regexp_extract(line, '^\\(team (\\d+) (\\S+) (\\S+) (\\d+) (\\d+)(?: (\\d+) (\\d+) (\\d+) (\\d+))?\\)$',
+                    ['cycle', 'team_l', 'team_r', 'score_l', 'score_r', 'psl', 'pml', 'psr', 'pmr']) as t
+                from _rcg_line where starts_with(line, '(team ')
+            )
+        ),
+        msg as (
+            select line_no, m.cycle::integer, 'msg', null, null, null, null, null, null, null, null, null,
+                   m.board::integer, m.message
+            from (
+                select line_no, regexp_extract(line, '^\\(msg (\\d+) (\\d+) "(.*)"\\)$', ['cycle', 'board', 'message']) as m
+                from _rcg_line where starts_with(line, '(msg ')
+            )
+        )
+        select * from playmode union all select * from team union all select * from msg
+        """
+    )
+
+
+def _parse_shows(con: duckdb.DuckDBPyConnection, source: SourceText, version: int, lenient: bool,
+                 skipped: list[tuple[int, str]]) -> None:
+    n_counters = 12 if version == 6 else 11
+    con.execute(
+        f"""
+        create or replace temp table _rcg_show as
+        select line_no,
+               row_number() over (order by line_no) - 1 as show_no,
+               regexp_extract(line, '^\\(show (\\d+) \\(\\(b\\) ({NUM}) ({NUM}) ({NUM}) ({NUM})\\)',
+                              ['cycle', 'bx', 'by', 'bvx', 'bvy']) as h,
+               regexp_extract_all(line, $block) as blocks
+        from _rcg_line where starts_with(line, '(show ')
+        """,
+        {"block": PLAYER_BLOCK},
+    )
+    con.execute(
+        """
+        create or replace temp table _rcg_block as
+        select line_no, unnest(blocks) as block from _rcg_show
+        """
+    )
+    fields = ", ".join(f"'{f}'" for f in PLAYER_FIELDS)
+    con.execute(
+        f"""
+        create or replace temp table _rcg_player as
+        select line_no, regexp_extract(block, $re, [{fields}]) as p
+        from _rcg_block
+        """,
+        {"re": PLAYER_RE},
+    )
+    bad = con.execute(
+        f"""
+        select line_no, reason from (
+            select line_no, case
+                when p.side = '' then 'malformed player in show line'
+                when len(string_split(p.counts, ' ')) <> {n_counters} then
+                    'expected {n_counters} command counters (ULG{version}), found ' || len(string_split(p.counts, ' '))
+                when {version} = 6 and p.focus_dist = '' then 'ULG6 player without (fp ...)'
+                when {version} <> 6 and p.focus_dist <> '' then 'focus point (fp ...) in a ULG{version} file'
+                when {version} = 4 and p.capacity <> '' then 'stamina capacity in a ULG4 file'
+                when {version} > 4 and p.capacity = '' then 'ULG{version} stamina without capacity'
+                when abs(p.x::double) > {LIMITS['position']} or abs(p.y::double) > {LIMITS['position']}
+                    then 'absurd player position'
+                when abs(p.vx::double) > {LIMITS['velocity']} or abs(p.vy::double) > {LIMITS['velocity']}
+                    then 'absurd player velocity'
+                when abs(p.body::double) > {LIMITS['angle']} or abs(p.neck::double) > {LIMITS['angle']}
+                    then 'absurd player angle'
+                when p.stamina::double > {LIMITS['stamina']} then 'absurd stamina'
+            end as reason
+            from _rcg_player
+            union all
+            select line_no, case
+                when h.cycle = '' then 'malformed show header'
+                when abs(h.bx::double) > {LIMITS['position']} or abs(h.by::double) > {LIMITS['position']}
+                    then 'absurd ball position'
+                when abs(h.bvx::double) > {LIMITS['velocity']} or abs(h.bvy::double) > {LIMITS['velocity']}
+                    then 'absurd ball velocity'
+                when h.cycle::bigint > 1000000 then 'absurd cycle'
+                when len(blocks) <> len(list_distinct(list_transform(blocks, lambda b: regexp_extract(b, '^\\(\\(([lr] \\d+)\\)', 1))))
+                    then 'the same player twice in one show'
+            end
+            from _rcg_show
+        )
+        where reason is not null
+        order by line_no
+        """
+    ).fetchall()
+    _raise_or_skip(source, bad, lenient, skipped)
+    if bad:
+        lines = [b[0] for b in bad]
+        for table in ("_rcg_line", "_rcg_show", "_rcg_player"):
+            con.execute(f"delete from {table} where line_no in (select unnest(?))", [lines])
+
+    con.execute(
+        """
+        create or replace temp table _rcg_env as
+        with
+        shows as (
+            select line_no, h.cycle::integer as cycle, h.bx::double as ball_x, h.by::double as ball_y,
+                   h.bvx::double as ball_vx, h.bvy::double as ball_vy
+            from _rcg_show
+        ),
+        playmode as (select line_no, playmode from _rcg_event where kind = 'playmode'),
+        team as (select line_no, score_l, score_r from _rcg_event where kind = 'team'),
+        with_playmode as (
+            select s.*, coalesce(p.playmode, 'before_kick_off') as playmode
+            from shows as s asof left join playmode as p on s.line_no >= p.line_no
+        ),
+        with_score as (
+            select s.*, coalesce(t.score_l, 0) as score_l, coalesce(t.score_r, 0) as score_r
+            from with_playmode as s asof left join team as t on s.line_no >= t.line_no
+        )
+        select cycle,
+               (row_number() over (partition by cycle order by line_no) - 1)::integer as stopped,
+               (row_number() over (order by line_no) - 1)::integer as show_no,
+               line_no::integer as line_no, playmode, ball_x, ball_y, ball_vx, ball_vy,
+               score_l::integer as score_l, score_r::integer as score_r
+        from with_score
+        """
+    )
+    counts = ", ".join(
+        f"cast(c[{i + 1}] as integer) as count_{name}" if i < n_counters else f"null::integer as count_{name}"
+        for i, name in enumerate(COUNTERS)
+    )
+    con.execute(
+        f"""
+        create or replace temp table _rcg_agent as
+        with players as (
+            select line_no, p, string_split(p.counts, ' ') as c from _rcg_player
+        )
+        select e.cycle, e.stopped, p.side, p.unum::integer as unum,
+               p.player_type::integer as player_type, cast(p.state as uinteger) as state,
+               p.x::double as x, p.y::double as y, p.vx::double as vx, p.vy::double as vy,
+               p.body::double as body, p.neck::double as neck,
+               nullif(p.point_x, '')::double as point_x, nullif(p.point_y, '')::double as point_y,
+               p.view_quality, p.view_width::double as view_width,
+               nullif(p.focus_dist, '')::double as focus_dist, nullif(p.focus_dir, '')::double as focus_dir,
+               p.stamina::double as stamina, p.effort::double as effort, p.recovery::double as recovery,
+               nullif(p.capacity, '')::double as capacity,
+               nullif(p.attention_side, '') as attention_side, nullif(p.attention_unum, '')::integer as attention_unum,
+               {counts}
+        from players as p
+        inner join _rcg_env as e using (line_no)
+        """
+    )

@@ -1,0 +1,85 @@
+"""Reading a log file's text: gzip or plain, strictly UTF-8, with errors that name the file and line.
+
+The whole text is read once in Python (zlib and the UTF-8 decoder are C) and handed to DuckDB as one
+string; every per-line step after that is set-based SQL.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+
+class LogFormatError(ValueError):
+    """A log file that cannot be loaded as it is; the message names the file and the line."""
+
+    def __init__(self, path: Path | str, line: int | None, reason: str) -> None:
+        self.path = Path(path)
+        self.line = line
+        self.reason = reason
+        where = f"{self.path}:{line}" if line is not None else f"{self.path}"
+        super().__init__(f"{where}: {reason}")
+
+
+@dataclass(frozen=True)
+class SourceText:
+    path: Path
+    text: str
+    digest: str
+
+
+def _gunzip(path: Path, data: bytes) -> bytes:
+    inflater = zlib.decompressobj(wbits=47)  # gzip or zlib header, auto-detected
+    try:
+        out = inflater.decompress(data)
+    except zlib.error as error:
+        raise LogFormatError(path, None, f"corrupt gzip data ({error})") from error
+    if not inflater.eof:
+        complete = out.count(b"\n")
+        raise LogFormatError(path, complete + 1, f"truncated gzip file: the stream ends after {complete} complete lines")
+    if inflater.unused_data.startswith(b"\x1f\x8b"):  # concatenated members, as `cat a.gz b.gz` makes
+        out += _gunzip(path, inflater.unused_data)
+    return out
+
+
+def read_source(path: Path) -> SourceText:
+    """Decompress (if gzip) and decode a log file; refuse empty files and non-UTF-8 bytes."""
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise LogFormatError(path, None, f"cannot read file ({error.strerror})") from error
+    if data[:2] == b"\x1f\x8b":
+        data = _gunzip(path, data)
+    if not data.strip():
+        raise LogFormatError(path, None, "empty file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        raise LogFormatError(path, line, f"not UTF-8 text (byte 0x{data[error.start]:02x})") from error
+    if "\x00" in text:
+        line = text.count("\n", 0, text.index("\x00")) + 1
+        raise LogFormatError(path, line, "binary data (NUL byte) in a text log")
+    return SourceText(path, text, hashlib.blake2b(data, digest_size=16).hexdigest())
+
+
+def match_stem(path: Path) -> str:
+    """The name a match's files share: without .gz and the format suffix."""
+    name = path.name
+    if name.endswith(".gz"):
+        name = name[:-3]
+    for suffix in (".rcg", ".rcl", ".jsonl"):
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return name
+
+
+def file_kind(path: Path) -> str:
+    """'rcg', 'rcl' or 'jsonl' from the file name."""
+    name = path.name[:-3] if path.name.endswith(".gz") else path.name
+    for kind in ("rcg", "rcl", "jsonl"):
+        if name.endswith("." + kind):
+            return kind
+    raise LogFormatError(path, None, "neither an .rcg, .rcl nor .jsonl file (plain or .gz)")

@@ -1,0 +1,164 @@
+"""Loading matches: pair files by stem, parse each into staging tables, then write one transaction.
+
+Parsing happens in temporary tables before anything touches the real ones, and the inserts of one match
+run in a single transaction, so a bad file leaves the database exactly as it was.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import duckdb
+
+from .adapters.rcg import PLAYER_TYPE_COLUMNS, RcgInfo, parse_rcg
+from .adapters.rcl import RclInfo, parse_rcl, teams_from_stem
+from .adapters.source import LogFormatError, file_kind, match_stem, read_source
+
+TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
+_STAGING = ["_rcg_line", "_rcg_show", "_rcg_block", "_rcg_player", "_rcg_env", "_rcg_agent", "_rcg_event",
+            "_rcg_player_type", "_rcl_line", "_rcl_cmd_line", "_rcl_cmd", "_rcl_referee"]
+
+
+@dataclass
+class IngestResult:
+    """What happened to one match."""
+
+    stem: str
+    log_id: str
+    status: str                       # 'loaded', 'replaced' or 'already loaded'
+    files: list[str]
+    missing: list[str]                # 'rcg' and/or 'rcl' when a match has only one of them
+    rows: dict[str, int] = field(default_factory=dict)
+    skipped_lines: list[tuple[str, int, str]] = field(default_factory=list)
+
+
+def group_by_match(paths: list[Path]) -> dict[str, dict[str, Path]]:
+    """Pair files of one match by their stem; two files of one kind for one stem is an error."""
+    groups: dict[str, dict[str, Path]] = {}
+    for path in paths:
+        if path.is_dir():
+            raise LogFormatError(path, None, "is a folder: pass the files (e.g. DIR/*.rcg.gz DIR/*.rcl.gz)")
+        if not path.exists():
+            raise LogFormatError(path, None, "no such file")
+        kind = file_kind(path)
+        group = groups.setdefault(match_stem(path), {})
+        if kind in group:
+            raise LogFormatError(path, None, f"a second {kind} file for match {match_stem(path)} (also {group[kind]})")
+        group[kind] = path
+    return groups
+
+
+def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: bool = False,
+                 lenient: bool = False) -> list[IngestResult]:
+    results = []
+    for stem, files in group_by_match(paths).items():
+        if "jsonl" in files:
+            if len(files) > 1:
+                raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
+            from .adapters.jsonl import ingest_jsonl
+
+            results.append(ingest_jsonl(con, stem, files["jsonl"], replace=replace))
+        else:
+            results.append(ingest_match(con, stem, files, replace=replace, lenient=lenient))
+    return results
+
+
+def _drop_staging(con: duckdb.DuckDBPyConnection) -> None:
+    for table in _STAGING:
+        con.execute(f"drop table if exists {table}")
+
+
+def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Path], replace: bool = False,
+                 lenient: bool = False) -> IngestResult:
+    """Load one match (an rcg, an rcl, or both) in one transaction."""
+    sources = {kind: read_source(path) for kind, path in sorted(files.items())}
+    log_id = hashlib.blake2b("|".join(f"{k}:{s.digest}" for k, s in sorted(sources.items())).encode(),
+                             digest_size=8).hexdigest()
+    result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()],
+                          [k for k in ("rcg", "rcl") if k not in files])
+    if con.execute("select count(*) from log where log_id = ?", [log_id]).fetchone()[0]:
+        if not replace:
+            result.status = "already loaded"
+            return result
+        result.status = "replaced"
+    try:
+        rcg = parse_rcg(con, sources["rcg"], lenient) if "rcg" in sources else None
+        rcl = parse_rcl(con, sources["rcl"], lenient) if "rcl" in sources else None
+        for kind, info in (("rcg", rcg), ("rcl", rcl)):
+            if info is not None:
+                result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in info.skipped)
+        con.execute("begin transaction")
+        try:
+            if result.status == "replaced":
+                for table in TABLES:
+                    con.execute(f"delete from {table} where log_id = ?", [log_id])
+            _insert(con, log_id, stem, files, rcg, rcl)
+            con.execute("commit")
+        except Exception:
+            con.execute("rollback")
+            raise
+    finally:
+        _drop_staging(con)
+    for table in TABLES:
+        result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
+    return result
+
+
+def _teams(stem: str, rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | None, str | None]:
+    if rcg is not None and rcg.team_l is not None:
+        return rcg.team_l, rcg.team_r
+    left, right = teams_from_stem(stem)
+    if rcl is not None and rcl.teams:
+        known = set(rcl.teams)
+        if left in known or right in known:
+            return left, right
+        return rcl.teams[0], rcl.teams[1] if len(rcl.teams) > 1 else right
+    return left, right
+
+
+def _insert(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[str, Path],
+            rcg: RcgInfo | None, rcl: RclInfo | None) -> None:
+    team_l, team_r = _teams(stem, rcg, rcl)
+    final = (rcg.final_team if rcg else None) or {}
+    protocol = rcl.protocol if rcl else {}
+    cycles = [c for c in ((rcg.first_cycle, rcg.last_cycle) if rcg else ()) + ((rcl.first_cycle, rcl.last_cycle) if rcl else ()) if c is not None]
+    con.execute(
+        """
+        insert into log values (?, ?, ?, ?, null, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, current_timestamp)
+        """,
+        [
+            log_id, stem, str(files["rcg"]) if "rcg" in files else None, str(files["rcl"]) if "rcl" in files else None,
+            rcg.version if rcg else None, protocol.get(team_l), protocol.get(team_r), team_l, team_r,
+            final.get("score_l"), final.get("score_r"), final.get("pen_score_l"), final.get("pen_miss_l"),
+            final.get("pen_score_r"), final.get("pen_miss_r"),
+            min(cycles) if cycles else None, max(cycles) if cycles else None,
+            rcg.show_count if rcg else None, rcl.line_count if rcl else None,
+            json.dumps(rcg.server_param) if rcg else None, json.dumps(rcg.player_param) if rcg else None,
+        ],
+    )
+    side = "case team when $team_l then 'l' when $team_r then 'r' end"
+    names = {"team_l": team_l, "team_r": team_r}
+    if rcg is not None:
+        typed = ", ".join(f"try_cast(params->>'{c}' as double) as {c}" for c in PLAYER_TYPE_COLUMNS)
+        con.execute(f"insert into player_type select $log_id, id, {typed}, params from _rcg_player_type",
+                    {"log_id": log_id})
+        con.execute("insert into env_state select $log_id, * from _rcg_env", {"log_id": log_id})
+        con.execute(
+            """
+            insert into agent_state by name
+            select $log_id as log_id, case side when 'l' then $team_l else $team_r end as team, *
+            from _rcg_agent
+            """,
+            {"log_id": log_id, **names},
+        )
+        con.execute("insert into team_event by name select $log_id as log_id, * from _rcg_event", {"log_id": log_id})
+    if rcl is not None:
+        con.execute(
+            f"insert into agent_action by name select $log_id as log_id, {side} as side, * from _rcl_cmd",
+            {"log_id": log_id, **names},
+        )
+        con.execute("insert into referee_event by name select $log_id as log_id, * from _rcl_referee",
+                    {"log_id": log_id})

@@ -1,0 +1,170 @@
+"""Feature sets (`S+order+B+FF-AUTO`, ...) and their turning into a numeric design matrix.
+
+The dataset views name their columns by role: `s_` the egocentric state S_t (own state, then the perceived agents
+by unum), `ord_` the same perceived-agent slots ordered by distance (thesis 4.2), `b_` the belief predicates B_t
+(thesis 4.1). A feature set picks columns by those prefixes, so a new belief in the domain file joins `B` without
+code. The goal parts (FF-*, Cluster-*) are not columns of the view; `pylogmine.learn.goals` adds them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from typing import Iterable
+
+import numpy as np
+import pandas as pd
+
+IDENTITY = ("log_id", "cycle", "stopped", "side", "unum", "team", "is_goalie")
+STATE_PREFIX, ORDER_PREFIX, BELIEF_PREFIX = "s_", "ord_", "b_"
+GOAL_PARTS = ("FF-Perfect", "FF-AUTO", "Cluster-Perfect", "Cluster-AUTO")
+PARTS = ("S", "order", "B", "mirror", "prior", *GOAL_PARTS)
+
+
+@dataclass(frozen=True)
+class FeatureSet:
+    """A parsed feature-set name: which column groups, which goal features, mirrored targets or not."""
+
+    name: str
+    state: bool
+    order: bool
+    beliefs: bool
+    mirror: bool
+    prior: bool
+    ff: str | None  # None, "perfect" or "auto"
+    cluster: str | None
+
+    @classmethod
+    def parse(cls, name: str) -> "FeatureSet":
+        parts = [p.strip() for p in name.split("+") if p.strip()]
+        unknown = [p for p in parts if p not in PARTS]
+        if unknown or not parts:
+            raise ValueError(f"feature set {name!r}: unknown part(s) {unknown}; parts are {', '.join(PARTS)}")
+        if len(set(parts)) != len(parts):
+            raise ValueError(f"feature set {name!r} repeats a part")
+        if "FF-Perfect" in parts and "FF-AUTO" in parts or "Cluster-Perfect" in parts and "Cluster-AUTO" in parts:
+            raise ValueError(f"feature set {name!r}: a goal feature is either Perfect or AUTO")
+        if not {"S", "order", "B"} & set(parts):
+            raise ValueError(f"feature set {name!r} has no state features (S, order or B)")
+        ff = "perfect" if "FF-Perfect" in parts else "auto" if "FF-AUTO" in parts else None
+        cluster = "perfect" if "Cluster-Perfect" in parts else "auto" if "Cluster-AUTO" in parts else None
+        return cls("+".join(parts), "S" in parts, "order" in parts, "B" in parts, "mirror" in parts,
+                   "prior" in parts, ff, cluster)
+
+    @property
+    def base(self) -> "FeatureSet":
+        """The same set without goal features: what the AUTO classifiers see (S+B in the thesis)."""
+        parts = [p for p in self.name.split("+") if p not in GOAL_PARTS and p != "mirror"]
+        return FeatureSet.parse("+".join(parts))
+
+
+def perceived_slot_columns(columns: Iterable[str]) -> set[str]:
+    """The s_ columns that describe perceived agents: those with an ord_ counterpart of the same suffix.
+
+    `order` swaps exactly these for their ord_ twins; the own-state s_ columns (position, stamina, view, ...) have no
+    twin and stay. Deriving the rule from the names keeps it right when the perception views add slots or fields.
+    """
+    columns = list(columns)
+    ordered = {c[len(ORDER_PREFIX):] for c in columns if c.startswith(ORDER_PREFIX)}
+    return {c for c in columns if c.startswith(STATE_PREFIX) and c[len(STATE_PREFIX):] in ordered}
+
+
+def select_columns(columns: Iterable[str], fs: FeatureSet) -> list[str]:
+    """The view columns a feature set uses, in the view's order (so runs are reproducible)."""
+    columns = list(columns)
+    slots = perceived_slot_columns(columns)
+    chosen: list[str] = []
+    for column in columns:
+        if column.startswith(STATE_PREFIX):
+            if fs.state and not (fs.order and column in slots):
+                chosen.append(column)
+            elif fs.order and not fs.state and column not in slots:
+                chosen.append(column)  # `order` alone still carries the own state
+        elif column.startswith(ORDER_PREFIX):
+            if fs.order:
+                chosen.append(column)
+        elif column.startswith(BELIEF_PREFIX) and fs.beliefs:
+            chosen.append(column)
+    return chosen
+
+
+def target_columns(targets: Iterable[str], columns: Iterable[str], mirror: bool) -> list[str]:
+    """The target columns: with `mirror`, an angle parameter p is learned as p_mirror (thesis 4.3)."""
+    columns = set(columns)
+    return [f"{t}_mirror" if mirror and f"{t}_mirror" in columns else t for t in targets]
+
+
+class Encoder:
+    """Turns a frame's feature columns into a float matrix, with every statistic taken from the training rows.
+
+    Booleans become 0/1, text columns one-hot over the training categories, missing values (an nth-nearest
+    teammate that is not perceived) the training median plus one indicator per distinct missing pattern (so the
+    six fields of one slot share one indicator), then standard scaling. Constant and all-missing columns are
+    dropped. Fitting on the training rows only is what keeps the test split unseen.
+    """
+
+    max_categories = 30
+
+    def fit(self, frame: pd.DataFrame, columns: list[str]) -> "Encoder":
+        self.columns_ = list(columns)
+        self.numeric_: list[str] = []
+        self.categories_: dict[str, list[str]] = {}
+        for column in self.columns_:
+            values = frame[column]
+            if pd.api.types.is_bool_dtype(values) or pd.api.types.is_numeric_dtype(values):
+                self.numeric_.append(column)
+            else:
+                cats = sorted(values.dropna().astype(str).unique())[: self.max_categories]
+                if len(cats) > 1:
+                    self.categories_[column] = cats
+        numeric = self._numeric(frame)
+        keep = numeric.notna().any(axis=0) & (numeric.nunique(dropna=False) > 1)
+        self.numeric_ = [c for c in self.numeric_ if keep[c]]
+        numeric = numeric[self.numeric_]
+        self.medians_ = numeric.median().fillna(0.0)
+        self.indicators_: list[str] = []
+        seen: set[str] = set()
+        for column in self.numeric_:
+            mask = numeric[column].isna().to_numpy()
+            if not mask.any():
+                continue
+            digest = hashlib.sha1(np.packbits(mask).tobytes()).hexdigest()
+            if digest not in seen:
+                seen.add(digest)
+                self.indicators_.append(column)
+        raw = self._raw(frame)
+        self.mean_ = raw.mean(axis=0)
+        std = raw.std(axis=0)
+        self.scale_ = np.where(std > 0, std, 1.0)
+        return self
+
+    def _numeric(self, frame: pd.DataFrame) -> pd.DataFrame:
+        return frame[self.numeric_].apply(pd.to_numeric, errors="coerce").astype("float64")
+
+    def _raw(self, frame: pd.DataFrame) -> np.ndarray:
+        numeric = self._numeric(frame)
+        blocks = [numeric.fillna(self.medians_).to_numpy()]
+        if self.indicators_:
+            blocks.append(numeric[self.indicators_].isna().to_numpy(dtype="float64"))
+        for column, cats in self.categories_.items():
+            values = frame[column].astype(str).to_numpy()
+            blocks.append(np.stack([values == c for c in cats], axis=1).astype("float64"))
+        return np.hstack(blocks) if blocks else np.zeros((len(frame), 0))
+
+    def transform(self, frame: pd.DataFrame) -> np.ndarray:
+        return (self._raw(frame) - self.mean_) / self.scale_
+
+    @property
+    def feature_names_(self) -> list[str]:
+        names = list(self.numeric_) + [f"missing({c})" for c in self.indicators_]
+        for column, cats in self.categories_.items():
+            names += [f"{column}={c}" for c in cats]
+        return names
+
+
+def one_hot(labels: Iterable[object], categories: list[str]) -> np.ndarray:
+    """Goal labels as indicator columns over the training categories (an unseen label is all zeros)."""
+    values = np.asarray([str(v) for v in labels], dtype=object)
+    if not categories:
+        return np.zeros((len(values), 0))
+    return np.stack([values == c for c in categories], axis=1).astype("float64")
