@@ -136,7 +136,7 @@ def _insert(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[
             final.get("pen_score_r"), final.get("pen_miss_r"),
             min(cycles) if cycles else None, max(cycles) if cycles else None,
             rcg.show_count if rcg else None, rcl.line_count if rcl else None,
-            json.dumps(rcg.server_param) if rcg else None, json.dumps(rcg.player_param) if rcg else None,
+            _compact(rcg.server_param) if rcg else None, _compact(rcg.player_param) if rcg else None,
         ],
     )
     side = "case team when $team_l then 'l' when $team_r then 'r' end"
@@ -162,3 +162,8 @@ def _insert(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[
         )
         con.execute("insert into referee_event by name select $log_id as log_id, * from _rcl_referee",
                     {"log_id": log_id})
+
+
+def _compact(params: dict) -> str:
+    """JSON as DuckDB writes it, so a JSONL round trip reproduces the stored text."""
+    return json.dumps(params, separators=(",", ":"))

@@ -183,7 +183,7 @@ def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
         con.execute(
             "create or replace temp table _rcg_player_type as "
             "select cast(unnest(?) as integer) as id, cast(unnest(?) as json) as params",
-            [[int(t.get("id", i)) for i, t in enumerate(types)], [json.dumps(t) for t in types]],
+            [[int(t.get("id", i)) for i, t in enumerate(types)], [json.dumps(t, separators=(",", ":")) for t in types]],
         )
     return out
 
