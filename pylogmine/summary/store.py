@@ -1,0 +1,265 @@
+"""Putting datasets, taxonomies and summaries where the sql/summary views read them, and reading results.
+
+A *run* is one dataset D (its elements in ``summary_element``), optionally a summary of it
+(``summary_tuple``) and how that summary was chosen (``summary_run``). The views are keyed by ``run_id``, so
+many summaries of many matches live side by side in one database and SQL users can compare them.
+
+File mode (LASH/DESQ files, ``pylogmine score-summary`` / ``summarize --sequences``) works on an in-memory
+database: the taxonomy file becomes a ``taxonomy_closure`` table with the same columns as the
+``taxonomy_closure`` view of sql/sequences (item, ancestor, distance, the item itself at distance 0).
+"""
+
+from __future__ import annotations
+
+import graphlib
+import gzip
+from pathlib import Path
+from typing import Any, Iterable
+
+import duckdb
+import numpy as np
+import pandas as pd
+import scipy.sparse as sp
+
+from .. import db, views
+from .select import Candidates
+
+STAGE = "summary"
+
+
+def summary_view_names() -> list[str]:
+    return [name for name, f in views.catalog().items() if f.stage == STAGE]
+
+
+def create_summary_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any] | None = None) -> list[str]:
+    """Create only the sql/summary objects, in dependency order.
+
+    ``views.create_views`` would also create whatever they reference in other stages (the
+    ``taxonomy_closure`` view over action symbols), which a file-mode database does not have: there the
+    closure is a table loaded from the taxonomy file.
+    """
+    names = summary_view_names()
+    rendered = {name: views.render(name, domain or {}) for name in names}
+    graph = {name: [r for r in view.refs if r in rendered] for name, view in rendered.items()}
+    order = list(graphlib.TopologicalSorter(graph).static_order())
+    for name in order:
+        view = rendered[name]
+        views.check(view)
+        con.execute(views._statement(view))
+    return order
+
+
+def _lines(path: str | Path) -> list[str]:
+    path = Path(path)
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", encoding="utf-8") as handle:
+        return [" ".join(line.split()) for line in handle if line.strip()]
+
+
+def read_sequences(path: str | Path) -> list[str]:
+    """One sequence per line, items separated by whitespace (normalised to single spaces)."""
+    return _lines(path)
+
+
+def read_taxonomy(path: str | Path) -> list[tuple[str, str]]:
+    """``child parent`` per line."""
+    edges = []
+    for number, line in enumerate(_lines(path), 1):
+        parts = line.split(" ")
+        if len(parts) != 2:
+            raise ValueError(f"{path}:{number}: expected 'child parent', got {line!r}")
+        edges.append((parts[0], parts[1]))
+    return edges
+
+
+def read_summary(path: str | Path) -> list[tuple[str, float]]:
+    """``items separated by spaces<TAB>count`` per line."""
+    path = Path(path)
+    opener = gzip.open if path.suffix == ".gz" else open
+    tuples = []
+    with opener(path, "rt", encoding="utf-8") as handle:
+        for number, line in enumerate(handle, 1):
+            if not line.strip():
+                continue
+            parts = line.rstrip("\n").split("\t")
+            if len(parts) != 2:
+                raise ValueError(f"{path}:{number}: expected 'pattern<TAB>count', got {line!r}")
+            tuples.append((" ".join(parts[0].split()), float(parts[1])))
+    return tuples
+
+
+def write_summary(path: str | Path, frame: pd.DataFrame) -> None:
+    """One ``pattern<TAB>Freq`` line per tuple, in the order chosen."""
+    with open(path, "w", encoding="utf-8") as handle:
+        for pattern, freq in zip(frame["pattern"], frame["freq"]):
+            handle.write(f"{pattern}\t{int(freq)}\n")
+
+
+def windows(sequences: Iterable[str], length: int | None) -> list[str]:
+    """Elements of D: each line as is (``length`` None), or every window of ``length`` consecutive items."""
+    if length is None:
+        return list(sequences)
+    out = []
+    for seq in sequences:
+        items = seq.split(" ")
+        out.extend(" ".join(items[i:i + length]) for i in range(len(items) - length + 1))
+    return out
+
+
+def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str] = ()) -> duckdb.DuckDBPyConnection:
+    """An in-memory database with the taxonomy closure as a table and the summary views on top."""
+    con = db.connect(None)
+    edge_frame = pd.DataFrame(list(edges), columns=["child", "parent"])
+    items = pd.DataFrame({"item": sorted(set(extra_items))})
+    con.register("edge_input", edge_frame)
+    con.register("item_input", items)
+    con.execute(
+        """
+        create table taxonomy_closure as
+        with recursive
+        node as (
+            select child as item from edge_input
+            union select parent from edge_input
+            union select item from item_input
+        ),
+        walk(item, ancestor, distance) as (
+            select item, item, 0 from node
+            union
+            select w.item, e.parent, w.distance + 1
+            from walk as w inner join edge_input as e on e.child = w.ancestor
+        )
+        select item, ancestor, min(distance) as distance from walk group by item, ancestor
+        """
+    )
+    con.unregister("edge_input")
+    con.unregister("item_input")
+    create_summary_views(con)
+    return con
+
+
+def new_run(con: duckdb.DuckDBPyConnection, elements: Iterable[str] | None = None, **fields: Any) -> int:
+    """Register a run (and its dataset D, when given); returns its id."""
+    run_id = con.execute("select coalesce(max(run_id), 0) + 1 from summary_run").fetchall()[0][0]
+    columns = ["run_id", *fields]
+    con.execute(
+        f"insert into summary_run ({', '.join(columns)}) values ({', '.join('?' * len(columns))})",
+        [run_id, *fields.values()],
+    )
+    if elements is not None:
+        frame = pd.DataFrame({"run_id": run_id, "seq": list(elements)})
+        con.register("element_input", frame)
+        con.execute("insert into summary_element select run_id::integer, seq from element_input")
+        con.unregister("element_input")
+    return run_id
+
+
+def put_summary(con: duckdb.DuckDBPyConnection, run_id: int, tuples: Iterable[tuple[str, float]],
+                gains: Iterable[float] | None = None) -> None:
+    """Store a summary's tuples for a run (replacing any it had)."""
+    tuples = list(tuples)
+    gains = list(gains) if gains is not None else [None] * len(tuples)
+    frame = pd.DataFrame(
+        {
+            "run_id": run_id,
+            "tuple_id": np.arange(1, len(tuples) + 1),
+            "pattern": [p for p, _ in tuples],
+            "cnt": [float(c) for _, c in tuples],
+            "rank": np.arange(1, len(tuples) + 1),
+            "gain": gains,
+        }
+    )
+    con.execute("delete from summary_tuple where run_id = ?", [run_id])
+    con.register("tuple_input", frame)
+    con.execute(
+        "insert into summary_tuple select run_id::integer, tuple_id::integer, pattern, cnt, rank::integer, "
+        "gain::double from tuple_input"
+    )
+    con.unregister("tuple_input")
+
+
+def measures(con: duckdb.DuckDBPyConnection, run_id: int) -> dict[str, Any]:
+    """The row of summary_measure for a run, as plain Python values."""
+    row = con.execute(
+        "select k, n, compactness, coverage, relative_coverage, accuracy from summary_measure where run_id = ?",
+        [run_id],
+    ).fetchall()
+    if not row:
+        raise ValueError(f"run {run_id} has no dataset")
+    k, n, compactness, coverage, rc, acc = row[0]
+    return {"compactness": float(compactness), "coverage": int(coverage), "relative_coverage": float(rc),
+            "accuracy": float(acc), "k": int(k), "n": int(n)}
+
+
+def candidates(
+    con: duckdb.DuckDBPyConnection,
+    run_id: int,
+    limit: int | None = None,
+    min_freq: int = 1,
+    cost: str = "unit",
+) -> Candidates:
+    """Candidate tuples (s, Freq(s, D)) for a run: every generalisation of D's elements with
+    Freq >= min_freq, the ``limit`` most frequent (ties by pattern), with their weight matrix."""
+    limit_sql = "" if limit is None else f"limit {int(limit)}"
+    con.execute(
+        f"""
+        create or replace temp table candidate_pick as
+        select row_number() over (order by freq desc, pattern) - 1 as col, pattern, freq, n_leaves
+        from (
+            select pattern, freq, n_leaves from summary_pattern_count
+            where run_id = ? and freq >= ?
+            order by freq desc, pattern
+            {limit_sql}
+        )
+        """,
+        [run_id, min_freq],
+    )
+    picked = con.execute("select pattern, freq, n_leaves from candidate_pick order by col").fetchnumpy()
+    ground = con.execute(
+        "select row_number() over (order by seq) - 1 as row, seq, freq from summary_ground_count "
+        "where run_id = ? order by seq",
+        [run_id],
+    ).fetchnumpy()
+    n = int(ground["freq"].sum())
+    triples = con.execute(
+        """
+        select g.row, p.col, w.weight
+        from summary_candidate_weight as w
+        inner join candidate_pick as p using (pattern)
+        inner join (
+            select row_number() over (order by seq) - 1 as row, seq
+            from summary_ground_count where run_id = ?
+        ) as g using (seq)
+        where w.run_id = ? and w.weight > 0
+        """,
+        [run_id, run_id],
+    ).fetchnumpy()
+    con.execute("drop table candidate_pick")
+    shape = (len(ground["seq"]), len(picked["pattern"]))
+    weights = sp.csc_matrix(
+        (triples["weight"].astype(float), (triples["row"].astype(np.int64), triples["col"].astype(np.int64))),
+        shape=shape,
+    )
+    patterns = [str(p) for p in picked["pattern"]]
+    return Candidates(
+        patterns=patterns,
+        freq=picked["freq"].astype(np.int64),
+        n_leaves=picked["n_leaves"].astype(float),
+        weights=weights,
+        ground=[str(s) for s in ground["seq"]],
+        ground_freq=ground["freq"].astype(np.int64),
+        n=n,
+        costs=pattern_costs(patterns, cost),
+    )
+
+
+def pattern_costs(patterns: list[str], cost: str) -> np.ndarray:
+    """Cost of a tuple for the knapsack version: ``unit`` (= top-K), ``length`` (items in the pattern),
+    or ``specific`` (1 + the number of items that are not ``?`` at some parameter: specific tuples say
+    more and cost more)."""
+    if cost == "unit":
+        return np.ones(len(patterns))
+    if cost == "length":
+        return np.array([len(p.split(" ")) for p in patterns], dtype=float)
+    if cost == "specific":
+        return np.array([1 + sum("?" not in item for item in p.split(" ")) for p in patterns], dtype=float)
+    raise ValueError(f"unknown cost {cost!r}: unit, length or specific")

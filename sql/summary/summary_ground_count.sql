@@ -1,0 +1,16 @@
+-- summary_ground_count: one row per run per distinct ground sequence of D; its frequency Freq(t, D).
+with
+
+summary_element as (select * from {{ ref('summary_element') }}),
+
+final as (
+    select
+        run_id,
+        seq,
+        len(string_split(seq, ' ')) as length,
+        count(*) as freq,
+    from summary_element
+    group by run_id, seq
+)
+
+select * from final

@@ -1,0 +1,56 @@
+-- summary_match: one row per summary tuple per distinct ground sequence of D it equals or generalises; the count gts (eq. 8.6) gives it and its psi_1 (eq. 8.4).
+with
+
+summary_tuple as (select * from {{ ref('summary_tuple') }}),
+summary_tuple_item as (select * from {{ ref('summary_tuple_item') }}),
+summary_ground_count as (select * from {{ ref('summary_ground_count') }}),
+summary_tuple_leaf_count as (select * from {{ ref('summary_tuple_leaf_count') }}),
+taxonomy_closure as (select * from {{ ref('taxonomy_closure') }}),
+
+ground_item as (
+    select
+        g.run_id,
+        g.seq,
+        g.length,
+        u.pos,
+        string_split(g.seq, ' ')[u.pos] as item,
+    from summary_ground_count as g,
+        range(1, g.length + 1) as u(pos)
+),
+
+-- positions where the tuple's item equals or generalises the ground sequence's item
+matched_position as (
+    select
+        p.run_id,
+        p.tuple_id,
+        g.seq,
+        g.length,
+        count(*) as n_matched,
+    from summary_tuple_item as p
+    inner join taxonomy_closure as c on c.ancestor = p.item
+    inner join ground_item as g
+        on g.run_id = p.run_id
+        and g.pos = p.pos
+        and g.item = c.item
+    group by p.run_id, p.tuple_id, g.seq, g.length
+),
+
+final as (
+    select
+        m.run_id,
+        m.tuple_id,
+        t.pattern,
+        t.cnt,
+        m.seq,
+        g.freq,
+        l.n_leaves,
+        t.cnt / l.n_leaves as predicted,
+        {{ ref('psi_1_correct') }}(g.freq, t.cnt / l.n_leaves) as correct,
+    from matched_position as m
+    inner join summary_tuple_leaf_count as l using (run_id, tuple_id)
+    inner join summary_tuple as t using (run_id, tuple_id)
+    inner join summary_ground_count as g using (run_id, seq)
+    where m.n_matched = m.length and l.length = m.length
+)
+
+select * from final
