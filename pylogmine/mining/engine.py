@@ -1,0 +1,313 @@
+"""Generalised sequence counting in DuckDB: every pattern of length 2..lambda over a taxonomy DAG, exactly.
+
+Semantics (DESQ's for these settings, issue 5): a sequence T supports P = p1..pk when positions i1 < ... < ik exist
+with i(j+1) - i(j) - 1 <= gamma and every pj equal to T[ij] or one of its ancestors; the support of P is the number
+of input sequences that support it. With `occurrences` the count is instead the thesis' Freq(P, D) (8.1.3), where D
+is the multiset of all windows of k consecutive items: every window P equals or generalises counts once.
+
+How it stays small (a join of every generalisation of every window is far too large):
+
+* Items and patterns are integers. Node ids are 1..n, a pattern of length k is its ids packed into one unsigned
+  integer, B bits each, p1 in the highest bits; ids start at 1 so the packing also encodes the length, and prefixes and
+  suffixes are one shift or mask away.
+* Sets of sequences are bitmaps in 64-sequence words: one row (pattern, w, bits) says which of the sequences
+  64w..64w+63 support the pattern. Sequences are renumbered longest first so the many patterns of the long
+  sequences share words. A union of sequence sets is `bit_or` grouped by (pattern, w), a support is
+  `sum(bit_count(bits))`; both are plain vectorised aggregates.
+* Level k starts from the ground k-tuples that occur with gaps <= gamma (`lead()` columns, one union branch per gap
+  vector, so no range join), and generalises one position at a time, from the last to the first. After position j
+  is generalised, the suffix pj..pk is a pattern in its own right and must be frequent (apriori: every sequence that
+  supports P supports its suffixes and prefixes); after position 1 the prefix p1..p(k-1) must be frequent too. Only
+  ancestors that are frequent items are ever joined.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import duckdb
+
+#: Sequences per bitmap word.
+WORD_BITS = 6
+
+
+@dataclass(frozen=True)
+class MiningParams:
+    """What to count: sigma, gamma, lambda, and the two variants of the issue."""
+
+    min_support: int
+    gap: int
+    max_len: int
+    occurrences: bool = False
+    closed: bool = False
+
+    def check(self) -> None:
+        """Refuse settings the semantics do not define, with a message a CLI user can act on."""
+        if self.min_support < 1:
+            raise ValueError(f"min support must be at least 1, got {self.min_support}")
+        if self.gap < 0:
+            raise ValueError(f"gap must be 0 or more, got {self.gap}")
+        if self.max_len < 2:
+            raise ValueError(f"max length must be at least 2 (patterns have 2 or more items), got {self.max_len}")
+        if self.occurrences and self.gap != 0:
+            # Freq counts fixed windows of k consecutive items; with gaps one window would count once per embedding,
+            # which is neither the thesis' D nor anti-monotone, so the apriori pruning would be wrong.
+            raise ValueError("--occurrences counts windows of consecutive items: it needs --gap 0")
+
+
+@dataclass
+class MiningStats:
+    """Sizes and times of one run, for the run table and the benchmark."""
+
+    n_sequences: int = 0
+    n_items: int = 0
+    n_nodes: int = 0
+    frequent_items: int = 0
+    patterns_by_length: dict[int, int] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    @property
+    def n_patterns(self) -> int:
+        return sum(self.patterns_by_length.values())
+
+
+class Counter:
+    """Counts the patterns of encoded sequences already loaded into a DuckDB connection.
+
+    Input (temporary tables the caller fills, ids 1..n_nodes):
+      `_mine_seq(sid, pos, item)` one row per item of every sequence (pos increasing within a sequence),
+      `_mine_anc(item, ancestor)` the reflexive-transitive closure of the taxonomy over every node,
+      `_mine_edge(child, parent)` the taxonomy edges (only read for `closed`).
+    Output: `_mine_result(key, length, support)`, one row per frequent pattern.
+    """
+
+    def __init__(self, con: duckdb.DuckDBPyConnection, n_nodes: int, params: MiningParams) -> None:
+        params.check()
+        self.con = con
+        self.params = params
+        self.bits = max(1, n_nodes.bit_length())
+        width = self.bits * params.max_len
+        if width <= 64:
+            self.key_type = "ubigint"
+        elif width <= 128:
+            self.key_type = "uhugeint"
+        else:
+            raise ValueError(
+                f"{n_nodes} taxonomy nodes need {self.bits} bits per item; patterns of length {params.max_len} "
+                "do not fit 128 bits"
+            )
+        self.item_mask = (1 << self.bits) - 1
+        self.stats = MiningStats(n_nodes=n_nodes)
+
+    # -- SQL fragments -------------------------------------------------------------------------------------------
+    def _lit(self, value: int) -> str:
+        return f"{value}::{self.key_type}"
+
+    def _item_at(self, key: str, shift: int) -> str:
+        """The item whose bits start at `shift` (0 = the last position)."""
+        return f"(({key} >> {shift}) & {self._lit(self.item_mask)})"
+
+    def _low(self, key: str, n_items: int) -> str:
+        """The last n items of a packed pattern (its suffix of length n)."""
+        return f"({key} & {self._lit((1 << (n_items * self.bits)) - 1)})"
+
+    def _payload(self) -> tuple[str, str]:
+        """(columns carried per row, their aggregate), for the support and the occurrence count."""
+        if self.params.occurrences:
+            return "cnt", "sum(cnt)::ubigint as cnt"
+        return "w, bits", "w, bit_or(bits) as bits"
+
+    def _total(self) -> str:
+        if self.params.occurrences:
+            return "sum(cnt)"
+        return "sum(bit_count(bits))"
+
+    # -- steps ---------------------------------------------------------------------------------------------------
+    def run(self) -> MiningStats:
+        """Count every level; return the sizes. The caller reads `_mine_result`."""
+        started = time.perf_counter()
+        con = self.con
+        p = self.params
+        n_seq, n_items = con.execute("select count(distinct sid), count(*) from _mine_seq").fetchone()
+        self.stats.n_sequences, self.stats.n_items = int(n_seq), int(n_items)
+        kt = self.key_type
+
+        # Longest sequences first, so the patterns they share fall into few bitmap words.
+        con.execute(
+            """
+            create or replace temp table _mine_rank as
+            select sid, (row_number() over (order by count(*) desc, sid) - 1)::uinteger as rid
+            from _mine_seq group by sid
+            """
+        )
+        if p.occurrences:
+            item_counts = "select a.ancestor as key, count(*) as support from _mine_seq as s " \
+                          "join _mine_anc as a on a.item = s.item group by a.ancestor"
+        else:
+            item_counts = "select ancestor as key, count(*) as support from (select distinct s.sid, a.ancestor " \
+                          "from (select distinct sid, item from _mine_seq) as s join _mine_anc as a " \
+                          "on a.item = s.item) group by ancestor"
+        con.execute(
+            f"create or replace temp table _mine_f1 as select key::{kt} as key, support from ({item_counts}) "
+            f"where support >= {p.min_support}"
+        )
+        con.execute(
+            f"""
+            create or replace temp table _mine_fanc as
+            select a.item::{kt} as item, a.ancestor::{kt} as ancestor
+            from _mine_anc as a semi join _mine_f1 as f on f.key = a.ancestor
+            """
+        )
+        self.stats.frequent_items = con.execute("select count(*) from _mine_f1").fetchone()[0]
+
+        # One row per position with the items 1..D positions later; items without a frequent ancestor are NULL
+        # (they still take their place, so the gaps stay right, but no pattern can use them).
+        span = (p.max_len - 1) * (p.gap + 1)
+        leads = ",\n".join(f"lead(item, {d}) over w as i{d}" for d in range(1, span + 1))
+        con.execute(
+            f"""
+            create or replace temp table _mine_win as
+            select r.rid, item as i0{',' if leads else ''}
+            {leads}
+            from (
+                select s.sid, s.pos, case when exists (select 1 from _mine_fanc as a where a.item = s.item)
+                    then s.item::{kt} end as item
+                from _mine_seq as s
+            ) as t
+            join _mine_rank as r on r.sid = t.sid
+            window w as (partition by t.sid order by t.pos)
+            """
+        )
+        con.execute("delete from _mine_win where i0 is null")
+
+        con.execute(f"create or replace temp table _mine_result (key {kt}, length integer, support ubigint)")
+        for k in range(2, p.max_len + 1):
+            found = self._level(k)
+            self.stats.patterns_by_length[k] = found
+            if found == 0:
+                break
+        if p.closed:
+            self._keep_closed()
+            self.stats.patterns_by_length = {
+                int(k): int(n)
+                for k, n in con.execute("select length, count(*) from _mine_result group by length").fetchall()
+            }
+        self.stats.seconds = time.perf_counter() - started
+        return self.stats
+
+    def _ground(self, k: int) -> str:
+        """The ground k-tuples with gaps <= gamma, packed, one union branch per gap vector."""
+        p = self.params
+        branches = []
+        for offsets in itertools.product(range(1, p.gap + 2), repeat=k - 1):
+            columns = ["i0"] + [f"i{c}" for c in itertools.accumulate(offsets)]
+            key = columns[0]
+            for column in columns[1:]:
+                key = f"({key} << {self.bits}) | {column}"
+            not_null = " and ".join(f"{c} is not null" for c in columns[1:])
+            if p.occurrences:
+                branches.append(f"select {key} as key from _mine_win where {not_null}")
+            else:
+                branches.append(f"select {key} as key, rid from _mine_win where {not_null}")
+        tuples = "\nunion all\n".join(branches)
+        if p.occurrences:
+            return f"select key, count(*)::ubigint as cnt from ({tuples}) group by key"
+        return (
+            f"select key, (rid >> {WORD_BITS})::uinteger as w, "
+            f"bit_or(1::ubigint << (rid & {(1 << WORD_BITS) - 1})) as bits from ({tuples}) group by key, w"
+        )
+
+    def _generalise(self, source: str, k: int, j: int) -> str:
+        """Replace position j (1-based) of every row by each of its frequent ancestors, pruned by apriori."""
+        carried, aggregate = self._payload()
+        shift = (k - j) * self.bits
+        clear = self._lit(((1 << (k * self.bits)) - 1) & ~(self.item_mask << shift))
+        replaced = f"(c.key & {clear}) | (a.ancestor << {shift})"
+        columns = ", ".join(f"c.{c.strip()}" for c in carried.split(","))
+        expanded = f"select {replaced} as key, {columns} from {source} as c " \
+                   f"join _mine_fanc as a on a.item = {self._item_at('c.key', shift)}"
+        suffix_len = k - j + 1
+        if j > 1 and suffix_len >= 2:
+            expanded = f"select x.* from ({expanded}) as x " \
+                       f"semi join _mine_f{suffix_len} as f on f.key = {self._low('x.key', suffix_len)}"
+        elif j == 1:
+            expanded = f"select x.* from ({expanded}) as x " \
+                       f"semi join _mine_f{k - 1} as f on f.key = (x.key >> {self.bits})"
+        return f"select key, {aggregate} from ({expanded}) group by all"
+
+    def _level(self, k: int) -> int:
+        con = self.con
+        con.execute(f"create or replace temp table _mine_cur as {self._ground(k)}")
+        for j in range(k, 1, -1):
+            con.execute(f"create or replace temp table _mine_next as {self._generalise('_mine_cur', k, j)}")
+            con.execute("drop table _mine_cur")
+            con.execute("alter table _mine_next rename to _mine_cur")
+        con.execute(
+            f"""
+            create or replace temp table _mine_f{k} as
+            select key, {self._total()}::ubigint as support
+            from ({self._generalise('_mine_cur', k, 1)})
+            group by key
+            having {self._total()} >= {self.params.min_support}
+            """
+        )
+        con.execute("drop table _mine_cur")
+        con.execute(f"insert into _mine_result select key, {k}, support from _mine_f{k}")
+        return con.execute(f"select count(*) from _mine_f{k}").fetchone()[0]
+
+    def _keep_closed(self) -> None:
+        """Drop a pattern when replacing one of its items by a child gives a pattern with the same support.
+
+        A descendant further down with the same support implies a child on its path with the same support
+        (supports only shrink downwards), so children are enough.
+        """
+        kt = self.key_type
+        self.con.execute(
+            f"""
+            create or replace temp table _mine_result as
+            with positions as (
+                select r.key, r.length, r.support, unnest(range(r.length)) as slot
+                from _mine_result as r
+            ),
+            specialised as (
+                select
+                    p.key,
+                    (p.key & ~(({self._lit(self.item_mask)}) << (p.slot * {self.bits})))
+                        | (e.child::{kt} << (p.slot * {self.bits})) as child_key,
+                    p.support,
+                from positions as p
+                join _mine_edge as e
+                    on e.parent::{kt} = (p.key >> (p.slot * {self.bits})) & {self._lit(self.item_mask)}
+            ),
+            not_closed as (
+                select distinct s.key
+                from specialised as s
+                join _mine_result as r on r.key = s.child_key and r.support = s.support
+            )
+            select r.* from _mine_result as r anti join not_closed as n on n.key = r.key
+            """
+        )
+
+    def decoded(self, names_table: str = "_mine_node") -> str:
+        """SQL giving (pattern, length, support, items) for `_mine_result`; names_table has (id, name)."""
+        return f"""
+            with slots as (
+                select key, length, support, unnest(range(length)) as slot from _mine_result
+            ),
+            named as (
+                select s.key, s.length, s.support, s.slot, n.name
+                from slots as s
+                join {names_table} as n
+                    on n.id::{self.key_type} = (s.key >> ((s.length - 1 - s.slot) * {self.bits}))
+                        & {self._lit(self.item_mask)}
+            )
+            select
+                string_agg(name, ' ' order by slot) as pattern,
+                any_value(length) as length,
+                any_value(support) as support,
+                list(name order by slot) as items,
+            from named
+            group by key
+        """

@@ -1,0 +1,209 @@
+"""The LASH/DESQ text formats: sequences (.seq), taxonomies (.tax) and pattern lists (.tsv), plain or gzipped.
+
+A .seq file has one sequence per line, items separated by single spaces; a .tax file one `child parent` edge per
+line. Reading them is the one step done in Python rather than SQL: a malformed line must be reported with its file
+and line number, and the items become integer ids (1..n, the engine packs them into pattern keys) on the way.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+from collections import defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Iterator
+
+import numpy as np
+
+
+class InputError(ValueError):
+    """A sequence or taxonomy file that cannot be read; the message names the file and the line."""
+
+
+_GZIP_MAGIC = b"\x1f\x8b"
+#: Whitespace that may not appear inside an item (checked per line before the slower per-item test).
+_OTHER_SPACE = "\t\r\x0b\x0c\x85\xa0\u2028\u2029"
+
+
+def _read_text(path: Path) -> str:
+    """The whole file as text, gunzipped when it is gzip (by content, not by name)."""
+    try:
+        raw = path.read_bytes()
+    except OSError as error:
+        raise InputError(f"{path}: {error.strerror or error}") from error
+    if raw[:2] == _GZIP_MAGIC:
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError) as error:
+            raise InputError(f"{path}: not a readable gzip file ({error})") from error
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = raw.count(b"\n", 0, error.start) + 1
+        raise InputError(f"{path}:{line}: not UTF-8 text ({error.reason})") from error
+
+
+def _lines(path: Path) -> Iterator[tuple[int, str]]:
+    """(1-based line number, line without its end of line); a final newline does not make an empty last line."""
+    text = _read_text(path)
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    for number, line in enumerate(lines, 1):
+        yield number, line[:-1] if line.endswith("\r") else line
+
+
+def _check_items(path: Path, number: int, line: str, items: list[str]) -> None:
+    if "" in items:
+        raise InputError(
+            f"{path}:{number}: empty item (items are separated by single spaces, with none at the start or end): "
+            f"{line[:80]!r}"
+        )
+    for item in items:
+        if any(ch.isspace() for ch in item):
+            raise InputError(f"{path}:{number}: item {item[:40]!r} contains whitespace other than the separator")
+
+
+@dataclass
+class Vocabulary:
+    """Item names and their ids 1..n, in order of first appearance."""
+
+    ids: dict[str, int] = field(default_factory=dict)
+
+    def id(self, name: str) -> int:
+        found = self.ids.get(name)
+        if found is None:
+            found = self.ids[name] = len(self.ids) + 1
+        return found
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.ids)
+
+
+@dataclass
+class EncodedSequences:
+    """Sequences as three parallel arrays (sid, pos, item id), as the engine's `_mine_seq` wants them."""
+
+    sid: np.ndarray
+    pos: np.ndarray
+    item: np.ndarray
+    n_sequences: int
+
+
+@dataclass
+class EncodedTaxonomy:
+    child: np.ndarray
+    parent: np.ndarray
+
+
+def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences:
+    """Read a .seq file; every line is one sequence (an empty line is an empty sequence)."""
+    path = Path(path)
+    sids: list[int] = []
+    positions: list[int] = []
+    items: list[int] = []
+    lookup = vocabulary.id
+    n = 0
+    for number, line in _lines(path):
+        n += 1
+        if not line:
+            continue
+        tokens = line.split(" ")
+        if "" in tokens or any(ch in line for ch in _OTHER_SPACE):
+            _check_items(path, number, line, tokens)
+        ids = [lookup(t) for t in tokens]
+        items.extend(ids)
+        sids.extend([number - 1] * len(ids))
+        positions.extend(range(len(ids)))
+    return EncodedSequences(
+        np.asarray(sids, dtype=np.uint32),
+        np.asarray(positions, dtype=np.uint32),
+        np.asarray(items, dtype=np.uint32),
+        n,
+    )
+
+
+def read_taxonomy(path: str | Path, vocabulary: Vocabulary) -> EncodedTaxonomy:
+    """Read a .tax file of `child parent` lines; refuse self-loops and cycles (a taxonomy is a DAG)."""
+    path = Path(path)
+    edges: dict[tuple[int, int], int] = {}
+    for number, line in _lines(path):
+        if not line.strip():
+            continue
+        tokens = line.split(" ")
+        if len(tokens) != 2:
+            raise InputError(
+                f"{path}:{number}: expected `child parent` (two items separated by one space), got {line[:80]!r}"
+            )
+        _check_items(path, number, line, tokens)
+        child, parent = tokens
+        if child == parent:
+            raise InputError(f"{path}:{number}: {child!r} is its own parent")
+        edges.setdefault((vocabulary.id(child), vocabulary.id(parent)), number)
+    _refuse_cycles(path, edges, vocabulary)
+    pairs = np.asarray(list(edges), dtype=np.uint32).reshape(-1, 2)
+    return EncodedTaxonomy(pairs[:, 0].copy(), pairs[:, 1].copy())
+
+
+def _refuse_cycles(path: Path, edges: dict[tuple[int, int], int], vocabulary: Vocabulary) -> None:
+    """Kahn's algorithm; when nodes remain, walk parents among them until one repeats and report that cycle."""
+    parents: dict[int, list[int]] = defaultdict(list)
+    indegree: dict[int, int] = defaultdict(int)
+    for child, parent in edges:
+        parents[child].append(parent)
+        indegree[parent] += 1
+        indegree.setdefault(child, 0)
+    ready = [node for node, d in indegree.items() if d == 0]
+    done = 0
+    while ready:
+        node = ready.pop()
+        done += 1
+        for parent in parents[node]:
+            indegree[parent] -= 1
+            if indegree[parent] == 0:
+                ready.append(parent)
+    if done == len(indegree):
+        return
+    remaining = {node for node, d in indegree.items() if d > 0}
+    names = vocabulary.names
+    node = next(iter(remaining))
+    seen: list[int] = []
+    while node not in seen:
+        seen.append(node)
+        node = next(p for p in parents[node] if p in remaining)
+    cycle = seen[seen.index(node):] + [node]
+    lines = [edges[(a, b)] for a, b in zip(cycle, cycle[1:])]
+    shown = " -> ".join(names[i - 1] for i in cycle)
+    raise InputError(f"{path}: the taxonomy has a cycle {shown} (lines {', '.join(map(str, lines))})")
+
+
+def open_text_out(path: str | Path) -> io.TextIOBase:
+    """A text file to write, gzipped when its name ends in .gz."""
+    path = Path(path)
+    if path.suffix == ".gz":
+        return io.TextIOWrapper(gzip.open(path, "wb", compresslevel=6), encoding="utf-8", newline="\n")
+    return open(path, "w", encoding="utf-8", newline="\n")
+
+
+def write_patterns(rows: Iterable[tuple[str, int]], out: str | Path) -> int:
+    """Write `pattern<TAB>support` lines (the caller has sorted them); return how many."""
+    n = 0
+    with open_text_out(out) as handle:
+        for pattern, support in rows:
+            handle.write(f"{pattern}\t{support}\n")
+            n += 1
+    return n
+
+
+def read_patterns(path: str | Path) -> list[tuple[str, int]]:
+    """Read a pattern list as written by write_patterns (or the fixture's reference files)."""
+    path = Path(path)
+    rows = []
+    for number, line in _lines(path):
+        pattern, tab, support = line.partition("\t")
+        if not tab or not support.isdigit():
+            raise InputError(f"{path}:{number}: expected `items<TAB>support`, got {line[:80]!r}")
+        rows.append((pattern, int(support)))
+    return rows

@@ -1,0 +1,41 @@
+"""The DuckDB session the counting runs in, and the shared SQL it reads from sql/sequences/."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+import duckdb
+
+from .. import views
+
+#: DuckDB's own memory cap for a counting run: with Python's share it keeps the whole command under 4 GB RSS, and
+#: past it DuckDB spills to disk instead of failing.
+MEMORY_LIMIT = "3GB"
+
+
+def tune(con: duckdb.DuckDBPyConnection, threads: int | None = None) -> None:
+    """Settings that make the bulk aggregates fast: insertion order is never needed (results are sorted)."""
+    con.execute("set preserve_insertion_order = false")
+    if threads is not None:
+        con.execute(f"set threads = {int(threads)}")
+
+
+@contextmanager
+def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
+    """A private in-memory database for file mode, spilling to a temporary folder if it must."""
+    spill = Path(tempfile.gettempdir()) / f"pylogmine-mine-{os.getpid()}"
+    con = duckdb.connect(":memory:", config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(spill)})
+    try:
+        tune(con, threads)
+        yield con
+    finally:
+        con.close()
+
+
+def closure_sql() -> str:
+    """sql/sequences/taxonomy_closure.sql, reading whatever relation is named taxonomy_edge in the session."""
+    return views.render("taxonomy_closure", {}).sql
