@@ -13,7 +13,7 @@ from typing import Any
 
 import duckdb
 
-from .source import LogFormatError, SourceText
+from .source import LogFormatError, SourceText, report_bad_lines
 
 NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _N = f"({NUM})"
@@ -70,16 +70,6 @@ def _version(source: SourceText) -> int:
     raise LogFormatError(source.path, 1, f"not an rcg game log: the first line is {head[:20]!r}, expected ULG4, ULG5 or ULG6")
 
 
-def _raise_or_skip(source: SourceText, bad: list[tuple[int, str]], lenient: bool, skipped: list[tuple[int, str]]) -> None:
-    if not bad:
-        return
-    if not lenient:
-        line, reason = bad[0]
-        more = f" ({len(bad) - 1} more bad lines)" if len(bad) > 1 else ""
-        raise LogFormatError(source.path, line, reason + more)
-    skipped.extend(bad)
-
-
 def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RcgInfo:
     """Parse into temp tables _rcg_env, _rcg_agent, _rcg_event, _rcg_player_type (log_id left out)."""
     version = _version(source)
@@ -115,7 +105,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         """,
         {"show": SHOW_LINE, "param": PARAM_LINE},
     ).fetchall()
-    _raise_or_skip(source, bad, lenient, skipped)
+    report_bad_lines(source, bad, lenient, skipped)
     if bad:
         con.execute("delete from _rcg_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
 
@@ -291,7 +281,7 @@ def _parse_shows(con: duckdb.DuckDBPyConnection, source: SourceText, version: in
         order by line_no
         """
     ).fetchall()
-    _raise_or_skip(source, bad, lenient, skipped)
+    report_bad_lines(source, bad, lenient, skipped)
     if bad:
         lines = [b[0] for b in bad]
         for table in ("_rcg_line", "_rcg_show", "_rcg_player"):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import duckdb
 
-from .source import LogFormatError, SourceText
+from .source import LogFormatError, SourceText, report_bad_lines
 
 _ATOM = r'[^()"]|"[^"]*"'
 CMD_RE = rf'\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM})*\))*\))*\))*\)'
@@ -130,7 +130,7 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
             [rescued_lines, rescued_cmds],
         )
     bad.sort()
-    _handle_bad(source, bad, lenient, skipped)
+    report_bad_lines(source, bad, lenient, skipped)
 
     con.execute(
         """
@@ -187,7 +187,7 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         ) where reason is not null order by line_no
         """
     ).fetchall()
-    _handle_bad(source, bad, lenient, skipped)
+    report_bad_lines(source, bad, lenient, skipped)
     if bad:
         con.execute("delete from _rcl_cmd where line_no in (select unnest(?))", [[b[0] for b in bad]])
 
@@ -220,14 +220,6 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     )
 
 
-def _handle_bad(source: SourceText, bad: list[tuple[int, str]], lenient: bool, skipped: list[tuple[int, str]]) -> None:
-    if not bad:
-        return
-    if not lenient:
-        line, reason = bad[0]
-        more = f" ({len(bad) - 1} more bad lines)" if len(bad) > 1 else ""
-        raise LogFormatError(source.path, line, reason + more)
-    skipped.extend(bad)
 
 
 STEM = re.compile(r"^(?:\d{14}-)?(?P<left>.+?)(?:_(?P<sl>\d+))?-vs-(?P<right>.+?)(?:_(?P<sr>\d+))?$")

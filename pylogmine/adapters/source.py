@@ -83,3 +83,17 @@ def file_kind(path: Path) -> str:
         if name.endswith("." + kind):
             return kind
     raise LogFormatError(path, None, "neither an .rcg, .rcl nor .jsonl file (plain or .gz)")
+
+
+def report_bad_lines(source: SourceText, bad: list[tuple[int, str]], lenient: bool, skipped: list[tuple[int, str]]) -> None:
+    """Fail on the first bad line, or (lenient) remember them all; a bad unterminated last line is a cut file."""
+    if not bad:
+        return
+    last = source.text.count("\n") + 1
+    if not source.text.endswith("\n"):
+        bad[:] = [(n, f"truncated last line ({r})" if n == last and "truncated" not in r else r) for n, r in bad]
+    if not lenient:
+        line, reason = bad[0]
+        more = f" ({len(bad) - 1} more bad lines)" if len(bad) > 1 else ""
+        raise LogFormatError(source.path, line, reason + more)
+    skipped.extend(bad)

@@ -1,0 +1,180 @@
+"""Bad input: each class gets an error naming the file and line, exit code 1, and an unchanged database."""
+
+from __future__ import annotations
+
+import gzip
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import pylogmine
+from pylogmine.adapters.source import LogFormatError
+from conftest import ROBOCUP
+
+SMALL = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
+
+
+@pytest.fixture(scope="module")
+def rcg_lines() -> list[str]:
+    return gzip.decompress(SMALL.with_suffix(".rcg.gz").read_bytes()).decode().split("\n")
+
+
+@pytest.fixture(scope="module")
+def rcl_lines() -> list[str]:
+    return gzip.decompress(SMALL.with_suffix(".rcl.gz").read_bytes()).decode().split("\n")
+
+
+def _write(path: Path, lines: list[str]) -> Path:
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _first_show(lines: list[str]) -> int:
+    return next(i for i, line in enumerate(lines) if line.startswith("(show "))
+
+
+def _assert_refused(tmp_path: Path, files: list[Path], line: int | None, message: str) -> None:
+    db = tmp_path / "db.duckdb"
+    with pylogmine.open(db) as ws:
+        ws.ingest([ROBOCUP / "real" / "20190314135110-CYRUS_0-vs-HELIOS2018_1.rcg.gz"])
+        before = ws.con.execute("select (select count(*) from log), (select count(*) from agent_state), "
+                                "(select count(*) from agent_action), (select count(*) from env_state)").fetchone()
+        with pytest.raises(LogFormatError) as info:
+            ws.ingest(files)
+        after = ws.con.execute("select (select count(*) from log), (select count(*) from agent_state), "
+                               "(select count(*) from agent_action), (select count(*) from env_state)").fetchone()
+    assert after == before
+    error = info.value
+    assert error.path.name in {f.name for f in files}
+    assert error.line == line
+    assert message in error.reason
+    # the command line says the same and exits with 1
+    out = subprocess.run([sys.executable, "-m", "pylogmine", "ingest", *map(str, files), "--db", str(db)],
+                         capture_output=True, text=True)
+    assert out.returncode == 1
+    assert f"{error.path.name}" in out.stderr and message in out.stderr
+
+
+def test_truncated_gzip(tmp_path: Path) -> None:
+    data = SMALL.with_suffix(".rcg.gz").read_bytes()
+    path = tmp_path / "cut.rcg.gz"
+    path.write_bytes(data[: len(data) // 2])
+    partial = gzip.decompress(data)
+    _assert_refused(tmp_path, [path], None if False else _complete_lines_before_cut(data), "truncated gzip")
+    assert partial  # the original is fine
+
+
+def _complete_lines_before_cut(data: bytes) -> int:
+    import zlib
+
+    out = zlib.decompressobj(wbits=47).decompress(data[: len(data) // 2])
+    return out.count(b"\n") + 1
+
+
+def test_truncated_last_line(tmp_path: Path, rcg_lines: list[str]) -> None:
+    lines = [line for line in rcg_lines if line]
+    lines[-1] = lines[-1][: len(lines[-1]) // 2]
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcg", lines)], len(lines), "truncated last line")
+
+
+def test_truncated_rcl_line(tmp_path: Path, rcl_lines: list[str]) -> None:
+    lines = [line for line in rcl_lines if line]
+    lines[-1] = lines[-1][:-12]
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcl", lines)], len(lines), "truncated")
+
+
+@pytest.mark.parametrize("header,message", [("ULG3", "unsupported version"), ("ULG1", "unsupported version"),
+                                            ('{"type": "header", "version": "18"}', "unsupported version"),
+                                            ("JSON", "unsupported version"), ("hello", "not an rcg")])
+def test_unknown_version(tmp_path: Path, rcg_lines: list[str], header: str, message: str) -> None:
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcg", [header] + rcg_lines[1:])], 1, message)
+
+
+def test_binary_header(tmp_path: Path) -> None:
+    path = tmp_path / "m.rcg"
+    path.write_bytes(b"ULG\x03\x00\x01\x02\x03" * 10)
+    _assert_refused(tmp_path, [path], 1, "NUL byte")
+
+
+@pytest.mark.parametrize("garbage,message", [("hello world", "unrecognised line"),
+                                             ("(show 12 ((b) 1 2 3 4) ((l 1) oops))", "malformed player"),
+                                             ("", "empty line"), ("(playmode 12 Play On!)", "malformed playmode")])
+def test_garbage_rcg_line(tmp_path: Path, rcg_lines: list[str], garbage: str, message: str) -> None:
+    lines = list(rcg_lines)
+    at = _first_show(lines) + 5
+    lines.insert(at, garbage)
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcg", lines)], at + 1, message)
+
+
+@pytest.mark.parametrize("value,message", [("nan", "malformed show line"), ("1e300", "absurd ball position")])
+def test_nan_or_absurd_number_in_show(tmp_path: Path, rcg_lines: list[str], value: str, message: str) -> None:
+    lines = list(rcg_lines)
+    at = _first_show(lines) + 3
+    head, rest = lines[at].split("((b) ", 1)
+    lines[at] = head + "((b) " + value + " " + rest.split(" ", 1)[1]
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcg", lines)], at + 1, message)
+
+
+@pytest.mark.parametrize("command,message", [("(dash nan)", "NaN"), ("(kick 1e99 0)", "absurd parameter"),
+                                             ("(kick 50)", "kick needs 2 numeric parameters"),
+                                             ("(turn left)", "turn needs 1 numeric parameter")])
+def test_bad_command_parameters(tmp_path: Path, rcl_lines: list[str], command: str, message: str) -> None:
+    lines = list(rcl_lines)
+    at = 200
+    cycle = lines[at].split("\t")[0]
+    lines.insert(at, f"{cycle}\tRecv HELIOS_base_7: {command}(done)")
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcl", lines)], at + 1, message)
+
+
+def test_garbage_rcl_line(tmp_path: Path, rcl_lines: list[str]) -> None:
+    lines = list(rcl_lines)
+    lines.insert(100, "this is not a command log line")
+    _assert_refused(tmp_path, [_write(tmp_path / "m.rcl", lines)], 101, "not an rcl line")
+
+
+def test_non_utf8_bytes(tmp_path: Path, rcg_lines: list[str]) -> None:
+    path = tmp_path / "m.rcg"
+    data = "\n".join(rcg_lines).encode()
+    cut = data.index(b"\n(show 10 ") + 1
+    path.write_bytes(data[:cut] + b"(show 10 \xff\xfe" + data[cut + 9:])
+    line = data[:cut].count(b"\n") + 1
+    _assert_refused(tmp_path, [path], line, "not UTF-8")
+
+
+def test_empty_file(tmp_path: Path) -> None:
+    path = tmp_path / "m.rcl"
+    path.write_text("")
+    _assert_refused(tmp_path, [path], None, "empty file")
+
+
+def test_neither_rcg_nor_rcl(tmp_path: Path) -> None:
+    path = tmp_path / "notes.txt"
+    path.write_text("hello\n")
+    _assert_refused(tmp_path, [path], None, "neither an .rcg, .rcl nor .jsonl")
+
+
+def test_a_bad_rcl_keeps_its_good_rcg_out_too(tmp_path: Path, rcg_lines: list[str], rcl_lines: list[str]) -> None:
+    rcg = _write(tmp_path / "pair.rcg", rcg_lines)
+    bad = list(rcl_lines)
+    bad.insert(50, "garbage")
+    rcl = _write(tmp_path / "pair.rcl", bad)
+    _assert_refused(tmp_path, [rcg, rcl], 51, "not an rcl line")
+
+
+def test_lenient_skips_and_reports(tmp_path: Path, rcg_lines: list[str]) -> None:
+    lines = list(rcg_lines)
+    at = _first_show(lines) + 5
+    lines.insert(at, "garbage one")
+    lines.insert(at + 10, "(show 77 ((b) nan 0 0 0))")
+    path = _write(tmp_path / "m.rcg", lines)
+    with pylogmine.open() as ws:
+        (result,) = ws.ingest([path], lenient=True)
+        shows = ws.con.execute("select count(*) from env_state").fetchone()[0]
+    assert [(line, reason.split(":")[0]) for _, line, reason in result.skipped_lines] == [
+        (at + 1, "unrecognised line"), (at + 11, "malformed show line")]
+    assert shows == 343
+    out = subprocess.run([sys.executable, "-m", "pylogmine", "ingest", str(path), "--db", str(tmp_path / "l.duckdb"),
+                          "--lenient"], capture_output=True, text=True)
+    assert out.returncode == 0 and "skipped 2 bad lines" in out.stderr
