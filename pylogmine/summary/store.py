@@ -107,30 +107,30 @@ def windows(sequences: Iterable[str], length: int | None) -> list[str]:
 
 
 def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str] = ()) -> duckdb.DuckDBPyConnection:
-    """An in-memory database with the taxonomy closure as a table and the summary views on top."""
+    """An in-memory database with the taxonomy closure as a table and the summary views on top.
+
+    The closure is sql/sequences/taxonomy_closure.sql (the database's own view file) run over the file's
+    edges; items of D (or of a summary) that the taxonomy does not mention are ground symbols and get
+    their distance-0 row here, so that every item generalises-or-equals itself.
+    """
     con = db.connect(None)
-    edge_frame = pd.DataFrame(list(edges), columns=["child", "parent"])
-    items = pd.DataFrame({"item": sorted(set(extra_items))})
-    con.register("edge_input", edge_frame)
-    con.register("item_input", items)
+    con.execute("set enable_progress_bar = false")
+    con.register("edge_input", pd.DataFrame(list(edges), columns=["child", "parent"]))
+    con.register("item_input", pd.DataFrame({"item": sorted(set(extra_items))}))
+    con.execute("create temp table taxonomy_edge as select child::varchar as child, parent::varchar as parent "
+                "from edge_input")
+    closure = views.render("taxonomy_closure", {}).sql
     con.execute(
-        """
+        f"""
         create table taxonomy_closure as
-        with recursive
-        node as (
-            select child as item from edge_input
-            union select parent from edge_input
-            union select item from item_input
-        ),
-        walk(item, ancestor, distance) as (
-            select item, item, 0 from node
-            union
-            select w.item, e.parent, w.distance + 1
-            from walk as w inner join edge_input as e on e.child = w.ancestor
-        )
-        select item, ancestor, min(distance) as distance from walk group by item, ancestor
+        with closure as ({closure})
+        select item, ancestor, distance from closure
+        union all
+        select item, item, 0 from item_input
+        where item not in (select item from closure)
         """
     )
+    con.execute("drop table taxonomy_edge")
     con.unregister("edge_input")
     con.unregister("item_input")
     create_summary_views(con)
@@ -200,40 +200,45 @@ def candidates(
     """Candidate tuples (s, Freq(s, D)) for a run: every generalisation of D's elements with
     Freq >= min_freq, the ``limit`` most frequent (ties by pattern), with their weight matrix."""
     limit_sql = "" if limit is None else f"limit {int(limit)}"
+    # one pass over the generalisations: weights first, the candidates are their most frequent patterns
+    con.execute(
+        "create or replace temp table candidate_weight as "
+        "select pattern, seq, pattern_freq, n_leaves, weight from summary_candidate_weight where run_id = ?",
+        [run_id],
+    )
     con.execute(
         f"""
         create or replace temp table candidate_pick as
         select row_number() over (order by freq desc, pattern) - 1 as col, pattern, freq, n_leaves
         from (
-            select pattern, freq, n_leaves from summary_pattern_count
-            where run_id = ? and freq >= ?
+            select pattern, any_value(pattern_freq) as freq, any_value(n_leaves) as n_leaves
+            from candidate_weight
+            group by pattern
+            having any_value(pattern_freq) >= ?
             order by freq desc, pattern
             {limit_sql}
         )
         """,
-        [run_id, min_freq],
+        [min_freq],
     )
     picked = con.execute("select pattern, freq, n_leaves from candidate_pick order by col").fetchnumpy()
     ground = con.execute(
-        "select row_number() over (order by seq) - 1 as row, seq, freq from summary_ground_count "
-        "where run_id = ? order by seq",
-        [run_id],
+        "select seq, freq from summary_ground_count where run_id = ? order by seq", [run_id]
     ).fetchnumpy()
     n = int(ground["freq"].sum())
+    con.register("ground_order", pd.DataFrame({"seq": ground["seq"], "row": np.arange(len(ground["seq"]))}))
     triples = con.execute(
         """
         select g.row, p.col, w.weight
-        from summary_candidate_weight as w
+        from candidate_weight as w
         inner join candidate_pick as p using (pattern)
-        inner join (
-            select row_number() over (order by seq) - 1 as row, seq
-            from summary_ground_count where run_id = ?
-        ) as g using (seq)
-        where w.run_id = ? and w.weight > 0
-        """,
-        [run_id, run_id],
+        inner join ground_order as g using (seq)
+        where w.weight > 0
+        """
     ).fetchnumpy()
+    con.unregister("ground_order")
     con.execute("drop table candidate_pick")
+    con.execute("drop table candidate_weight")
     shape = (len(ground["seq"]), len(picked["pattern"]))
     weights = sp.csc_matrix(
         (triples["weight"].astype(float), (triples["row"].astype(np.int64), triples["col"].astype(np.int64))),

@@ -2,19 +2,24 @@
 with
 
 summary_generalisation as (select * from {{ ref('summary_generalisation') }}),
-summary_pattern_count as (select * from {{ ref('summary_pattern_count') }}),
+
+counted as (
+    select
+        *,
+        sum(freq) over (partition by run_id, pattern) as pattern_freq,
+    from summary_generalisation
+),
 
 final as (
     select
-        g.run_id,
-        g.pattern,
-        g.seq,
-        g.freq as ground_freq,
-        p.freq as pattern_freq,
-        p.n_leaves,
-        {{ ref('psi_1_correct') }}(g.freq, p.freq / p.n_leaves) as weight,
-    from summary_generalisation as g
-    inner join summary_pattern_count as p using (run_id, pattern)
+        run_id,
+        pattern,
+        seq,
+        freq as ground_freq,
+        pattern_freq,
+        n_leaves,
+        {{ ref('psi_1_correct') }}(freq, pattern_freq / n_leaves) as weight,
+    from counted
 )
 
 select * from final

@@ -1,10 +1,20 @@
--- summary_generalisation: one row per run per distinct ground sequence of D per pattern that equals or generalises it (every position replaced by itself or an ancestor).
+-- summary_generalisation: one row per run per distinct ground sequence of D per pattern that equals or generalises it (every position replaced by itself or an ancestor), with |Leaves| of the pattern.
 with recursive
 
 summary_ground_count as (select * from {{ ref('summary_ground_count') }}),
 taxonomy_closure as (select * from {{ ref('taxonomy_closure') }}),
+summary_node_leaf_count as (select * from {{ ref('summary_node_leaf_count') }}),
 
-expanded(run_id, seq, freq, items, pos, pattern) as (
+ancestor as (
+    select
+        c.item,
+        c.ancestor,
+        coalesce(l.n_leaves, 1) as n_leaves,
+    from taxonomy_closure as c
+    left join summary_node_leaf_count as l on l.node = c.ancestor
+),
+
+expanded(run_id, seq, freq, items, pos, pattern, n_leaves) as (
     select
         run_id,
         seq,
@@ -12,6 +22,7 @@ expanded(run_id, seq, freq, items, pos, pattern) as (
         string_split(seq, ' '),
         0,
         '',
+        1::hugeint,
     from summary_ground_count
     union all
     select
@@ -20,9 +31,10 @@ expanded(run_id, seq, freq, items, pos, pattern) as (
         e.freq,
         e.items,
         e.pos + 1,
-        e.pattern || (case when e.pos = 0 then '' else ' ' end) || c.ancestor,
+        e.pattern || (case when e.pos = 0 then '' else ' ' end) || a.ancestor,
+        e.n_leaves * a.n_leaves,
     from expanded as e
-    inner join taxonomy_closure as c on c.item = e.items[e.pos + 1]
+    inner join ancestor as a on a.item = e.items[e.pos + 1]
     where e.pos < len(e.items)
 ),
 
@@ -32,6 +44,7 @@ final as (
         seq,
         freq,
         pattern,
+        n_leaves,
     from expanded
     where pos = len(items)
 )

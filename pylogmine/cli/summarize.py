@@ -1,0 +1,85 @@
+"""`pylogmine score-summary` and `pylogmine summarize`: measure a summary, or choose the best one (thesis ch. 8-10)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .app import app, console, fail
+
+
+def _print(payload: dict) -> None:
+    console.print_json(json.dumps(payload))
+
+
+@app.command("score-summary")
+def score_summary(
+    summary: Path = typer.Option(..., "--summary", help="summary file: `items separated by spaces<TAB>count` per line"),
+    sequences: Path = typer.Option(..., "--sequences", help="dataset D: one element (sequence) per line"),
+    taxonomy: Path = typer.Option(..., "--taxonomy", help="taxonomy: `child parent` per line"),
+    length: Optional[int] = typer.Option(
+        None, "--length", min=1, help="elements of D are the windows of this many consecutive items of each line"
+    ),
+) -> None:
+    """Print compactness, coverage, relative coverage and accuracy (eq. 8.1-8.9) of a summary as JSON."""
+    from ..summary import api
+
+    try:
+        _print(api.score_files(summary, sequences, taxonomy, length))
+    except (OSError, ValueError) as error:
+        raise fail(str(error))
+
+
+@app.command("summarize")
+def summarize(
+    sequences: Optional[Path] = typer.Option(None, "--sequences", help="dataset D: one element per line"),
+    taxonomy: Optional[Path] = typer.Option(None, "--taxonomy", help="taxonomy: `child parent` per line"),
+    k: Optional[int] = typer.Option(None, "--k", min=1, help="at most this many tuples (top-K summary)"),
+    method: str = typer.Option("greedy", "--method", help="greedy | knapsack | exact"),
+    min_accuracy: Optional[float] = typer.Option(
+        None, "--min-accuracy", min=0.0, max=1.0, help="instead of --k: the smallest summary with this accuracy"
+    ),
+    out: Optional[Path] = typer.Option(None, "--out", help="write the summary here: `pattern<TAB>Freq` per line"),
+    length: Optional[int] = typer.Option(
+        None, "--length", min=1, help="elements of D are windows of this many consecutive items (required with --db)"
+    ),
+    db: Optional[Path] = typer.Option(None, "--db", help="a pylogmine database: summarise a team's own windows"),
+    team: Optional[str] = typer.Option(None, "--team", help="with --db: the team name (or side l / r)"),
+    log: Optional[str] = typer.Option(None, "--log", help="with --db: the log id (default: the only one)"),
+    cost: str = typer.Option("unit", "--cost", help="knapsack cost of a tuple: unit | length | specific"),
+    budget: Optional[float] = typer.Option(None, "--budget", help="knapsack budget (default: --k)"),
+    candidates: Optional[int] = typer.Option(
+        None, "--candidates", min=1, help="only the N most frequent generalised patterns are candidates"
+    ),
+    min_freq: int = typer.Option(1, "--min-freq", min=1, help="candidates need Freq(s, D) at least this"),
+    gap: bool = typer.Option(False, "--gap", help="also solve the exact MILP on the same candidates and report the gap"),
+    time_limit: float = typer.Option(60.0, "--time-limit", help="seconds for the MILP"),
+) -> None:
+    """Choose a summary of D (top-K, knapsack, exact, or minimal for an accuracy), write it and print its measures."""
+    from ..summary import api
+
+    if (k is None) == (min_accuracy is None) and budget is None:
+        raise fail("give exactly one of --k and --min-accuracy")
+    options = dict(k=k, method=method, min_accuracy=min_accuracy, budget=budget, cost=cost,
+                   candidates=candidates, min_freq=min_freq, gap=gap, time_limit=time_limit)
+    try:
+        if db is not None:
+            if length is None or team is None:
+                raise fail("--db needs --team and --length")
+            from ..summary import windows
+
+            result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
+        else:
+            if sequences is None or taxonomy is None:
+                raise fail("give --sequences and --taxonomy, or --db with --team and --length")
+            result = api.summarize_files(sequences, taxonomy, length=length, **options)
+    except (OSError, ValueError, RuntimeError) as error:
+        raise fail(str(error))
+    if out is not None:
+        from ..summary import store
+
+        store.write_summary(out, result.summary)
+    _print(result.report())

@@ -1,0 +1,145 @@
+"""What the CLI and the Workspace call: score a summary, choose one, on files or on a match's own windows.
+
+Every function returns plain data (dicts, DataFrames); the SQL views do the measuring and the counting,
+:mod:`pylogmine.summary.select` the choosing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import duckdb
+import pandas as pd
+
+from . import select, store
+
+METHODS = ("greedy", "knapsack", "exact")
+
+
+@dataclass
+class SummaryResult:
+    """A chosen summary (one row per tuple) with its measures and what the selection knows about itself."""
+
+    run_id: int
+    summary: pd.DataFrame
+    measures: dict[str, Any]
+    selection: select.Selection
+
+    def report(self) -> dict[str, Any]:
+        """The JSON ``pylogmine summarize`` prints."""
+        sel = self.selection
+        out: dict[str, Any] = dict(self.measures)
+        out.update({"run_id": self.run_id, "method": sel.method, "seconds": round(sel.seconds, 4)})
+        if sel.guarantee is not None:
+            out["guarantee"] = sel.guarantee
+        if sel.optimum is not None:
+            key = "optimum_size" if sel.method.endswith("cover") else "optimum_accuracy"
+            out[key] = sel.optimum if key == "optimum_size" else sel.optimum / sel.n
+            out["optimum_is_exact"] = sel.optimum_is_exact
+            if sel.ratio is not None and key == "optimum_accuracy":
+                out["ratio_to_optimum"] = sel.ratio
+                out["gap"] = 1.0 - sel.ratio
+        for key in ("reached", "target", "status", "candidates"):
+            if key in sel.extra:
+                out[key] = sel.extra[key]
+        return out
+
+
+def file_run(sequences: str | Path, taxonomy: str | Path, length: int | None = None,
+             summary_items: tuple[str, ...] = ()) -> tuple[duckdb.DuckDBPyConnection, int]:
+    """An in-memory database holding D (the lines of ``sequences``, or their windows of ``length``)."""
+    seqs = store.read_sequences(sequences)
+    elements = store.windows(seqs, length)
+    items = {i for s in seqs for i in s.split(" ")} | set(summary_items)
+    con = store.file_connection(store.read_taxonomy(taxonomy), items)
+    run_id = store.new_run(con, elements, source=str(sequences), length=length)
+    return con, run_id
+
+
+def score_files(summary: str | Path, sequences: str | Path, taxonomy: str | Path,
+                length: int | None = None) -> dict[str, Any]:
+    """Compactness, coverage, relative coverage, accuracy, k and n of a summary file over a dataset file."""
+    tuples = store.read_summary(summary)
+    con, run_id = file_run(sequences, taxonomy, length, tuple(i for p, _ in tuples for i in p.split(" ")))
+    store.put_summary(con, run_id, tuples)
+    return store.measures(con, run_id)
+
+
+def choose(
+    cands: select.Candidates,
+    k: int | None = None,
+    method: str = "greedy",
+    min_accuracy: float | None = None,
+    budget: float | None = None,
+    enumeration: int | str = "auto",
+    gap: bool = False,
+    time_limit: float = 60.0,
+) -> select.Selection:
+    """Run one selection method; with ``gap`` also solve the MILP on the same candidates and attach it."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}: {', '.join(METHODS)}")
+    if min_accuracy is not None:
+        if method == "exact":
+            return select.exact_cover(cands, min_accuracy, time_limit=time_limit)
+        sel = select.cover(cands, min_accuracy)
+        if gap:
+            opt = select.exact_cover(cands, min_accuracy, time_limit=time_limit)
+            sel.optimum, sel.optimum_is_exact = float(len(opt.chosen)), opt.optimum_is_exact
+        return sel
+    if k is None and budget is None:
+        raise ValueError("give k (a number of tuples), a budget, or min_accuracy")
+    if method == "exact":
+        if budget is None:
+            return select.exact(cands, k=k, time_limit=time_limit)
+        return select.exact(cands, budget=budget, time_limit=time_limit)
+    if method == "greedy":
+        sel = select.greedy(cands, int(k if k is not None else budget))
+        exact_args: dict[str, Any] = {"k": int(k if k is not None else budget)}
+    else:
+        capacity = float(budget if budget is not None else k)
+        sel = select.knapsack(cands, capacity, enumeration)
+        exact_args = {"budget": capacity}
+    if gap:
+        opt = select.exact(cands, time_limit=time_limit, **exact_args)
+        sel.optimum, sel.optimum_is_exact = opt.optimum, opt.optimum_is_exact
+    return sel
+
+
+def summarize_run(
+    con: duckdb.DuckDBPyConnection,
+    run_id: int,
+    k: int | None = None,
+    method: str = "greedy",
+    min_accuracy: float | None = None,
+    budget: float | None = None,
+    cost: str = "unit",
+    candidates: int | None = None,
+    min_freq: int = 1,
+    enumeration: int | str = "auto",
+    gap: bool = False,
+    time_limit: float = 60.0,
+) -> SummaryResult:
+    """Choose a summary of a run's dataset, store it in summary_tuple / summary_run, and measure it in SQL."""
+    cands = store.candidates(con, run_id, limit=candidates, min_freq=min_freq, cost=cost)
+    sel = choose(cands, k=k, method=method, min_accuracy=min_accuracy, budget=budget,
+                 enumeration=enumeration, gap=gap, time_limit=time_limit)
+    sel.extra["candidates"] = cands.size
+    frame = sel.frame(cands)
+    store.put_summary(con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
+    measured = store.measures(con, run_id)
+    con.execute(
+        "update summary_run set method = ?, k = ?, budget = ?, min_accuracy = ?, accuracy = ?, "
+        "optimum_bound = ? where run_id = ?",
+        [sel.method, k, budget, min_accuracy, measured["accuracy"],
+         None if sel.optimum is None or min_accuracy is not None else sel.optimum / sel.n, run_id],
+    )
+    return SummaryResult(run_id, frame, measured, sel)
+
+
+def summarize_files(sequences: str | Path, taxonomy: str | Path, length: int | None = None,
+                    **options: Any) -> SummaryResult:
+    """:func:`summarize_run` on a LASH/DESQ dataset file (its lines, or their windows of ``length``)."""
+    con, run_id = file_run(sequences, taxonomy, length)
+    return summarize_run(con, run_id, **options)
