@@ -100,6 +100,8 @@ facts as (
         next_unum,
         next_team,
         next_is_goalie,
+        next_cycle,
+        next_stopped,
         coalesce(next_event = 'touch' and next_side = side and next_unum = unum, false) as next_is_self,
         coalesce(next_event = 'touch' and next_side = side and next_unum <> unum, false) as next_is_teammate,
         coalesce(next_event = 'touch' and next_side <> side, false) as next_is_opponent,

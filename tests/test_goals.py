@@ -1,0 +1,383 @@
+"""Fast-forward goal labels (sql/goals, issue 4): checked on every full match against the log itself.
+
+The expected values come from the raw tables or from the raw lines (cycle numbers looked up with zcat/grep and
+quoted next to each case), never from the goal views, so a wrong look-ahead fails here.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import duckdb
+import numpy as np
+import pandas as pd
+import pytest
+
+import pylogmine
+from pylogmine.domain import load_domain
+
+from conftest import FULL_MATCH, ROBOCUP
+
+GOAL_VIEWS = ["touch_attempt", "ball_touch", "touch_lookahead", "kick_outcome", "tackle_outcome", "team_summary"]
+FULL_DIR = ROBOCUP / "full"
+FIRST_STEM = FULL_MATCH.name
+
+
+def _stems(folder: Path) -> list[str]:
+    return sorted({p.name.split(".rc")[0] for p in folder.glob("*.rc[gl]*")})
+
+
+@pytest.fixture(scope="module")
+def goals_db(full_match_db: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """full_match_db copied, with every other full match ingested and the goal views (re)built on it."""
+    path = tmp_path_factory.mktemp("goals") / "full_matches.duckdb"
+    shutil.copy(full_match_db, path)
+    with pylogmine.open(path) as ws:
+        loaded = set(ws.sql("select stem from log")["stem"])
+        for stem in _stems(FULL_DIR):
+            if stem not in loaded:
+                ws.ingest(sorted(FULL_DIR.glob(stem + ".rc*")))
+        ws.build_views(GOAL_VIEWS)
+    return path
+
+
+@pytest.fixture(scope="module")
+def con(goals_db: Path) -> duckdb.DuckDBPyConnection:
+    connection = duckdb.connect(str(goals_db), read_only=True)
+    yield connection
+    connection.close()
+
+
+def _log_id(con: duckdb.DuckDBPyConnection, stem: str) -> str:
+    return con.execute("select log_id from log where stem = ?", [stem]).fetchone()[0]
+
+
+# -- independent reading of the raw tables (pandas) -------------------------------------------------------------------
+
+class RawMatch:
+    """One match read straight from agent_state / env_state with pandas: the touches, stoppages and shots, recomputed
+    with a Python walk so the checks do not share the views' SQL."""
+
+    def __init__(self, con: duckdb.DuckDBPyConnection, log_id: str) -> None:
+        self.log_id = log_id
+        domain = load_domain()["goals"]
+        self.offence = tuple(domain["offence_modes"])
+        self.min_pass = domain["failed_pass_min_distance"]
+        self.wide = domain["shot_wide_margin"]
+        self.decay, self.goal_width = con.execute(
+            "select (server_param->>'ball_decay')::double, (server_param->>'goal_width')::double "
+            "from log where log_id = ?", [log_id]).fetchone()
+        shows = con.execute("select * from env_state where log_id = ? order by show_no", [log_id]).df()
+        shows["stop"] = (shows["playmode"] != shows["playmode"].shift()) & (shows["playmode"] != "play_on")
+        self.shows = shows.set_index("show_no", drop=False)
+        a = con.execute(
+            """select a.side, a.unum, a.state, a.count_kick, a.count_tackle, a.count_catch, e.show_no
+               from agent_state a join env_state e using (log_id, cycle, stopped) where a.log_id = ?""",
+            [log_id],
+        ).df().sort_values(["side", "unum", "show_no"])
+        grouped = a.groupby(["side", "unum"])
+        rise = {c: grouped[c].diff() > 0 for c in ("count_kick", "count_tackle", "count_catch")}
+        state = a["state"].astype("int64")
+        tackle_hit = ((state & 0x1000) != 0) & ((state & 0x2000) == 0)
+        a["kind"] = np.select(
+            [rise["count_kick"], rise["count_tackle"] & tackle_hit, rise["count_catch"]],
+            ["kick", "tackle", "catch"], default="")
+        self.tackle_attempts = int(rise["count_tackle"].sum())
+        self.touches = a[a["kind"] != ""].sort_values(["show_no", "side", "unum"]).reset_index(drop=True)
+        self.stop_shows = shows.loc[shows["stop"], "show_no"].to_numpy()
+
+    def on_target(self, show_no: int, side: str, margin: float = 0.0) -> bool:
+        """The ball's path from the show after the kick meets the opponent goal line between the posts (+- margin)."""
+        s = self.shows.loc[show_no]
+        sign = 1.0 if side == "l" else -1.0
+        vx, dx = sign * s["ball_vx"], 52.5 - sign * s["ball_x"]
+        if not (vx > 0 and dx >= 0 and vx / (1 - self.decay) >= dx):
+            return False
+        return abs(sign * s["ball_y"] + sign * s["ball_vy"] * dx / vx) <= self.goal_width / 2 + margin
+
+    def restart_side(self, mode: str) -> str | None:
+        if mode[-2:] not in ("_l", "_r"):
+            return None
+        if mode[:-2] in self.offence:
+            return "r" if mode[-1] == "l" else "l"
+        return mode[-1]
+
+    def walk(self) -> list[dict]:
+        """Each kick and hit tackle with its next event: ('touch', side, unum, show) or ('stoppage', mode, show)."""
+        show_nos = self.touches["show_no"].to_numpy()
+        events = []
+        for t in self.touches.itertuples():
+            if t.kind == "catch":
+                continue
+            j = np.searchsorted(show_nos, t.show_no, side="right")
+            k = np.searchsorted(self.stop_shows, t.show_no, side="left")
+            nxt = self.touches.iloc[j] if j < len(self.touches) else None
+            stop = int(self.stop_shows[k]) if k < len(self.stop_shows) else None
+            if nxt is not None and (stop is None or nxt["show_no"] <= stop):
+                event = ("touch", nxt["side"], nxt["unum"], int(nxt["show_no"]))
+            elif stop is not None:
+                event = ("stoppage", self.shows.loc[stop, "playmode"], stop)
+            else:
+                event = ("end",)
+            events.append({"touch": t, "event": event})
+        return events
+
+    def summary(self) -> pd.DataFrame:
+        names = ["shots", "on_target_shots", "passes_completed", "passes_failed", "kicks_lost", "outs", "tackles_won"]
+        counts = {s: dict.fromkeys(names, 0) for s in "lr"}
+        ball = self.shows[["ball_x", "ball_y"]]
+        for item in self.walk():
+            t, event = item["touch"], item["event"]
+            mine = counts[t.side]
+            if t.kind == "tackle":
+                exec_mode = self.shows.loc[t.show_no, "playmode"]
+                fouled = (exec_mode in (f"foul_charge_{t.side}", f"foul_push_{t.side}")
+                          and exec_mode != self.shows.loc[t.show_no - 1, "playmode"])
+                if not fouled and (
+                        (event[0] == "touch" and event[1] == t.side)
+                        or (event[0] == "stoppage" and self.restart_side(event[1]) == t.side)):
+                    mine["tackles_won"] += 1
+                continue
+            own_next = event[0] == "touch" and event[1] == t.side
+            if (event[0] == "stoppage" and event[1] == f"goal_{t.side}") or (
+                    self.on_target(t.show_no, t.side) and not own_next):
+                mine["on_target_shots"] += 1  # a goal or a shot: ranks above pass, lost and out
+                mine["shots"] += 1
+                continue
+            mine["shots"] += int(not own_next and self.on_target(t.show_no, t.side, self.wide))
+            if event[0] == "touch" and own_next and event[2] != t.unum:
+                mine["passes_completed"] += 1
+            elif event[0] == "touch" and not own_next:
+                mine["kicks_lost"] += 1
+                moved = np.hypot(*(ball.loc[event[3] - 1] - ball.loc[t.show_no - 1]))
+                mine["passes_failed"] += int(moved >= self.min_pass)
+            elif event[0] == "stoppage":
+                mode = event[1]
+                if mode[:-2] in ("kick_in", "corner_kick", "goal_kick") and mode[-1] != t.side:
+                    mine["outs"] += 1
+        per_show = self.touches.groupby("show_no")["side"].agg(lambda s: s.iloc[0] if s.nunique() == 1 else None)
+        owner = self.shows["show_no"].map(per_show).ffill()
+        owned = owner[self.shows["playmode"] == "play_on"].dropna()
+        goals = self.shows.loc[self.shows["stop"] & self.shows["playmode"].isin(["goal_l", "goal_r"]), "playmode"]
+        rows = []
+        for side in "lr":
+            c = counts[side]
+            rows.append({
+                "side": side,
+                "goals": int((goals.str[-1] == side).sum()),
+                "touches": int((self.touches["side"] == side).sum()),
+                "possession_touch_share": float((self.touches["side"] == side).mean()),
+                "possession_time_share": float((owned == side).mean()),
+                "shots": c["shots"],
+                "on_target_shots": c["on_target_shots"],
+                "passes_completed": c["passes_completed"],
+                "passes_tried": c["passes_completed"] + c["passes_failed"],
+                "kicks_lost": c["kicks_lost"],
+                "outs": c["outs"],
+                "tackles_won": c["tackles_won"],
+            })
+        return pd.DataFrame(rows).set_index("side")
+
+
+@pytest.fixture(scope="module")
+def raw(con: duckdb.DuckDBPyConnection) -> dict[str, RawMatch]:
+    return {stem: RawMatch(con, _log_id(con, stem)) for stem in _stems(FULL_DIR)}
+
+
+# -- the checks -------------------------------------------------------------------------------------------------------
+
+def test_every_full_match_is_loaded(con: duckdb.DuckDBPyConnection) -> None:
+    assert sorted(con.execute("select stem from log").df()["stem"]) == _stems(FULL_DIR)
+
+
+def test_goal_labels_equal_the_goals_of_the_log(con: duckdb.DuckDBPyConnection) -> None:
+    """Per match and side: kicks labelled goal == goal_<side> playmode lines of the rcg == the final score."""
+    for stem in _stems(FULL_DIR):
+        log_id = _log_id(con, stem)
+        labelled = dict(con.execute(
+            "select side, count(*) from kick_outcome where log_id = ? and label = 'goal' group by side", [log_id]
+        ).fetchall())
+        lines = dict(con.execute(
+            "select right(playmode, 1), count(*) from team_event where log_id = ? and kind = 'playmode' "
+            "and playmode in ('goal_l', 'goal_r') group by 1", [log_id]
+        ).fetchall())
+        score_l, score_r = con.execute("select score_l, score_r from log where log_id = ?", [log_id]).fetchone()
+        name_score = stem.split("-", 1)[1]  # TEAML_SCOREL-vs-TEAMR_SCORER
+        left, right = name_score.split("-vs-")
+        assert (score_l, score_r) == (int(left.rsplit("_", 1)[1]), int(right.rsplit("_", 1)[1]))
+        assert labelled.get("l", 0) == lines.get("l", 0) == score_l, stem
+        assert labelled.get("r", 0) == lines.get("r", 0) == score_r, stem
+
+
+def test_labels_partition_the_executed_kicks(con: duckdb.DuckDBPyConnection, raw: dict[str, RawMatch]) -> None:
+    """One row per kick-counter rise, exactly one non-NULL label each, from the domain file's list."""
+    domain = load_domain()
+    allowed = {r["label"] for r in domain["goals"]["kick"]} | {domain["goals"]["kick_fallback"]}
+    for stem in _stems(FULL_DIR):
+        log_id = _log_id(con, stem)
+        kicks = raw[stem].touches.query("kind == 'kick'")
+        out = con.execute("select * from kick_outcome where log_id = ?", [log_id]).df()
+        assert len(out) == len(kicks) > 1000
+        assert out["label"].notna().all()
+        assert set(out["label"]) <= allowed
+        assert not out.duplicated(["cycle", "stopped", "side", "unum"]).any()
+        assert out["label"].value_counts().sum() == len(kicks)
+        # every label of the default domain occurs in a full match except possibly shot/out
+        assert {"goal", "pass", "dribble", "lost"} <= set(out["label"])
+
+
+def test_kick_outcome_is_keyed_by_the_rcl_kick_command(con: duckdb.DuckDBPyConnection) -> None:
+    """(cycle, stopped) is the show the kicker decided on: the rcl logs the kick command at exactly that key, and the
+    kick took effect in the next show."""
+    missing = con.execute(
+        """select count(*) from kick_outcome k
+           anti join (select * from agent_action where action = 'kick') a
+             on a.log_id = k.log_id and a.cycle = k.cycle and a.stopped = k.stopped
+            and a.side = k.side and a.unum = k.unum"""
+    ).fetchone()[0]
+    assert missing == 0
+    step = con.execute(
+        """select count(*) from kick_outcome k
+           join env_state d on d.log_id = k.log_id and d.cycle = k.cycle and d.stopped = k.stopped
+           join env_state e on e.log_id = k.log_id and e.cycle = k.exec_cycle and e.stopped = k.exec_stopped
+           where e.show_no <> d.show_no + 1"""
+    ).fetchone()[0]
+    assert step == 0
+
+
+# Hand-checked in the raw lines of 20261212192240-HELIOS_base_2-vs-HeliosB_1 (zcat ... | grep -P '^(328|...),'):
+#   pass:    328,0 Recv HELIOS_base_2: (kick 94.668 -57.7097)  (goal kick); the next kick, tackle or catch command
+#            is 338,0 Recv HELIOS_base_4: (kick 98.271 17.0062); both counters rise in shows 329 and 339.
+#   dribble: 365,0 Recv HELIOS_base_11: (kick 61.733 -101.677), then 366,0 Recv HELIOS_base_11: (kick 8.45 -167.061).
+#   lost:    585,0 Recv HeliosB_11: (kick 73.535 -39.5947), then 591,0 Recv HELIOS_base_5: (kick 55.577 -148.832).
+#   out:     290,0 Recv HeliosB_9: (kick 100 24.6828); no kick/tackle/catch until 305,0 (referee goal_kick_l) and the
+#            rcg line (playmode 305 goal_kick_l).
+#   foul:    1133,0 Recv HELIOS_base_9: (tackle -54 on) and 1133,0 (referee foul_charge_l); show (1133, 1) carries
+#            the tackle counter and TACKLE (0x1441).
+HAND_CHECKED_KICKS = [
+    (328, "l", 2, "pass", {"next_side": "l", "next_unum": 4, "next_cycles": 10}),
+    (365, "l", 11, "dribble", {"next_side": "l", "next_unum": 11, "next_cycles": 1}),
+    (585, "r", 11, "lost", {"next_side": "l", "next_unum": 5, "next_cycles": 6}),
+    (290, "r", 9, "out", {"stop_playmode": "goal_kick_l", "stop_cycles": 14}),  # shows 291 -> 305
+]
+
+
+@pytest.mark.parametrize("cycle, side, unum, label, facts", HAND_CHECKED_KICKS)
+def test_hand_checked_kicks(con: duckdb.DuckDBPyConnection, cycle: int, side: str, unum: int, label: str,
+                            facts: dict) -> None:
+    row = con.execute(
+        "select * from kick_outcome where log_id = ? and cycle = ? and stopped = 0 and side = ? and unum = ?",
+        [_log_id(con, FIRST_STEM), cycle, side, unum],
+    ).df()
+    assert len(row) == 1
+    assert row.loc[0, "label"] == label
+    assert row.loc[0, "exec_cycle"] == cycle + 1
+    for column, value in facts.items():
+        assert row.loc[0, column] == value, column
+
+
+def test_hand_checked_foul_tackle(con: duckdb.DuckDBPyConnection) -> None:
+    row = con.execute(
+        "select * from tackle_outcome where log_id = ? and cycle = 1133 and stopped = 0 and side = 'l' and unum = 9",
+        [_log_id(con, FIRST_STEM)],
+    ).df()
+    assert len(row) == 1
+    assert (row.loc[0, "label"], row.loc[0, "exec_cycle"], row.loc[0, "exec_stopped"]) == ("foul", 1133, 1)
+
+
+def test_tackle_outcome_has_every_tackle_once(con: duckdb.DuckDBPyConnection, raw: dict[str, RawMatch]) -> None:
+    domain = load_domain()
+    allowed = {r["label"] for r in domain["goals"]["tackle"]} | {domain["goals"]["tackle_fallback"]}
+    for stem in _stems(FULL_DIR):
+        log_id = _log_id(con, stem)
+        out = con.execute("select * from tackle_outcome where log_id = ?", [log_id]).df()
+        assert len(out) == raw[stem].tackle_attempts > 0
+        assert out["label"].notna().all() and set(out["label"]) <= allowed
+        missed = out["missed"]
+        assert (out.loc[missed, "label"].isin(["no_effect", "foul"])).all()
+        assert int((~missed).sum()) == int((raw[stem].touches["kind"] == "tackle").sum())
+
+
+def test_team_summary_matches_an_independent_count(con: duckdb.DuckDBPyConnection,
+                                                   raw: dict[str, RawMatch]) -> None:
+    """team_summary against a pandas walk over agent_state / env_state (not the views' SQL)."""
+    for stem in _stems(FULL_DIR):
+        log_id = _log_id(con, stem)
+        expected = raw[stem].summary()
+        got = con.execute("select * from team_summary where log_id = ?", [log_id]).df().set_index("side")
+        assert sorted(got.index) == ["l", "r"]
+        for column in expected.columns:
+            for side in "lr":
+                assert got.loc[side, column] == pytest.approx(expected.loc[side, column]), (stem, side, column)
+        assert got["possession_touch_share"].sum() == pytest.approx(1.0)
+        assert got["possession_time_share"].sum() == pytest.approx(1.0)
+        assert (got["on_target_shots"] <= got["shots"]).all()
+        assert (got["passes_completed"] <= got["passes_tried"]).all()
+
+
+def test_an_expert_adds_a_through_pass_goal(goals_db: Path, tmp_path: Path) -> None:
+    """A [[goals.kick]] entry added to a copy of the domain file, ranked before `pass`, shows up as a label, and the
+    passes it takes are exactly those whose receiver was behind the opponent's last outfield defender."""
+    domain_file = tmp_path / "robocup_through.toml"
+    text = load_domain_text()
+    marker = '[[goals.kick]]\nlabel = "pass"'
+    assert marker in text
+    rule = (
+        '[[goals.kick]]\nlabel = "through_pass"\n'
+        "when = \"next_event = 'touch' and next_is_teammate and next_ax > next_defence_ax\"\n\n"
+    )
+    domain_file.write_text(text.replace(marker, rule + marker, 1))
+    db = tmp_path / "through.duckdb"
+    shutil.copy(goals_db, db)
+    with pylogmine.open(db, domain=domain_file) as ws:
+        ws.build_views(["kick_outcome"])
+        log_id = ws.sql("select log_id from log where stem = ?", [FIRST_STEM]).iloc[0, 0]
+        new = ws.sql("select * from kick_outcome where log_id = ?", [log_id])
+    with duckdb.connect(str(goals_db), read_only=True) as old_con:
+        old = old_con.execute("select * from kick_outcome where log_id = ?", [log_id]).df()
+        positions = old_con.execute(
+            "select cycle, stopped, side, unum, x, is_goalie from agent_state where log_id = ? and is_alive", [log_id]
+        ).df()
+    through = new[new["label"] == "through_pass"]
+    assert len(through) > 0
+    assert len(new) == len(old)
+    assert (new["label"] == "pass").sum() + len(through) == (old["label"] == "pass").sum()
+    # independently: receiver x at the show it decided on vs the opponents' outfield players on that show
+    merged = old[old["label"] == "pass"]
+    expected = set()
+    for _, k in merged.iterrows():
+        sign = 1.0 if k["side"] == "l" else -1.0
+        show = positions[(positions["cycle"] == k["next_cycle"]) & (positions["stopped"] == k["next_stopped"])]
+        receiver = show[(show["side"] == k["side"]) & (show["unum"] == k["next_unum"])]["x"].iloc[0] * sign
+        defenders = show[(show["side"] != k["side"]) & ~show["is_goalie"]]["x"] * sign
+        if receiver > defenders.max():
+            expected.add((k["cycle"], k["stopped"], k["side"], k["unum"]))
+    assert set(zip(through["cycle"], through["stopped"], through["side"], through["unum"])) == expected
+
+
+def load_domain_text() -> str:
+    return Path(load_domain()["_path"]).read_text()
+
+
+def test_match_with_only_a_game_record_has_kick_outcomes(tmp_path: Path) -> None:
+    """Touches come from the rcg alone; a match with only an rcl has no shows, so no touches and no kick_outcome."""
+    rcg_only = ROBOCUP / "real" / "20190314135110-CYRUS_0-vs-HELIOS2018_1.rcg.gz"
+    rcl_only = ROBOCUP / "real" / "20180504161434-MT2018_2-vs-YuShan2018_0.rcl.gz"
+    with pylogmine.open(tmp_path / "partial.duckdb") as ws:
+        ws.ingest([rcg_only])
+        ws.ingest([rcl_only])
+        ws.build_views(GOAL_VIEWS)
+        per_log = ws.sql(
+            """select l.stem, count(k.log_id) as kicks
+               from log l left join kick_outcome k using (log_id) group by l.stem"""
+        ).set_index("stem")["kicks"]
+        summary = ws.sql("select * from team_summary")
+    assert per_log[rcg_only.name.split(".rc")[0]] > 50
+    assert per_log[rcl_only.name.split(".rc")[0]] == 0
+    assert set(summary["log_id"]) == set(ws_log_ids_with_shows(tmp_path / "partial.duckdb"))
+
+
+def ws_log_ids_with_shows(path: Path) -> set[str]:
+    with duckdb.connect(str(path), read_only=True) as c:
+        return {r[0] for r in c.execute("select distinct log_id from env_state").fetchall()}
