@@ -1,5 +1,7 @@
 -- 0001_schema: the raw tables one match loads into. Values are exactly what the server wrote;
--- everything derived lives in the sql/ views.
+-- everything derived lives in the sql/ views. The per-show and per-command tables have no primary-key
+-- index: their keys are unique by construction in the adapters, and an index on ~800k rows per match
+-- would cost more than the rest of the ingest.
 
 create table log (
     log_id varchar primary key,          -- content hash of the match's files (decompressed text)
@@ -60,8 +62,7 @@ create table env_state (
     ball_vx double not null,
     ball_vy double not null,
     score_l integer not null,
-    score_r integer not null,
-    primary key (log_id, cycle, stopped)
+    score_r integer not null
 );
 
 create table agent_state (
@@ -123,8 +124,7 @@ create table agent_state (
     is_foul_charged boolean generated always as ((state & 131072) <> 0) virtual,
     is_yellow_card boolean generated always as ((state & 262144) <> 0) virtual,
     is_red_card boolean generated always as ((state & 524288) <> 0) virtual,
-    is_illegal_defense boolean generated always as ((state & 1048576) <> 0) virtual,
-    primary key (log_id, cycle, stopped, side, unum)
+    is_illegal_defense boolean generated always as ((state & 1048576) <> 0) virtual
 );
 
 create table agent_action (
@@ -141,8 +141,7 @@ create table agent_action (
     p1 double,                           -- first numeric parameter
     p2 double,                           -- second numeric parameter
     arg varchar,                         -- flag or text argument (tackle foul flag, change_view width, say text, ...)
-    raw varchar not null,                -- the command exactly as logged, with its parentheses
-    primary key (log_id, line_no, cmd_index)
+    raw varchar not null                 -- the command exactly as logged, with its parentheses
 );
 
 create table referee_event (

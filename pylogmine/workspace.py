@@ -9,12 +9,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable
 
 import duckdb
-import pandas as pd
 
 from . import db, views
 from .domain import load_domain
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from .ingest import IngestResult
 
 
@@ -27,11 +28,11 @@ class Workspace:
         self.domain: dict[str, Any] = load_domain(domain)
 
     # -- SQL -------------------------------------------------------------------------------------
-    def sql(self, query: str, params: Iterable[Any] | None = None) -> pd.DataFrame:
+    def sql(self, query: str, params: Iterable[Any] | None = None) -> "pd.DataFrame":
         """Run a query and return its rows as a DataFrame."""
         return self.con.execute(query, list(params) if params is not None else None).df()
 
-    def table(self, name: str) -> pd.DataFrame:
+    def table(self, name: str) -> "pd.DataFrame":
         """A whole table or view as a DataFrame."""
         return self.con.execute(f'select * from "{name}"').df()
 

@@ -1,0 +1,65 @@
+"""Time `pylogmine ingest` of one full match (rcg ~22 MB + rcl ~12.5 MB) into a fresh database.
+
+Prints seconds for the whole CLI call (start-up included), for the uncompressed pair and for the .gz
+pair, each as a ratio to `cat` (`zcat` for .gz) of the same files, and the peak RSS of the ingest process.
+Usage: python benchmarks/ingest.py [STEM]   (default: the first full match in ../shared/data/robocup/full)
+"""
+
+from __future__ import annotations
+
+import gzip
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
+
+
+def timed(cmd: list[str], repeat: int = 3) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def ingest_time(files: list[Path], work: Path, repeat: int = 3) -> float:
+    best = float("inf")
+    exe = shutil.which("pylogmine") or sys.executable
+    prefix = [exe] if exe.endswith("pylogmine") else [exe, "-m", "pylogmine"]
+    for i in range(repeat):
+        db = work / f"bench{i}.duckdb"
+        start = time.perf_counter()
+        subprocess.run([*prefix, "ingest", *map(str, files), "--db", str(db)], check=True, stdout=subprocess.DEVNULL)
+        best = min(best, time.perf_counter() - start)
+        db.unlink()
+    return best
+
+
+def main() -> None:
+    base = Path(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        gz = [base.with_suffix(".rcg.gz"), base.with_suffix(".rcl.gz")]
+        plain = []
+        for f in gz:
+            out = work / f.name[:-3]
+            out.write_bytes(gzip.decompress(f.read_bytes()))
+            plain.append(out)
+        mb = sum(p.stat().st_size for p in plain) / 1e6
+        for label, files in (("plain", plain), ("gz", gz)):
+            cat = timed(["zcat" if label == "gz" else "cat", *map(str, files)])
+            seconds = ingest_time(files, work)
+            print(f"{label:5s} {mb:.1f} MB: ingest {seconds:.2f} s (whole CLI call), cat {cat:.3f} s, ratio {seconds / cat:.0f}x")
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    print(f"peak RSS of an ingest process: {rss:.0f} MB (target < 2048 MB); target <= 1.5 s for the plain pair")
+
+
+if __name__ == "__main__":
+    main()
