@@ -1,0 +1,30 @@
+"""The README's promises: its first two commands, CI running the second, and a quick command line."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _fenced_commands() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    return [block.strip() for block in re.findall(r"```(?:bash|sh)?\n(.*?)```", text, flags=re.S)]
+
+
+def test_first_command_is_the_demo_and_second_the_tests() -> None:
+    first, second = _fenced_commands()[:2]
+    assert first == "pip install -e . && pylogmine demo"
+    assert second == "pip install -e '.[test]' && pytest"
+    assert second in (ROOT / ".ci" / "run").read_text()
+
+
+def test_command_line_starts_without_loading_the_heavy_libraries() -> None:
+    # `pylogmine ingest` must start fast: pandas, scikit-learn and matplotlib load only in the commands that use them
+    code = ("import sys; from pylogmine.cli import _register_commands; _register_commands(); "
+            "print(sorted(m for m in ('pandas', 'sklearn', 'matplotlib', 'hdbscan', 'scipy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
