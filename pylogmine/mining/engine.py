@@ -100,6 +100,7 @@ class Counter:
             )
         self.item_mask = (1 << self.bits) - 1
         self.stats = MiningStats(n_nodes=n_nodes)
+        self._allowed_tables: set[str] = set()
 
     # -- SQL fragments -------------------------------------------------------------------------------------------
     def _lit(self, value: int) -> str:
@@ -219,22 +220,53 @@ class Counter:
             f"bit_or(1::ubigint << (rid & {(1 << WORD_BITS) - 1})) as bits from ({tuples}) group by key, w"
         )
 
+    def _allowed(self, m: int) -> str:
+        """A table mapping a window of m items whose first is still ground to the frequent patterns it can become.
+
+        Row (from_key, to_key): to_key is a frequent pattern of length m and from_key the same pattern with its first
+        item replaced by a descendant (or itself). Generalising a position by joining this table only produces
+        rows whose window is frequent, instead of producing every ancestor and filtering afterwards.
+        """
+        name = f"_mine_allow{m}"
+        if name not in self._allowed_tables:
+            if m == 1:
+                self.con.execute(
+                    f"create or replace temp table {name} as select item as from_key, ancestor as to_key from _mine_fanc"
+                )
+            else:
+                rest = (m - 1) * self.bits
+                self.con.execute(
+                    f"""
+                    create or replace temp table {name} as
+                    select (a.item << {rest}) | {self._low('f.key', m - 1)} as from_key, f.key as to_key
+                    from _mine_f{m} as f
+                    join _mine_fanc as a on a.ancestor = (f.key >> {rest})
+                    """
+                )
+            self._allowed_tables.add(name)
+        return name
+
     def _generalise(self, source: str, k: int, j: int) -> str:
-        """Replace position j (1-based) of every row by each of its frequent ancestors, pruned by apriori."""
+        """Replace position j (1-based) of every row by each ancestor that keeps the row's apriori window frequent.
+
+        The window is the suffix j..k (which must be a frequent pattern once position j is general) or, for j = 1,
+        the prefix 1..k-1 (the suffix 2..k was checked one step earlier).
+        """
         carried, aggregate = self._payload()
-        shift = (k - j) * self.bits
-        clear = self._lit(((1 << (k * self.bits)) - 1) & ~(self.item_mask << shift))
-        replaced = f"(c.key & {clear}) | (a.ancestor << {shift})"
+        if j > 1:
+            m, shift = k - j + 1, 0
+        else:
+            m, shift = max(k - 1, 1), self.bits * (k - max(k - 1, 1))
+        if m == 1:
+            shift = (k - j) * self.bits
+        window_mask = (1 << (m * self.bits)) - 1
+        clear = self._lit(((1 << (k * self.bits)) - 1) & ~(window_mask << shift))
+        window = f"((c.key >> {shift}) & {self._lit(window_mask)})"
         columns = ", ".join(f"c.{c.strip()}" for c in carried.split(","))
-        expanded = f"select {replaced} as key, {columns} from {source} as c " \
-                   f"join _mine_fanc as a on a.item = {self._item_at('c.key', shift)}"
-        suffix_len = k - j + 1
-        if j > 1 and suffix_len >= 2:
-            expanded = f"select x.* from ({expanded}) as x " \
-                       f"semi join _mine_f{suffix_len} as f on f.key = {self._low('x.key', suffix_len)}"
-        elif j == 1:
-            expanded = f"select x.* from ({expanded}) as x " \
-                       f"semi join _mine_f{k - 1} as f on f.key = (x.key >> {self.bits})"
+        expanded = (
+            f"select (c.key & {clear}) | (a.to_key << {shift}) as key, {columns} "
+            f"from {source} as c join {self._allowed(m)} as a on a.from_key = {window}"
+        )
         return f"select key, {aggregate} from ({expanded}) group by all"
 
     def _level(self, k: int) -> int:

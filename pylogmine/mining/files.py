@@ -147,11 +147,14 @@ def read_taxonomy(path: str | Path, vocabulary: Vocabulary) -> EncodedTaxonomy:
     return EncodedTaxonomy(pairs[:, 0].copy(), pairs[:, 1].copy())
 
 
-def _refuse_cycles(path: Path, edges: dict[tuple[int, int], int], vocabulary: Vocabulary) -> None:
-    """Kahn's algorithm; when nodes remain, walk parents among them until one repeats and report that cycle."""
+def find_cycle(pairs: Iterable[tuple[int, int]]) -> list[int] | None:
+    """A cycle of (child, parent) edges as its nodes, first repeated last, or None for a DAG.
+
+    Kahn's algorithm; when nodes remain, walk parents among them until one repeats.
+    """
     parents: dict[int, list[int]] = defaultdict(list)
     indegree: dict[int, int] = defaultdict(int)
-    for child, parent in edges:
+    for child, parent in pairs:
         parents[child].append(parent)
         indegree[parent] += 1
         indegree.setdefault(child, 0)
@@ -165,15 +168,21 @@ def _refuse_cycles(path: Path, edges: dict[tuple[int, int], int], vocabulary: Vo
             if indegree[parent] == 0:
                 ready.append(parent)
     if done == len(indegree):
-        return
+        return None
     remaining = {node for node, d in indegree.items() if d > 0}
-    names = vocabulary.names
     node = next(iter(remaining))
     seen: list[int] = []
     while node not in seen:
         seen.append(node)
         node = next(p for p in parents[node] if p in remaining)
-    cycle = seen[seen.index(node):] + [node]
+    return seen[seen.index(node):] + [node]
+
+
+def _refuse_cycles(path: Path, edges: dict[tuple[int, int], int], vocabulary: Vocabulary) -> None:
+    cycle = find_cycle(edges)
+    if cycle is None:
+        return
+    names = vocabulary.names
     lines = [edges[(a, b)] for a, b in zip(cycle, cycle[1:])]
     shown = " -> ".join(names[i - 1] for i in cycle)
     raise InputError(f"{path}: the taxonomy has a cycle {shown} (lines {', '.join(map(str, lines))})")

@@ -1,7 +1,7 @@
 """File mode: count the patterns of a LASH/DESQ .seq/.tax pair, without a pylogmine database.
 
 The files are read into a private in-memory DuckDB, the taxonomy closure comes from the same view file the database
-uses (sql/sequences/taxonomy_closure.sql, over a temporary `taxonomy_edge`), and the engine counts.
+uses (sql/sequences/taxonomy_closure.sql, over the file's edges), and the engine counts.
 """
 
 from __future__ import annotations
@@ -44,16 +44,15 @@ def load_files(con: duckdb.DuckDBPyConnection, sequences: str | Path, taxonomy: 
     con.register("_node_frame", node_frame)
     con.execute("create or replace temp table _mine_seq as select sid::uinteger as sid, pos::uinteger as pos, "
                 "item::uinteger as item from _seq_frame")
-    con.execute("create or replace temp table taxonomy_edge as select child::uinteger as child, "
+    con.execute("create or replace temp table _mine_edge as select child::uinteger as child, "
                 "parent::uinteger as parent from _edge_frame")
     con.execute("create or replace temp table _mine_node as select id::uinteger as id, name from _node_frame")
     for name in ("_seq_frame", "_edge_frame", "_node_frame"):
         con.unregister(name)
-    con.execute("create or replace temp table _mine_edge as select child, parent from taxonomy_edge")
     con.execute(
         f"""
         create or replace temp table _mine_anc as
-        select item, ancestor from ({closure_sql()})
+        select item, ancestor from ({closure_sql('_mine_edge')})
         union
         select id, id from _mine_node
         """

@@ -6,7 +6,7 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
 
 import duckdb
 
@@ -36,6 +36,16 @@ def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyCon
         con.close()
 
 
-def closure_sql() -> str:
-    """sql/sequences/taxonomy_closure.sql, reading whatever relation is named taxonomy_edge in the session."""
-    return views.render("taxonomy_closure", {}).sql
+def render_with(name: str, domain: dict[str, Any], relations: dict[str, str]) -> str:
+    """A view file's SQL with some of its `ref()`s pointed at other relations.
+
+    Counting reuses the views' own SQL on a selection (one team's commands, a taxonomy read from a file) instead of
+    restating it, so the database's views and what `mine` counts cannot drift apart.
+    """
+    template = views._environment().from_string(views.catalog()[name].path.read_text())
+    return template.render(ref=lambda target: relations.get(target, target), domain=domain, params={}).strip()
+
+
+def closure_sql(edges: str) -> str:
+    """sql/sequences/taxonomy_closure.sql over the (child, parent) relation `edges`."""
+    return render_with("taxonomy_closure", {}, {"taxonomy_edge": edges})

@@ -1,0 +1,275 @@
+"""Database mode: count (or export) a pylogmine database's own action_symbol sequences.
+
+A sequence is one player's symbols within one play segment (sql/sequences/action_symbol.sql), at least
+`symbols.min_sequence_length` long. The taxonomy is sql/sequences/taxonomy_edge.sql over exactly the selected
+commands (one team's, with --team), so the edges say what that selection's raw values reach. Results go to two
+tables SQL users and later steps read:
+
+  pattern_run  one row per counting run: settings, selection, sizes, time;
+  pattern      one row per frequent pattern of a run: the pattern (items separated by spaces), its items as a list,
+               length, support, and per item its level: the fewest coarsening steps from a logged symbol (0 = a
+               symbol as logged, higher = more general).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import duckdb
+import pandas as pd
+
+from .. import views
+from .engine import Counter, MiningParams, MiningStats
+from .files import InputError, find_cycle, open_text_out
+from .session import closure_sql, render_with, tune
+
+if TYPE_CHECKING:
+    from ..workspace import Workspace
+
+SEQUENCE_VIEWS = ["action_symbol", "taxonomy_edge", "taxonomy_closure"]
+
+_TABLES = """
+create table if not exists pattern_run (
+    run_id integer primary key,
+    created_at timestamp not null,
+    team varchar,                      -- NULL: every team
+    min_support bigint not null,
+    gap integer not null,
+    max_len integer not null,
+    occurrences boolean not null,
+    closed boolean not null,
+    n_sequences bigint not null,
+    n_items bigint not null,
+    n_nodes bigint not null,
+    n_patterns bigint not null,
+    seconds double not null,
+    domain varchar
+);
+create table if not exists pattern (
+    run_id integer not null,
+    pattern varchar not null,          -- items separated by single spaces
+    items varchar[] not null,
+    length integer not null,
+    support bigint not null,           -- sequences (or, with occurrences, windows) the pattern equals or generalises
+    levels integer[] not null,         -- per item: fewest coarsening steps from a logged symbol
+    primary key (run_id, pattern)
+);
+"""
+
+
+@dataclass
+class DatabaseRun:
+    """One counting run: its id in pattern_run, its sizes, and its patterns sorted as in file mode."""
+
+    run_id: int
+    stats: MiningStats
+    patterns: pd.DataFrame
+
+    def write(self, out: str | Path) -> int:
+        from .files import write_patterns
+
+        return write_patterns(zip(self.patterns["pattern"].tolist(), self.patterns["support"].tolist()), out)
+
+
+@dataclass
+class Exported:
+    seq_path: Path
+    tax_path: Path
+    n_sequences: int
+    n_items: int
+    n_edges: int
+
+
+def _select(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | None) -> None:
+    """Materialise the selected sequences and their taxonomy as temporary tables (_mine_selected, _mine_tax_edge)."""
+    views.create_views(con, domain, SEQUENCE_VIEWS)
+    min_length = int(domain["symbols_sql"]["min_sequence_length"])
+    con.execute(
+        f"""
+        create or replace temp table _mine_selected as
+        select
+            *,
+            (dense_rank() over (order by log_id, segment_id, side, unum) - 1)::uinteger as sid,
+        from action_symbol
+        where sequence_length >= {min_length} and ($team::varchar is null or team = $team)
+        """,
+        {"team": team},
+    )
+    if con.execute("select count(*) from _mine_selected").fetchone()[0] == 0:
+        teams = [r[0] for r in con.execute("select distinct team from action_symbol order by 1").fetchall()]
+        which = f"team {team!r}" if team is not None else "the database"
+        raise InputError(
+            f"{which} has no action sequences of {min_length} or more symbols"
+            + (f"; teams: {', '.join(map(str, teams))}" if teams else " (ingest an rcl first)")
+        )
+    edges = render_with("taxonomy_edge", domain, {"action_symbol": "_mine_selected"})
+    con.execute(f"create or replace temp table _mine_tax_edge as {edges}")
+
+
+def _load(con: duckdb.DuckDBPyConnection) -> int:
+    """The engine's integer tables from the selection; return the number of nodes."""
+    con.execute(
+        """
+        create or replace temp table _mine_node as
+        select (row_number() over (order by name))::uinteger as id, name
+        from (
+            select symbol as name from _mine_selected
+            union select child from _mine_tax_edge
+            union select parent from _mine_tax_edge
+        )
+        """
+    )
+    con.execute(
+        """
+        create or replace temp table _mine_seq as
+        select s.sid, (s.seq_no - 1)::uinteger as pos, n.id as item
+        from _mine_selected as s join _mine_node as n on n.name = s.symbol
+        """
+    )
+    con.execute(
+        """
+        create or replace temp table _mine_edge as
+        select c.id as child, p.id as parent
+        from _mine_tax_edge as e
+        join _mine_node as c on c.name = e.child
+        join _mine_node as p on p.name = e.parent
+        """
+    )
+    cycle = find_cycle(con.execute("select child, parent from _mine_edge").fetchall())
+    if cycle is not None:
+        names = dict(con.execute("select id, name from _mine_node").fetchall())
+        raise InputError(
+            "the domain's levels make the taxonomy cyclic (two levels give the same label?): "
+            + " -> ".join(names[i] for i in cycle)
+        )
+    con.execute(
+        f"""
+        create or replace temp table _mine_anc as
+        select i.id as item, a.id as ancestor
+        from ({closure_sql('_mine_tax_edge')}) as c
+        join _mine_node as i on i.name = c.item
+        join _mine_node as a on a.name = c.ancestor
+        union
+        select id, id from _mine_node
+        """
+    )
+    return con.execute("select count(*) from _mine_node").fetchone()[0]
+
+
+def mine_connection(
+    con: duckdb.DuckDBPyConnection,
+    domain: dict[str, Any],
+    params: MiningParams,
+    team: str | None = None,
+    threads: int | None = None,
+) -> DatabaseRun:
+    """Count the selected sequences; store the run in pattern_run and its patterns in pattern."""
+    params.check()
+    started = time.perf_counter()
+    _select(con, domain, team)
+    tune(con, threads)
+    try:
+        n_nodes = _load(con)
+        counter = Counter(con, n_nodes, params)
+        stats = counter.run()
+        con.execute(
+            f"""
+            create or replace temp table _mine_level as
+            select c.ancestor as name, min(c.distance)::integer as level
+            from ({closure_sql('_mine_tax_edge')}) as c
+            semi join _mine_selected as s on s.symbol = c.item
+            group by c.ancestor
+            """
+        )
+        con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
+    finally:
+        con.execute("reset preserve_insertion_order")
+        if threads is not None:
+            con.execute("reset threads")
+    stats.seconds = time.perf_counter() - started
+    con.execute(_TABLES)
+    con.execute("begin transaction")
+    try:
+        run_id = con.execute("select coalesce(max(run_id), 0) + 1 from pattern_run").fetchone()[0]
+        con.execute(
+            "insert into pattern_run values (?, current_timestamp, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            [run_id, team, params.min_support, params.gap, params.max_len, params.occurrences, params.closed,
+             stats.n_sequences, stats.n_items, stats.n_nodes, stats.n_patterns, stats.seconds,
+             domain.get("_path")],
+        )
+        con.execute(
+            f"""
+            insert into pattern
+            with slot as (
+                select pattern, unnest(items) as name, generate_subscripts(items, 1) as slot
+                from _mine_decoded
+            ),
+            levelled as (
+                select s.pattern, list(coalesce(l.level, 0) order by s.slot) as levels
+                from slot as s left join _mine_level as l on l.name = s.name
+                group by s.pattern
+            )
+            select {run_id}, d.pattern, d.items, d.length, d.support, v.levels
+            from _mine_decoded as d join levelled as v on v.pattern = d.pattern
+            """
+        )
+        con.execute("commit")
+    except Exception:
+        con.execute("rollback")
+        raise
+    patterns = con.execute(
+        "select pattern, length, support, items, levels from pattern where run_id = ? order by support desc, pattern",
+        [run_id],
+    ).df()
+    for name in ("_mine_selected", "_mine_tax_edge", "_mine_node", "_mine_seq", "_mine_edge", "_mine_anc",
+                 "_mine_level", "_mine_decoded", "_mine_result", "_mine_win", "_mine_rank", "_mine_fanc"):
+        con.execute(f"drop table if exists {name}")
+    return DatabaseRun(run_id, stats, patterns)
+
+
+def mine_workspace(ws: "Workspace", params: MiningParams, team: str | None = None,
+                   threads: int | None = None) -> DatabaseRun:
+    return mine_connection(ws.con, ws.domain, params, team=team, threads=threads)
+
+
+def mine_database(path: str | Path, params: MiningParams, team: str | None = None,
+                  threads: int | None = None) -> DatabaseRun:
+    """`pylogmine mine --db`: open the database with its default domain and count."""
+    import pylogmine
+
+    with pylogmine.open(path) as ws:
+        return mine_workspace(ws, params, team=team, threads=threads)
+
+
+def export_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], prefix: str | Path,
+                      team: str | None = None) -> Exported:
+    """Write PREFIX.seq (one sequence a line, symbols separated by spaces) and PREFIX.tax (`child parent` lines)."""
+    _select(con, domain, team)
+    prefix = Path(prefix)
+    seq_path = prefix.with_name(prefix.name + ".seq")
+    tax_path = prefix.with_name(prefix.name + ".tax")
+    lines = con.execute(
+        "select string_agg(symbol, ' ' order by seq_no) from _mine_selected group by sid order by sid"
+    ).fetchall()
+    with open_text_out(seq_path) as handle:
+        for (line,) in lines:
+            handle.write(line + "\n")
+    edges = con.execute("select child, parent from _mine_tax_edge order by child, parent").fetchall()
+    with open_text_out(tax_path) as handle:
+        for child, parent in edges:
+            handle.write(f"{child} {parent}\n")
+    n_items = con.execute("select count(*) from _mine_selected").fetchone()[0]
+    for name in ("_mine_selected", "_mine_tax_edge"):
+        con.execute(f"drop table if exists {name}")
+    return Exported(seq_path, tax_path, len(lines), int(n_items), len(edges))
+
+
+def export_database(path: str | Path, prefix: str | Path, team: str | None = None) -> Exported:
+    """`pylogmine export-sequences`."""
+    import pylogmine
+
+    with pylogmine.open(path) as ws:
+        return export_connection(ws.con, ws.domain, prefix, team=team)

@@ -1,0 +1,147 @@
+-- action_symbol: one row per executed body command (and turn_neck) of a player, in log order within its play segment, with its symbol and every parameter's label at every level of its scale.
+-- The commands, their parameters and the levels are the domain file's [symbols] and [taxonomy.scales] (thesis 7.1: kick#70#30 is a kick at power 70 to 30 degrees).
+-- A play segment ends at every referee line of the rcl (each playmode change writes one), so no sequence runs across a stoppage; a log without referee lines uses the rcg's playmode changes.
+-- Commands the server did not execute are left out; when the match has no rcg (executed is NULL) every logged command is kept.
+-- A command that lacks a parameter without a default has no symbol and is left out.
+{%- set s = domain.symbols_sql %}
+{%- macro value_of(slot) -%}
+    case action
+        {%- for a in s.actions if a.params | length > slot %}
+        when {{ a.literal }} then {{ a.params[slot].value }}
+        {%- endfor %}
+    end
+{%- endmacro %}
+{%- macro levels_of(slot) -%}
+    case action
+        {%- for a in s.actions if a.params | length > slot %}
+        when {{ a.literal }} then [{{ a.params[slot].levels | join(', ') }}]
+        {%- endfor %}
+    end
+{%- endmacro %}
+with
+
+executed_action as (select * from {{ ref('executed_action') }}),
+referee_event as (select * from {{ ref('referee_event') }}),
+team_event as (select * from {{ ref('team_event') }}),
+
+command as (
+    select
+        log_id,
+        line_no,
+        cmd_index,
+        cycle,
+        stopped,
+        team,
+        side,
+        unum,
+        action,
+        p1,
+        p2,
+        case action
+            {%- for a in s.actions %}
+            when {{ a.literal }} then {{ a.params | length }}
+            {%- endfor %}
+        end as n_params,
+    from executed_action
+    where action in ({{ s.actions | map(attribute='literal') | join(', ') }})
+        and coalesce(executed, true)
+),
+
+referee_line as (
+    select
+        log_id,
+        line_no,
+        row_number() over (partition by log_id order by line_no) as segment_no,
+    from referee_event
+),
+
+playmode_change as (
+    select
+        log_id,
+        cycle,
+        row_number() over (partition by log_id order by line_no) as segment_no,
+    from team_event
+    where kind = 'playmode'
+),
+
+log_with_referee as (
+    select distinct log_id from referee_event
+),
+
+segmented as (
+    select
+        c.*,
+        case
+            when h.log_id is not null then coalesce(r.segment_no, 0)
+            else coalesce(p.segment_no, 0)
+        end as segment_id,
+    from command as c
+    asof left join referee_line as r on r.log_id = c.log_id and c.line_no > r.line_no
+    asof left join playmode_change as p on p.log_id = c.log_id and c.cycle >= p.cycle
+    left join log_with_referee as h on h.log_id = c.log_id
+),
+
+first_value as (
+    select
+        *,
+        {% if s.n_slots > 0 %}{{ value_of(0) }}{% else %}null::double{% endif %} as v,
+    from segmented
+),
+
+first_labelled as (
+    select
+        * exclude (v),
+        v as v1,
+        {% if s.n_slots > 0 %}{{ levels_of(0) }}{% else %}null::varchar[]{% endif %} as p1_levels,
+    from first_value
+),
+
+second_value as (
+    select
+        *,
+        {% if s.n_slots > 1 %}{{ value_of(1) }}{% else %}null::double{% endif %} as v,
+    from first_labelled
+),
+
+second_labelled as (
+    select
+        * exclude (v),
+        v as v2,
+        {% if s.n_slots > 1 %}{{ levels_of(1) }}{% else %}null::varchar[]{% endif %} as p2_levels,
+    from second_value
+),
+
+complete as (
+    select *
+    from second_labelled
+    where (n_params < 1 or v1 is not null)
+        and (n_params < 2 or v2 is not null)
+),
+
+final as (
+    select
+        log_id,
+        team,
+        side,
+        unum,
+        segment_id,
+        row_number() over (
+            partition by log_id, side, unum, segment_id order by line_no, cmd_index
+        ) as seq_no,
+        count(*) over (partition by log_id, side, unum, segment_id) as sequence_length,
+        line_no,
+        cmd_index,
+        cycle,
+        stopped,
+        action,
+        p1,
+        p2,
+        action
+            || coalesce({{ s.separator }} || p1_levels[1], '')
+            || coalesce({{ s.separator }} || p2_levels[1], '') as symbol,
+        p1_levels,
+        p2_levels,
+    from complete
+)
+
+select * from final

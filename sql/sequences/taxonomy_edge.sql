@@ -1,0 +1,70 @@
+-- taxonomy_edge: one row per edge (child, parent) of the action taxonomy: the parent coarsens one parameter of the child by one level of its scale (thesis 8.1.1).
+-- Built from the level labels of the logged commands, so a symbol has a parent for every coarse class its raw values fall into
+-- (kick#0#0 -> kick#0#FwdL and kick#0#FwdR when both signs were logged), and symbols no command reaches are not made up.
+{%- set s = domain.symbols_sql %}
+with
+
+action_symbol as (select * from {{ ref('action_symbol') }}),
+
+level_set as (
+    select distinct
+        action,
+        p1_levels,
+        p2_levels,
+    from action_symbol
+),
+
+-- every combination (i, j) of a level of the first and of the second parameter
+grid as (
+    select
+        l.action,
+        l.p1_levels,
+        l.p2_levels,
+        a.i,
+        b.j,
+    from level_set as l,
+        range(1, coalesce(len(l.p1_levels), 1) + 1) as a(i),
+        range(1, coalesce(len(l.p2_levels), 1) + 1) as b(j)
+),
+
+named as (
+    select
+        i,
+        j,
+        len(p1_levels) as n1,
+        len(p2_levels) as n2,
+        action
+            || coalesce({{ s.separator }} || p1_levels[i], '')
+            || coalesce({{ s.separator }} || p2_levels[j], '') as symbol,
+        action
+            || coalesce({{ s.separator }} || p1_levels[i + 1], '')
+            || coalesce({{ s.separator }} || p2_levels[j], '') as first_coarser,
+        action
+            || coalesce({{ s.separator }} || p1_levels[i], '')
+            || coalesce({{ s.separator }} || p2_levels[j + 1], '') as second_coarser,
+    from grid
+),
+
+step as (
+    select
+        symbol as child,
+        first_coarser as parent,
+    from named
+    where i < n1
+    union
+    select
+        symbol as child,
+        second_coarser as parent,
+    from named
+    where j < n2
+),
+
+final as (
+    select distinct
+        child,
+        parent,
+    from step
+    where child <> parent
+)
+
+select * from final
