@@ -52,8 +52,16 @@ def instances(draw):
     return leaves, edges, data, summary
 
 
+_CON = []
+
+
 def sql_run(edges, data, summary):
-    con = store.file_connection(edges, {i for s in data for i in s} | {i for p, _ in summary for i in p})
+    """One database for all examples (creating the views is the slow part): a new taxonomy, a new run."""
+    items = {i for s in data for i in s} | {i for p, _ in summary for i in p}
+    if not _CON:
+        _CON.append(store.file_connection(edges, items))
+    con = _CON[0]
+    store.set_taxonomy(con, edges, items)
     run = store.new_run(con, [" ".join(s) for s in data])
     store.put_summary(con, run, [(" ".join(p), c) for p, c in summary])
     return con, run

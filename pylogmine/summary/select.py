@@ -127,6 +127,13 @@ class Selection:
         )
 
 
+def exact_gain(weights: np.ndarray, current: np.ndarray) -> float:
+    """sum(max(0, w - current)), correctly rounded (math.fsum): the same value whatever the order of the
+    rows, so two algorithms that see one candidate's column in different orders make the same choices."""
+    diff = weights - current
+    return math.fsum(diff[diff > 0].tolist())
+
+
 class _Served:
     """How well each ground sequence is served by the current set; marginal gains of columns."""
 
@@ -137,13 +144,15 @@ class _Served:
 
     def gain(self, j: int) -> float:
         lo, hi = self.indptr[j], self.indptr[j + 1]
-        diff = self.data[lo:hi] - self.cur[self.indices[lo:hi]]
-        return float(diff[diff > 0].sum())
+        return exact_gain(self.data[lo:hi], self.cur[self.indices[lo:hi]])
 
     def all_gains(self) -> np.ndarray:
+        """Every column's gain at once; only a bound for the heap (inflated past any rounding), since the
+        gain that decides a choice is always recomputed exactly by :meth:`gain`."""
         diff = np.maximum(self.data - self.cur[self.indices], 0.0)
         sums = np.concatenate([[0.0], np.cumsum(diff)])
-        return sums[self.indptr[1:]] - sums[self.indptr[:-1]]
+        raw = sums[self.indptr[1:]] - sums[self.indptr[:-1]]
+        return np.where(raw > 0, raw * (1 + 1e-9) + 1e-9 * (1 + sums[-1]), 0.0)
 
     def add(self, j: int) -> None:
         lo, hi = self.indptr[j], self.indptr[j + 1]
@@ -232,10 +241,13 @@ def knapsack(cands: Candidates, budget: float, enumeration: int | str = "auto") 
 
     chosen, gains, value = _lazy_greedy(cands, budget=budget, ratio=True)
     consider(chosen, gains, value)
-    singles = _Served(cands).all_gains()
     if feasible:
-        j = max(feasible, key=lambda i: (singles[i], -i))
-        consider([j], [float(singles[j])], float(singles[j]))
+        served = _Served(cands)
+        bounds = served.all_gains()
+        top = max(bounds[feasible])
+        near = [i for i in feasible if bounds[i] >= top * (1 - 1e-6)]  # the exact best is among these
+        j = max(near, key=lambda i: (served.gain(i), -i))
+        consider([j], [served.gain(j)], served.gain(j))
     if enumeration >= 3:
         for size in (1, 2):
             for seed in itertools.combinations(feasible, size):

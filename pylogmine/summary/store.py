@@ -107,22 +107,32 @@ def windows(sequences: Iterable[str], length: int | None) -> list[str]:
 
 
 def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str] = ()) -> duckdb.DuckDBPyConnection:
-    """An in-memory database with the taxonomy closure as a table and the summary views on top.
+    """An in-memory database with the taxonomy closure as a table and the summary views on top."""
+    con = db.connect(None)
+    con.execute("set enable_progress_bar = false")
+    con.execute("create table taxonomy_closure (item varchar, ancestor varchar, distance integer)")
+    set_taxonomy(con, edges, extra_items)
+    create_summary_views(con)
+    return con
+
+
+def set_taxonomy(con: duckdb.DuckDBPyConnection, edges: Iterable[tuple[str, str]],
+                 extra_items: Iterable[str] = ()) -> None:
+    """Replace the file-mode taxonomy_closure table's rows.
 
     The closure is sql/sequences/taxonomy_closure.sql (the database's own view file) run over the file's
     edges; items of D (or of a summary) that the taxonomy does not mention are ground symbols and get
     their distance-0 row here, so that every item generalises-or-equals itself.
     """
-    con = db.connect(None)
-    con.execute("set enable_progress_bar = false")
     con.register("edge_input", pd.DataFrame(list(edges), columns=["child", "parent"]))
     con.register("item_input", pd.DataFrame({"item": sorted(set(extra_items))}))
-    con.execute("create temp table taxonomy_edge as select child::varchar as child, parent::varchar as parent "
-                "from edge_input")
+    con.execute("create or replace temp table taxonomy_edge as select child::varchar as child, "
+                "parent::varchar as parent from edge_input")
     closure = views.render("taxonomy_closure", {}).sql
+    con.execute("delete from taxonomy_closure")
     con.execute(
         f"""
-        create table taxonomy_closure as
+        insert into taxonomy_closure
         with closure as ({closure})
         select item, ancestor, distance from closure
         union all
@@ -133,8 +143,6 @@ def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str]
     con.execute("drop table taxonomy_edge")
     con.unregister("edge_input")
     con.unregister("item_input")
-    create_summary_views(con)
-    return con
 
 
 def new_run(con: duckdb.DuckDBPyConnection, elements: Iterable[str] | None = None, **fields: Any) -> int:

@@ -5,18 +5,7 @@ summary_tuple as (select * from {{ ref('summary_tuple') }}),
 summary_tuple_item as (select * from {{ ref('summary_tuple_item') }}),
 summary_ground_count as (select * from {{ ref('summary_ground_count') }}),
 summary_tuple_leaf_count as (select * from {{ ref('summary_tuple_leaf_count') }}),
-taxonomy_closure as (select * from {{ ref('taxonomy_closure') }}),
-
-ground_item as (
-    select
-        g.run_id,
-        g.seq,
-        g.length,
-        u.pos,
-        string_split(g.seq, ' ')[u.pos] as item,
-    from summary_ground_count as g,
-        range(1, g.length + 1) as u(pos)
-),
+summary_posting as (select * from {{ ref('summary_posting') }}),
 
 -- positions where the tuple's item equals or generalises the ground sequence's item
 matched_position as (
@@ -27,11 +16,10 @@ matched_position as (
         g.length,
         count(*) as n_matched,
     from summary_tuple_item as p
-    inner join taxonomy_closure as c on c.ancestor = p.item
-    inner join ground_item as g
+    inner join summary_posting as g
         on g.run_id = p.run_id
         and g.pos = p.pos
-        and g.item = c.item
+        and g.node = p.item
     group by p.run_id, p.tuple_id, g.seq, g.length
 ),
 
