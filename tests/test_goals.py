@@ -227,6 +227,31 @@ def test_labels_partition_the_executed_kicks(con: duckdb.DuckDBPyConnection, raw
         assert {"goal", "pass", "dribble", "lost"} <= set(out["label"])
 
 
+def test_kick_faults_are_kept_apart(con: duckdb.DuckDBPyConnection) -> None:
+    """A show with KICK_FAULT (the kick counter unchanged) is a missed attempt in touch_attempt, never a touch.
+    Hand-checked: 465,0 Recv HeliosB_2: (kick ...) in goal_kick_r, and show 466 has ((r 2) ... 0x7 ...) with the same
+    kick count as show 465."""
+    log_id = _log_id(con, FIRST_STEM)
+    faults = con.execute(
+        """select cycle, stopped, side, unum from agent_state where log_id = ? and is_kick_fault
+           order by all""", [log_id]).fetchall()
+    assert len(faults) >= 1
+    missed = con.execute(
+        """select exec_cycle, exec_stopped, side, unum from touch_attempt
+           where log_id = ? and kind = 'kick' and missed order by all""", [log_id]).fetchall()
+    assert missed == faults
+    assert (466, 0, "r", 2) in missed
+    touched = con.execute(
+        """select count(*) from ball_touch t join agent_state a
+             on a.log_id = t.log_id and a.cycle = t.exec_cycle and a.stopped = t.exec_stopped
+            and a.side = t.side and a.unum = t.unum
+           where t.log_id = ? and a.is_kick_fault""", [log_id]).fetchone()[0]
+    assert touched == 0
+    assert con.execute(
+        "select count(*) from kick_outcome where log_id = ? and cycle = 465 and side = 'r' and unum = 2",
+        [log_id]).fetchone()[0] == 0
+
+
 def test_kick_outcome_is_keyed_by_the_rcl_kick_command(con: duckdb.DuckDBPyConnection) -> None:
     """(cycle, stopped) is the show the kicker decided on: the rcl logs the kick command at exactly that key, and the
     kick took effect in the next show."""
