@@ -1,0 +1,211 @@
+"""Integrated counting and top-K selection (thesis ch. 9-10 future work): count only what can be chosen.
+
+The separate pipeline counts every generalised pattern of D (sql/summary/summary_pattern_count.sql: all of
+them, 376,023 patterns for one match's windows of 3) and then keeps K. Here the counting is driven by the
+lazy greedy itself, walking the pattern lattice from the most general patterns down:
+
+- a pattern's marginal gain is at most its frequency: psi_1(t, x) <= Freq(t, D) for every t it covers, so
+  gain(s | S) <= sum over covered t of Freq(t, D) = Freq(s, D);
+- a specialisation (one position replaced by a child in the taxonomy) covers a subset of the ground
+  sequences, so its frequency, hence its gain, is at most its parent's frequency.
+
+So an uncounted pattern waits in the lazy-greedy heap with its parent's frequency as its bound, and is only
+counted (its covered ground sequences intersected from the posting lists of sql/summary/summary_posting.sql)
+when that bound reaches the top of the heap. Patterns below a parent whose frequency is smaller than the
+K-th gain are never counted. The result is exactly the plain greedy's over all counted candidates: the heap
+orders candidates by (gain, frequency, pattern), the same order as :func:`select.greedy` on
+:func:`store.candidates`, and an uncounted entry sorts ahead of every pattern it bounds.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import duckdb
+import numpy as np
+
+from .select import GREEDY_BOUND, Selection, exact_gain
+
+
+@dataclass
+class CountingStats:
+    """How much counting a run did: patterns whose covered set was computed, and (pattern, sequence) pairs."""
+
+    patterns_counted: int = 0
+    pairs: int = 0
+    zero_probes: int = 0
+    seconds: float = 0.0
+    heap_pushes: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+class _Lattice:
+    """Posting lists and taxonomy structure of one run, read from the summary views."""
+
+    #: above this many bytes the posting lists stay sorted arrays instead of one boolean row per list
+    MASK_BYTES = 400_000_000
+
+    def __init__(self, con: duckdb.DuckDBPyConnection, run_id: int) -> None:
+        con.execute(
+            "create or replace temp table lattice_ground as select row_number() over (order by seq) - 1 as row, "
+            "seq, freq, length from summary_ground_count where run_id = ?",
+            [run_id],
+        )
+        ground = con.execute("select freq, length from lattice_ground order by row").fetchnumpy()
+        lengths = set(int(x) for x in ground["length"])
+        if len(lengths) != 1:
+            con.execute("drop table lattice_ground")
+            raise ValueError(f"integrated counting needs elements of one length, run {run_id} has {sorted(lengths)}")
+        self.length = lengths.pop()
+        self.freq = ground["freq"].astype(np.int64)
+        self.n = int(self.freq.sum())
+        post = con.execute(
+            """
+            select p.pos, p.node, list(g.row order by g.row) as rows
+            from summary_posting as p
+            inner join lattice_ground as g using (seq)
+            where p.run_id = ?
+            group by p.pos, p.node
+            """,
+            [run_id],
+        ).fetchall()
+        con.execute("drop table lattice_ground")
+        self.posting = {(int(pos), node): np.asarray(rows, dtype=np.int64) for pos, node, rows in post}
+        self.masks: dict[tuple[int, str], np.ndarray] | None = None
+        if len(self.posting) * len(self.freq) <= self.MASK_BYTES:
+            self.masks = {}
+            for key, rows in self.posting.items():
+                mask = np.zeros(len(self.freq), dtype=bool)
+                mask[rows] = True
+                self.masks[key] = mask
+        closure = con.execute("select item, ancestor from taxonomy_closure where distance = 1").fetchall()
+        self.children: dict[str, list[str]] = {}
+        has_parent = set()
+        for item, ancestor in closure:
+            self.children.setdefault(ancestor, []).append(item)
+            has_parent.add(item)
+        for kids in self.children.values():
+            kids.sort()
+        self.leaves = dict(con.execute("select node, n_leaves from summary_node_leaf_count").fetchall())
+        self.roots = {node for (_, node) in self.posting if node not in has_parent}
+
+    def count(self, pattern: tuple[str, ...]) -> np.ndarray:
+        """Rows of the ground sequences the pattern covers, from scratch."""
+        rows = np.arange(len(self.freq))
+        for pos, node in enumerate(pattern, 1):
+            rows = self.restrict(rows, pos, node)
+            if len(rows) == 0:
+                break
+        return rows
+
+    def restrict(self, rows: np.ndarray, pos: int, node: str) -> np.ndarray:
+        """The rows (of a parent pattern) whose item at ``pos`` is ``node`` or below it."""
+        if self.masks is not None:
+            mask = self.masks.get((pos, node))
+            return rows[mask[rows]] if mask is not None else rows[:0]
+        post = self.posting.get((pos, node))
+        return np.intersect1d(rows, post, assume_unique=True) if post is not None else rows[:0]
+
+    def n_leaves(self, pattern: tuple[str, ...]) -> float:
+        out = 1
+        for node in pattern:
+            out *= self.leaves.get(node, 1)
+        return float(out)
+
+    def root_patterns(self) -> list[tuple[str, ...]]:
+        per_pos = [sorted(node for (pos, node) in self.posting if pos == p and node in self.roots)
+                   for p in range(1, self.length + 1)]
+        return [tuple(p) for p in itertools.product(*per_pos)]
+
+
+def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
+                      min_freq: int = 1) -> tuple[Selection, list[str], list[int], CountingStats]:
+    """Top-K summary of a run by lazy greedy over the pattern lattice, counting patterns only on demand.
+
+    An uncounted specialisation waits with its parent's *residual* as bound: the part of the parent's
+    covered frequency not yet predicted, sum of max(0, Freq(t) - served(t)), which bounds the gain of every
+    pattern below the parent (psi_1 <= Freq) and only shrinks as the summary grows. Counting it is one
+    restriction of the parent's covered rows at the one position that changed.
+
+    Returns the selection, the chosen patterns and their frequencies, and how much counting it did."""
+    start = time.perf_counter()
+    lat = _Lattice(con, run_id)
+    stats = CountingStats()
+    stats.extra["load_seconds"] = time.perf_counter() - start
+    cur = np.zeros(len(lat.freq))
+    fl = lat.freq.astype(float)
+    counted: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, int]] = {}
+    seen: set[tuple[str, ...]] = set()
+    tick = itertools.count()
+    heap: list = []
+    # entries: (-gain bound, -frequency bound, pattern text, tick, kind, pattern, round evaluated or parent)
+    UNCOUNTED, COUNTED = 0, 1
+
+    def evaluate(pattern: tuple[str, ...], rows: np.ndarray) -> bool:
+        stats.patterns_counted += 1
+        if len(rows) == 0:
+            stats.zero_probes += 1
+            return False
+        freq = int(lat.freq[rows].sum())
+        if freq < min_freq:
+            return False
+        stats.pairs += len(rows)
+        predicted = freq / lat.n_leaves(pattern)
+        f = fl[rows]
+        weights = np.where(predicted < f, predicted, np.maximum(0.0, 2 * f - predicted))
+        counted[pattern] = (rows, weights, freq)
+        return True
+
+    def push_counted(pattern: tuple[str, ...], round_no: int) -> None:
+        rows, weights, freq = counted[pattern]
+        gain = exact_gain(weights, cur[rows])
+        if gain > 0:
+            heapq.heappush(heap, (-gain, -freq, " ".join(pattern), next(tick), COUNTED, pattern, round_no))
+            stats.heap_pushes += 1
+
+    def push_children(pattern: tuple[str, ...]) -> None:
+        rows, _, freq = counted[pattern]
+        residual = exact_gain(fl[rows], cur[rows]) * (1 + 1e-12)
+        if residual <= 0:
+            return
+        for pos, node in enumerate(pattern):
+            for child in lat.children.get(node, ()):
+                spec = pattern[:pos] + (child,) + pattern[pos + 1:]
+                if spec not in seen:
+                    seen.add(spec)
+                    heapq.heappush(heap, (-residual, -freq, "", next(tick), UNCOUNTED, spec, (pattern, pos)))
+                    stats.heap_pushes += 1
+
+    for pattern in lat.root_patterns():
+        seen.add(pattern)
+        if evaluate(pattern, lat.count(pattern)):
+            push_counted(pattern, 0)
+            push_children(pattern)
+
+    chosen: list[tuple[str, ...]] = []
+    gains: list[float] = []
+    while heap and len(chosen) < k:
+        entry = heapq.heappop(heap)
+        kind, pattern, info = entry[4], entry[5], entry[6]
+        if kind == UNCOUNTED:
+            parent, pos = info
+            if evaluate(pattern, lat.restrict(counted[parent][0], pos + 1, pattern[pos])):
+                push_counted(pattern, len(chosen))
+                push_children(pattern)
+            continue
+        if info != len(chosen):
+            push_counted(pattern, len(chosen))
+            continue
+        rows, weights, _ = counted[pattern]
+        np.maximum.at(cur, rows, weights)
+        chosen.append(pattern)
+        gains.append(-entry[0])
+    stats.seconds = time.perf_counter() - start
+    patterns = [" ".join(p) for p in chosen]
+    freqs = [counted[p][2] for p in chosen]
+    sel = Selection("integrated-greedy", list(range(len(chosen))), gains, float(sum(gains)), lat.n,
+                    GREEDY_BOUND, seconds=stats.seconds)
+    return sel, patterns, freqs, stats
