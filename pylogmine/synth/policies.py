@@ -1,0 +1,509 @@
+"""Planted team policies: the behaviour the generator knows and the learning and mining stages must recover.
+
+Each policy decides what a player does with the ball at his feet (kick power and direction, and the intent behind
+it: pass, dribble, shot or clear) from the state of the show on which he decides, in his own frame (the right team
+sees the field rotated by 180 degrees, as the belief views do). The functions are written down in `describe()` so
+truth.json can state them as text with their parameters; tests compare what the pipeline learns and mines with that.
+
+Off-ball movement (formation, pressing, chasing) is shared by all teams and lives in the engine: only what a policy
+plants is meant to be recovered.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from .geometry import (
+    FIELD_HALF_LENGTH,
+    FIELD_HALF_WIDTH,
+    clip,
+    direction,
+    solve_kick,
+    speed_for_arrival,
+    travel_distance,
+    unit,
+    wrap180,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .engine import Match, Player
+
+#: Intents a kick can have, and the fast-forward labels (issue 4's kick_outcome) that realise each one.
+INTENT_LABELS: dict[str, tuple[str, ...]] = {
+    "pass": ("pass",),
+    "dribble": ("dribble",),
+    "shot": ("shot", "goal"),
+    "clear": ("out",),
+}
+
+GOAL_POST_Y = 7.01
+
+
+@dataclass
+class KickDecision:
+    """One kick as the policy chose it: the command's parameters, the intent, and the facts it was computed from."""
+
+    intent: str
+    kind: str
+    power: float
+    direction: float  # relative to the body, degrees, as the rcl writes it
+    target: tuple[float, float]  # global coordinates
+    receiver: int | None = None
+    features: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class KickGeometry:
+    """What the server's kick model gives this player for this ball: effective power factor and its inputs."""
+
+    eff: float
+    kick_power_rate: float
+    accel_max: float
+
+    def accel(self, power: float) -> float:
+        return min(power * self.kick_power_rate * self.eff, self.accel_max)
+
+    def power_for(self, accel: float) -> float:
+        return accel / (self.kick_power_rate * self.eff)
+
+
+def goal_features(match: "Match", p: "Player") -> dict[str, float]:
+    """Distance and body-relative angle to the opponent goal middle, in the player's own frame.
+
+    These are the quantities of the belief predicates `opp_goal_mid_dist` and `opp_goal_mid_angle` (thesis Table 4.1):
+    the planted power function of the power team is written in them.
+    """
+    ox, oy = p.sign * p.x, p.sign * p.y
+    body_own = wrap180(p.body + (0.0 if p.sign > 0 else 180.0))
+    d = math.hypot(FIELD_HALF_LENGTH - ox, -oy)
+    rel = wrap180(direction(FIELD_HALF_LENGTH - ox, -oy) - body_own)
+    return {"d_goal": d, "angle_goal_body": rel, "x_own": ox, "y_own": oy}
+
+
+class TeamPolicy:
+    """Base class: shared helpers for aiming kicks; subclasses plant the decision rule."""
+
+    style = "base"
+    #: cycles an opponent of this team gives away in a race for a loose ball (how passive its defence is)
+    reaction = 7
+
+    def __init__(self, params: dict[str, float] | None = None) -> None:
+        self.params = dict(self.default_params())
+        if params:
+            self.params.update(params)
+
+    # -- to override ---------------------------------------------------------------------------------------
+    @classmethod
+    def default_params(cls) -> dict[str, float]:
+        return {}
+
+    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+        raise NotImplementedError
+
+    def describe(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def macros(self) -> list[dict[str, Any]]:
+        """Planted command macros (symbol sequences) of this team; empty for teams without one."""
+        return []
+
+    # -- shared aiming ---------------------------------------------------------------------------------------
+    def aim(self, match: "Match", p: "Player", target: tuple[float, float], power: float,
+            geo: KickGeometry) -> float | None:
+        """Kick direction (relative to body) that sends the ball at `target` with the given power, or None."""
+        tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
+        n = math.hypot(tx, ty) or 1.0
+        sol = solve_kick(match.ball_vx, match.ball_vy, tx / n, ty / n, geo.accel(power))
+        if sol is None:
+            return None
+        return wrap180(sol[0] - p.body)
+
+    def pass_by_speed(self, match: "Match", p: "Player", target: tuple[float, float], arrival: float,
+                      geo: KickGeometry) -> tuple[float, float]:
+        """Power and direction for a pass that reaches `target` at speed `arrival` (physics-based passing)."""
+        tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
+        dist = math.hypot(tx, ty) or 1.0
+        v0 = min(speed_for_arrival(dist, arrival, match.ball_decay), match.ball_speed_max)
+        ax, ay = v0 * tx / dist - match.ball_vx, v0 * ty / dist - match.ball_vy
+        accel = math.hypot(ax, ay)
+        power = geo.power_for(min(accel, geo.accel_max))
+        if power > 100.0:
+            power = 100.0
+            d = self.aim(match, p, target, power, geo)
+            if d is not None:
+                return power, d
+        return power, wrap180(direction(ax, ay) - p.body)
+
+    def shot_target(self, match: "Match", p: "Player") -> tuple[float, float]:
+        """A point inside the opponent goal, on the side away from its goalie (global coordinates)."""
+        gx = FIELD_HALF_LENGTH * p.sign
+        keeper = match.goalie_of(-p.sign)
+        ky = keeper.y if keeper is not None else 0.0
+        aim_y = -5.0 if ky > 0 else 5.0
+        return gx, aim_y
+
+
+def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True) -> "Player":
+    best, best_d = None, 1e9
+    for q in match.team_players(p.sign):
+        if q is p or (exclude_goalie and q.goalie):
+            continue
+        d = math.hypot(q.x - p.x, q.y - p.y)
+        if d < best_d:
+            best, best_d = q, d
+    assert best is not None
+    return best
+
+
+def nearest_opponent_distance(match: "Match", p: "Player") -> float:
+    return min(math.hypot(q.x - p.x, q.y - p.y) for q in match.team_players(-p.sign))
+
+
+class PowerPolicy(TeamPolicy):
+    """Team A: kick power is a planted function of distance and body-relative angle to the opponent goal.
+
+    power = clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + N(0, sigma^2), p_min, p_max)
+    The direction then follows the nearest teammate's bearing (a pass), or the goal (a shot, when that power carries
+    the ball over the goal line from here), or the nearest touch line (a clearance, in the own third under pressure),
+    each aimed so that the moving ball ends up travelling at its target (the kick adds to the ball's velocity).
+    """
+
+    style = "power"
+    reaction = 7
+
+    @classmethod
+    def default_params(cls) -> dict[str, float]:
+        return {"a0": 25.0, "a1": 0.4, "a2": 35.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
+                "dir_sigma": 2.0, "shot_range": 30.0, "clear_x": -30.0, "clear_pressure": 4.0}
+
+    def power(self, match: "Match", feats: dict[str, float]) -> float:
+        q = self.params
+        raw = q["a0"] + q["a1"] * feats["d_goal"] + q["a2"] * math.cos(math.radians(feats["angle_goal_body"]))
+        return clip(raw + match.rng.gauss(0.0, q["sigma"]), q["p_min"], q["p_max"])
+
+    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+        q = self.params
+        geo = match.kick_geometry(p)
+        feats = goal_features(match, p)
+        power = self.power(match, feats)
+        noise = match.rng.gauss(0.0, q["dir_sigma"])
+        speed_out = geo.accel(power)
+        # a shot when this power gets the ball over the goal line and the goal is near
+        if not restart and feats["d_goal"] <= q["shot_range"]:
+            target = self.shot_target(match, p)
+            d = self.aim(match, p, target, power, geo)
+            dist = math.hypot(target[0] - match.ball_x, target[1] - match.ball_y)
+            if d is not None:
+                tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
+                n = math.hypot(tx, ty) or 1.0
+                sol = solve_kick(match.ball_vx, match.ball_vy, tx / n, ty / n, speed_out)
+                if sol is not None and travel_distance(min(sol[1], match.ball_speed_max), match.ball_decay) > dist * 1.05 + 1.0:
+                    return KickDecision("shot", "shot", power, wrap180(d + noise), target, None, feats)
+        # a clearance into touch when pressed deep in the own half
+        if (not restart and feats["x_own"] < q["clear_x"]
+                and nearest_opponent_distance(match, p) < q["clear_pressure"]):
+            side_y = math.copysign(FIELD_HALF_WIDTH + 3.0, p.y if p.y != 0 else 1.0)
+            target = (p.x + p.sign * 12.0, side_y)
+            dist = abs(side_y - match.ball_y)
+            d = self.aim(match, p, target, power, geo)
+            if d is not None and travel_distance(speed_out, match.ball_decay) > dist * 1.3 + 3.0:
+                return KickDecision("clear", "clear", power, wrap180(d + noise), target, None, feats)
+        mate = nearest_teammate(match, p)
+        target = (mate.x, mate.y)
+        d = self.aim(match, p, target, power, geo)
+        if d is None:  # too weak to cancel the ball's motion: kick straight at the mate's bearing
+            d = wrap180(direction(mate.x - p.x, mate.y - p.y) - p.body)
+        return KickDecision("pass", "restart" if restart else "pass", power, wrap180(d + noise), target, mate.unum, feats)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "style": self.style,
+            "kick_power": "clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + N(0, sigma^2), p_min, p_max)",
+            "kick_direction": "pass: bearing of the nearest teammate (aimed so the moving ball travels at him); "
+                              "shot: a point 5 m inside the post away from the goalie, when the power carries the "
+                              "ball over the line and d_goal <= shot_range; clear: towards the nearest touch line, "
+                              "when x_own < clear_x and an opponent is within clear_pressure; + N(0, dir_sigma^2)",
+            "features": {"d_goal": "distance from the kicker to the opponent goal middle (52.5, 0) in its own frame",
+                         "angle_goal_body": "direction of that point relative to the kicker's body, degrees"},
+            "parameters": dict(self.params),
+        }
+
+
+class DribblePolicy(TeamPolicy):
+    """Team B: dribbles with a planted macro and passes otherwise.
+
+    With free space ahead and the goal roughly in front, the player kicks the ball low just ahead
+    (kick ~ power_low, direction ~ 0), turns (~ turn_moment) and dashes after it at full power (dash 100, steering by
+    the dash direction within +-14 degrees); repeated until pressed, turned away, or near goal. Otherwise it passes to
+    the most advanced teammate with an open lane, with the power that makes the ball arrive at `arrival` m/cycle, and
+    shoots at full power within shot_range.
+    """
+
+    style = "dribble"
+    reaction = 7
+
+    @classmethod
+    def default_params(cls) -> dict[str, float]:
+        return {"power_low": 20.0, "power_sigma": 1.5, "dir_sigma": 4.0, "turn_moment": 30.0, "turn_sigma": 2.5,
+                "dash_power": 100.0, "space_ahead": 5.0, "shot_range": 22.0,
+                "arrival": 0.6, "dribble_max_x": 38.0, "max_ball_speed": 1.0, "max_goal_angle": 20.0}
+
+    def macros(self) -> list[dict[str, Any]]:
+        q = self.params
+        return [{
+            "name": "dribble",
+            "symbols": [f"kick#{int(round(q['power_low'] / 10) * 10)}#0", f"turn#{int(round(q['turn_moment'] / 30) * 30)}",
+                        f"dash#{int(q['dash_power'])}#0"],
+            "description": "kick low -> turn -> dash (repeated; further dashes until the ball is kickable again)",
+        }]
+
+    def space_ahead(self, match: "Match", p: "Player", goal_ward: bool = False) -> bool:
+        """No opponent within 3 m, nor in a cone space_ahead + 2 m deep ahead (towards the goal when goal_ward)."""
+        if goal_ward:
+            gx = FIELD_HALF_LENGTH * p.sign
+            n = math.hypot(gx - p.x, -p.y) or 1.0
+            hx, hy = (gx - p.x) / n, -p.y / n
+        else:
+            hx, hy = unit(p.body)
+        for q in match.team_players(-p.sign):
+            dx, dy = q.x - p.x, q.y - p.y
+            along = dx * hx + dy * hy
+            if 0.0 < along < self.params["space_ahead"] + 2.0 and abs(dx * hy - dy * hx) < along * 0.8 + 1.0:
+                return False
+            if math.hypot(dx, dy) < 3.0:
+                return False
+        return True
+
+    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+        q = self.params
+        geo = match.kick_geometry(p)
+        feats = goal_features(match, p)
+        if not restart and feats["d_goal"] <= q["shot_range"]:
+            target = self.shot_target(match, p)
+            d = self.aim(match, p, target, 100.0, geo)
+            if d is not None:
+                return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, 2.0)), target, None, feats)
+        if not restart and feats["x_own"] < q["dribble_max_x"] and self.space_ahead(match, p, goal_ward=True):
+            speed = match.ball_speed()
+            if speed > 0.15:
+                # control the ball first: a kick that cancels its velocity (the player touches it next)
+                stop = geo.power_for(speed)
+                if stop <= 100.0:
+                    d = wrap180(direction(-match.ball_vx, -match.ball_vy) - p.body)
+                    return KickDecision("dribble", "trap", stop, d, (match.ball_x, match.ball_y), p.unum, feats)
+            elif abs(feats["angle_goal_body"]) > q["max_goal_angle"]:
+                # turn with the ball at the feet until the goal is in front (no kick)
+                return KickDecision("hold", "turn", 0.0, feats["angle_goal_body"], (match.ball_x, match.ball_y),
+                                    p.unum, feats)
+            else:
+                dec = self.macro_kick(match, p, geo, feats)
+                if dec is not None:
+                    return dec
+        mate = self.pass_target(match, p)
+        power, d = self.pass_by_speed(match, p, (mate.x, mate.y), q["arrival"], geo)
+        return KickDecision("pass", "restart" if restart else "pass", power, d, (mate.x, mate.y), mate.unum, feats)
+
+    def macro_kick(self, match: "Match", p: "Player", geo: KickGeometry,
+                   feats: dict[str, float]) -> KickDecision | None:
+        """The macro's low kick: the ball sent where the body will point after the macro's turn, or None when that
+        needs a kick direction outside +-14 degrees (the macro's `kick#20#0`) or a ball faster than max_ball_speed."""
+        q = self.params
+        power = clip(q["power_low"] + match.rng.gauss(0.0, q["power_sigma"]), q["power_low"] - 4.4, q["power_low"] + 4.4)
+        moment = self.turn_moment(match)
+        turn_effect = moment / (1.0 + p.ptype.inertia_moment * p.speed() * p.ptype.player_decay)
+        heading = p.body + clip(turn_effect + match.rng.gauss(0.0, q["dir_sigma"]), -14.0, 14.0)
+        hx, hy = unit(heading)
+        sol = solve_kick(match.ball_vx, match.ball_vy, hx, hy, geo.accel(power))
+        if sol is None or sol[1] > q["max_ball_speed"]:
+            return None
+        d = wrap180(sol[0] - p.body)
+        if abs(d) >= 14.5:
+            return None
+        d = clip(d, -14.0, 14.0)
+        dec = KickDecision("dribble", "dribble", power, d, (p.x + hx * 6.0, p.y + hy * 6.0), p.unum, feats)
+        dec.features = dict(feats, planned_turn=moment)
+        return dec
+
+    def pass_target(self, match: "Match", p: "Player") -> "Player":
+        """The most advanced teammate (own frame) whose passing lane no opponent is within 2.5 m of."""
+        best, best_score = None, -1e9
+        for mate in match.team_players(p.sign):
+            if mate is p or mate.goalie:
+                continue
+            dist = math.hypot(mate.x - p.x, mate.y - p.y)
+            if dist < 5.0 or dist > 32.0:
+                continue
+            if not match.lane_open(p.x, p.y, mate.x, mate.y, -p.sign, 2.5):
+                continue
+            score = mate.sign * mate.x - 0.3 * dist
+            if score > best_score:
+                best, best_score = mate, score
+        return best if best is not None else nearest_teammate(match, p)
+
+    def turn_moment(self, match: "Match") -> float:
+        q = self.params
+        return clip(q["turn_moment"] + match.rng.gauss(0.0, q["turn_sigma"]), q["turn_moment"] - 14.0,
+                    q["turn_moment"] + 14.0)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "style": self.style,
+            "dribble_when": "|angle_goal_body| <= max_goal_angle and x_own < dribble_max_x and no opponent within "
+                            "3 m or in the cone space_ahead + 2 m ahead and ball speed < max_ball_speed",
+            "dribble_kick": "power = clip(power_low + N(0, power_sigma^2), power_low +- 4.4); "
+                            "direction: the ball is sent at body + clip(turn_moment / (1 + inertia_moment * speed * "
+                            "player_decay) + N(0, dir_sigma^2), -14, 14) (towards where the body will point after "
+                            "the turn), the kick aimed to cancel the ball's own motion; no dribble if that needs a "
+                            "kick direction beyond +-14 or a ball faster than max_ball_speed",
+            "dribble_turn": "moment = clip(turn_moment + N(0, turn_sigma^2), turn_moment +- 14), the cycle after "
+                            "the kick",
+            "dribble_dash": "dash dash_power, direction = bearing of the ball's interception point clipped to +-14",
+            "pass": "to the most advanced teammate 5-32 m away with an open lane (no opponent within 2.5 m); power "
+                    "so that the ball arrives at `arrival` m/cycle",
+            "shot": "power 100 at a point 5 m inside the post away from the goalie when d_goal <= shot_range",
+            "parameters": dict(self.params),
+        }
+
+
+class WingPolicy(TeamPolicy):
+    """Team C: switches play to the wings; pass power grows with the receiver's distance (P1 = b0 + b1 * dist)."""
+
+    style = "wing"
+    reaction = 7
+
+    @classmethod
+    def default_params(cls) -> dict[str, float]:
+        return {"b0": 18.0, "b1": 2.1, "sigma": 2.0, "shot_range": 25.0, "dir_sigma": 2.0}
+
+    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+        q = self.params
+        geo = match.kick_geometry(p)
+        feats = goal_features(match, p)
+        if not restart and feats["d_goal"] <= q["shot_range"]:
+            target = self.shot_target(match, p)
+            d = self.aim(match, p, target, 100.0, geo)
+            if d is not None:
+                return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, q["dir_sigma"])), target,
+                                    None, feats)
+        best, best_score = None, -1e9
+        for mate in match.team_players(p.sign):
+            if mate is p or mate.goalie:
+                continue
+            dist = math.hypot(mate.x - p.x, mate.y - p.y)
+            if dist < 6.0 or dist > 30.0 or not match.lane_open(p.x, p.y, mate.x, mate.y, -p.sign, 2.5):
+                continue
+            score = abs(mate.y) + 0.5 * mate.sign * mate.x
+            if score > best_score:
+                best, best_score = mate, score
+        mate = best if best is not None else nearest_teammate(match, p)
+        dist = math.hypot(mate.x - match.ball_x, mate.y - match.ball_y)
+        power = clip(q["b0"] + q["b1"] * dist + match.rng.gauss(0.0, q["sigma"]), 5.0, 100.0)
+        d = self.aim(match, p, (mate.x, mate.y), power, geo)
+        if d is None:
+            d = wrap180(direction(mate.x - p.x, mate.y - p.y) - p.body)
+        feats = dict(feats, receiver_dist=dist)
+        return KickDecision("pass", "restart" if restart else "pass", power, wrap180(d + match.rng.gauss(0.0, q["dir_sigma"])),
+                            (mate.x, mate.y), mate.unum, feats)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "style": self.style,
+            "kick_power": "pass: clip(b0 + b1 * receiver_dist + N(0, sigma^2), 5, 100); shot: 100",
+            "kick_direction": "the teammate 6-30 m away with an open lane maximising |y| + 0.5 * x_own (the wings)",
+            "parameters": dict(self.params),
+        }
+
+
+class DirectPolicy(TeamPolicy):
+    """Team D: plays the ball forward early: the most advanced teammate, arriving fast (arrival speed a0)."""
+
+    style = "direct"
+    reaction = 6
+
+    @classmethod
+    def default_params(cls) -> dict[str, float]:
+        return {"arrival": 1.2, "shot_range": 24.0, "dir_sigma": 1.5}
+
+    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+        q = self.params
+        geo = match.kick_geometry(p)
+        feats = goal_features(match, p)
+        if not restart and feats["d_goal"] <= q["shot_range"]:
+            target = self.shot_target(match, p)
+            d = self.aim(match, p, target, 100.0, geo)
+            if d is not None:
+                return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, q["dir_sigma"])), target,
+                                    None, feats)
+        best, best_x = None, -1e9
+        for mate in match.team_players(p.sign):
+            if mate is p or mate.goalie:
+                continue
+            dist = math.hypot(mate.x - p.x, mate.y - p.y)
+            if dist < 6.0 or dist > 35.0 or not match.lane_open(p.x, p.y, mate.x, mate.y, -p.sign, 3.0):
+                continue
+            if mate.sign * mate.x > best_x:
+                best, best_x = mate, mate.sign * mate.x
+        mate = best if best is not None else nearest_teammate(match, p)
+        power, d = self.pass_by_speed(match, p, (mate.x, mate.y), q["arrival"], geo)
+        return KickDecision("pass", "restart" if restart else "pass", power, d, (mate.x, mate.y), mate.unum, feats)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "style": self.style,
+            "kick_power": "pass: the power that makes the ball arrive at `arrival` m/cycle; shot: 100",
+            "kick_direction": "the most advanced teammate 6-35 m away with an open lane (no opponent within 3 m)",
+            "parameters": dict(self.params),
+        }
+
+
+class GoaliePolicy(TeamPolicy):
+    """Every team's goalie: stops a fast ball when it can, then passes to the nearest defender; deflects otherwise."""
+
+    style = "goalie"
+
+    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+        geo = match.kick_geometry(p)
+        feats = goal_features(match, p)
+        speed = match.ball_speed()
+        if not restart and speed > 0.6:
+            stop = geo.power_for(speed)
+            if speed < 1.5 and stop <= 100.0:  # a trap: cancel the ball's velocity; the goalie touches it next
+                d = wrap180(direction(-match.ball_vx, -match.ball_vy) - p.body)
+                return KickDecision("dribble", "trap", stop, d, (match.ball_x, match.ball_y), p.unum, feats)
+            # too fast to stop: push it wide over the own goal line (a corner for the attackers)
+            target = (p.x - p.sign * 6.0, math.copysign(20.0, p.y if p.y != 0 else 1.0))
+            d = self.aim(match, p, target, 100.0, geo)
+            if d is not None:
+                return KickDecision("clear", "deflect", 100.0, d, target, None, feats)
+        mate = None
+        best = 1e9
+        for q in match.team_players(p.sign):
+            if q is p:
+                continue
+            ox = q.sign * q.x
+            if ox < -35.0 and abs(q.y) < 20.0:  # inside the own penalty area: a goal kick must leave it
+                continue
+            d_ = math.hypot(q.x - p.x, q.y - p.y)
+            if d_ < best and match.lane_open(p.x, p.y, q.x, q.y, -p.sign, 3.0):
+                mate, best = q, d_
+        if mate is None:
+            mate = nearest_teammate(match, p)
+        power, d = self.pass_by_speed(match, p, (mate.x, mate.y), 0.9, geo)
+        return KickDecision("pass", "restart" if restart else "pass", power, d, (mate.x, mate.y), mate.unum, feats)
+
+    def describe(self) -> dict[str, Any]:
+        return {"style": self.style,
+                "kick": "trap a ball of 0.6-1.5 m/cycle when power <= 100 stops it (intent dribble), else deflect "
+                        "it wide (clear); otherwise pass to the nearest teammate outside the penalty area, arriving at "
+                        "0.9 m/cycle",
+                "parameters": {}}
+
+
+POLICIES: dict[str, type[TeamPolicy]] = {
+    "power": PowerPolicy,
+    "dribble": DribblePolicy,
+    "wing": WingPolicy,
+    "direct": DirectPolicy,
+}
