@@ -50,6 +50,19 @@ class Workspace:
             paths = [paths]
         return ingest_paths(self.con, [Path(p) for p in paths], replace=replace, lenient=lenient)
 
+    # -- sequence counting -----------------------------------------------------------------------
+    def mine(self, min_support: int, gap: int = 0, max_len: int = 3, team: str | None = None,
+             occurrences: bool = False, closed: bool = False) -> "pd.DataFrame":
+        """Count the generalised patterns of the action_symbol sequences (thesis ch. 7-8.1; pylogmine.mining).
+
+        The run is stored in the tables pattern_run and pattern; the frame is its patterns, most frequent first.
+        """
+        from .mining.database import mine_workspace
+        from .mining.engine import MiningParams
+
+        params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
+        return mine_workspace(self, params, team=team).patterns
+
     def close(self) -> None:
         self.con.close()
 

@@ -73,6 +73,7 @@ def mine(
         f"{stats.n_sequences:,} sequences, {stats.n_items:,} items, {stats.n_nodes:,} taxonomy nodes; "
         f"{stats.n_patterns:,} patterns ({lengths}) in {stats.seconds:.2f} s -> {where}",
         highlight=False,
+        soft_wrap=True,
     )
 
 
@@ -92,4 +93,5 @@ def export_sequences(
         f"{written.seq_path}: {written.n_sequences:,} sequences, {written.n_items:,} items; "
         f"{written.tax_path}: {written.n_edges:,} edges",
         highlight=False,
+        soft_wrap=True,
     )

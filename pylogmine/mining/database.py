@@ -187,6 +187,7 @@ def mine_connection(
         con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
     finally:
         con.execute("reset preserve_insertion_order")
+        con.execute("reset enable_progress_bar")
         if threads is not None:
             con.execute("reset threads")
     stats.seconds = time.perf_counter() - started

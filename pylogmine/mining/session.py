@@ -20,6 +20,7 @@ MEMORY_LIMIT = "3GB"
 def tune(con: duckdb.DuckDBPyConnection, threads: int | None = None) -> None:
     """Settings that make the bulk aggregates fast: insertion order is never needed (results are sorted)."""
     con.execute("set preserve_insertion_order = false")
+    con.execute("set enable_progress_bar = false")
     if threads is not None:
         con.execute(f"set threads = {int(threads)}")
 
