@@ -46,7 +46,7 @@ KICKOFF_TAKER = 10
 #: cycles a goalie needs to react to a shot (a planted weakness, so that goals happen)
 GOALIE_DELAY = 4
 #: a defender reaches only for balls slower than this (m/cycle); fast passes go through (a planted weakness)
-OPP_CATCH_SPEED = 1.0
+OPP_CATCH_SPEED = 0.5
 RESTART_MODES = ("kick_off", "kick_in", "corner_kick", "goal_kick")
 
 
@@ -55,7 +55,7 @@ class Player:
 
     __slots__ = ("side", "sign", "unum", "team", "ptype", "kr", "goalie", "x", "y", "vx", "vy", "body", "neck",
                  "view_width", "stamina", "effort", "recovery", "capacity", "counts", "state", "cooldown",
-                 "macro", "planned_turn", "idx")
+                 "macro", "planned_turn", "dribble_reps", "idx")
 
     def __init__(self, side: str, unum: int, team: str, ptype: PlayerType, ball_size: float, capacity: float,
                  idx: int) -> None:
@@ -80,6 +80,7 @@ class Player:
         self.cooldown = 0
         self.macro: str | None = None
         self.planned_turn = 0.0
+        self.dribble_reps = 0
         self.idx = idx
 
     @property
@@ -213,10 +214,14 @@ class Match:
         self.macro_runs: list[dict[str, Any]] = []
         self.events: list[dict[str, Any]] = []
         self._pending_rcg: list[str] = []
-        self._decay_pow = self.ball_decay ** np.arange(0, 81, dtype=float)
+        self._decay_pow = self.ball_decay ** np.arange(0, 61, dtype=float)
+        self._geom = (1.0 - self._decay_pow) / (1.0 - self.ball_decay)
+        self._steps = np.arange(0, 61, dtype=float)
+        self._kr = np.array([p.kr for p in self.players])[:, None]
+        self._outfield_rows = {sign: [q.idx for q in self.players if q.sign == sign and not q.goalie]
+                               for sign in (1.0, -1.0)}
         self._plan: tuple[Player | None, Player | None, str] = (None, None, "own")
         self._intercepts: dict[int, tuple[float, float]] = {}
-        self.debug = False
 
     # ---------------------------------------------------------------------------------------------------------
     # small queries the policies use
@@ -474,10 +479,6 @@ class Match:
         if kick is not None:
             self._record_kick(t, kick[0], kick[1])
         self._step(cmds, kick)
-        if kick is not None and self.debug:
-            own, opp, winner = self._race()
-            print("DBG", t, kick[0].name, kick[1].intent, kick[1].power, winner, own and own.name, opp and opp.name,
-                  self._last_race)
         if play_on_after is not None:
             self._set_mode("play_on", t + 1)
         elif kick is not None and restart:
@@ -500,6 +501,9 @@ class Match:
         self.last_kick = rec
         for q in self.players:  # another touch ends any dribble macro in progress
             q.macro = None
+            if q is not p:
+                q.dribble_reps = 0
+        p.dribble_reps = p.dribble_reps + 1 if k.kind == "dribble" else 0 if k.kind != "trap" else p.dribble_reps
         self.last_touch = p
         p.cooldown = 0 if k.intent == "dribble" else 10
         self.dribbler = p if k.intent == "dribble" else None
@@ -553,6 +557,8 @@ class Match:
             if p.cooldown > 0:
                 p.cooldown -= 1
         own_chaser, opp_chaser, winner = self._race()
+        self._presser = {sign: min((q for q in self.team_players(sign) if not q.goalie), key=self.ball_dist)
+                         for sign in (1.0, -1.0)}
         kicker: Player | None = None
         first = own_chaser if winner == "own" else opp_chaser
         if first is not None and self.kickable(first) and first.macro not in ("turn", "dash0"):
@@ -602,33 +608,31 @@ class Match:
         """
         self._intercepts.clear()
         poss_sign = self.last_touch.sign if self.last_touch is not None else 1.0
-        k = np.arange(0, 81, dtype=float)
-        geom = (1.0 - self._decay_pow) / (1.0 - self.ball_decay)
+        geom = self._geom
         bx = self.ball_x + self.ball_vx * geom
         by = self.ball_y + self.ball_vy * geom
         out = (np.abs(bx) > FIELD_HALF_LENGTH) | (np.abs(by) > FIELD_HALF_WIDTH)
-        k_out = int(np.argmax(out)) if out.any() else 10**6
-        px = np.array([p.x for p in self.players])[:, None]
-        py = np.array([p.y for p in self.players])[:, None]
-        kr = np.array([p.kr for p in self.players])[:, None]
-        dist = np.hypot(bx[None, :] - px, by[None, :] - py) - kr
-        speed = np.array([p.speed() for p in self.players])[:, None]
-        reach = np.maximum(0.0, k[None, :] * 1.0 - 0.8 + 0.5 * speed)
-        ok = dist <= reach
+        k_out = int(np.argmax(out)) if out.any() else len(bx)
+        players = self.players
+        px = np.fromiter((p.x for p in players), float, 22)[:, None]
+        py = np.fromiter((p.y for p in players), float, 22)[:, None]
+        sp = np.fromiter((p.vx * p.vx + p.vy * p.vy for p in players), float, 22)[:, None]
+        dist = np.hypot(bx[None, :] - px, by[None, :] - py) - self._kr
+        ok = dist <= np.maximum(0.0, self._steps[None, :] - 0.8 + 0.5 * np.sqrt(sp))
         ok[:, k_out:] = False
         # the planted defence only picks up balls slower than OPP_CATCH_SPEED (goalies take any ball)
         slow = (self.ball_speed() * self._decay_pow) < OPP_CATCH_SPEED
-        opp_rows = [q.idx for q in self.players if q.sign != poss_sign and not q.goalie]
+        opp_rows = self._outfield_rows[-poss_sign]
         ok[opp_rows] &= slow[None, :]
-        first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), 10**6)
-        best = {1.0: (None, 10**6), -1.0: (None, 10**6)}
-        for p in self.players:
-            tk = int(first[p.idx])
-            if tk >= 10**6:
+        any_ok = ok.any(axis=1)
+        first = np.argmax(ok, axis=1)
+        best: dict[float, tuple[Player | None, int]] = {1.0: (None, 10**6), -1.0: (None, 10**6)}
+        for p in players:
+            if not any_ok[p.idx]:
                 continue
-            ix, iy = float(bx[tk]), float(by[tk])
+            tk = int(first[p.idx])
             if p.goalie:
-                ox, oy = p.sign * ix, p.sign * iy
+                ox, oy = p.sign * float(bx[tk]), p.sign * float(by[tk])
                 if not (ox < -PENALTY_AREA_X and abs(oy) < PENALTY_AREA_HALF_WIDTH):
                     continue
             if p.sign == poss_sign:
@@ -638,12 +642,20 @@ class Match:
                     continue
                 if p.cooldown > 0 and p is not self.dribbler:
                     continue
+                if p is self.last_touch and self.dribbler is None and self.last_kick is not None:
+                    continue  # a passer does not chase his own pass
             else:
                 if self.shot_active and (not p.goalie or self.t - self.shot_cycle < GOALIE_DELAY):
                     continue
             if tk < best[p.sign][1]:
                 best[p.sign] = (p, tk)
-            self._intercepts[p.idx] = (ix, iy)
+        for sign, (p, tk) in best.items():
+            if p is None:
+                continue
+            if sign == poss_sign and p is not self.dribbler:
+                # a receiver waits where the path passes nearest to him instead of running back at the ball
+                tk = int(np.argmin(np.where(ok[p.idx], dist[p.idx], np.inf)))
+            self._intercepts[p.idx] = (float(bx[tk]), float(by[tk]))
         own, t_own = best[poss_sign]
         opp, t_opp = best[-poss_sign]
         self._last_race = (t_own, t_opp)
@@ -703,7 +715,7 @@ class Match:
             x = (clip(bx - 22.0, -40.0, 18.0), clip(bx - 5.0, -30.0, 36.0), clip(bx + 11.0, -12.0, 43.0))[line]
             y = hy * 1.05 + 0.2 * by
         else:
-            x = (clip(bx - 12.0, -44.0, -4.0), clip(bx - 4.0, -38.0, 10.0), clip(bx + 6.0, -20.0, 20.0))[line]
+            x = (clip(bx - 20.0, -45.0, -10.0), clip(bx - 12.0, -40.0, 0.0), clip(bx - 3.0, -25.0, 15.0))[line]
             y = hy * 0.75 + 0.35 * by
         return p.sign * x, p.sign * clip(y, -31.0, 31.0)
 
@@ -713,8 +725,7 @@ class Match:
         attacking = p.sign == poss_sign
         if not attacking and not p.goalie and (own_chaser is not None or opp_chaser is not None):
             # the defender nearest the ball closes down to ~4 m, between ball and own goal, without tackling
-            nearest = min((q for q in self.team_players(p.sign) if not q.goalie), key=self.ball_dist)
-            if nearest is p:
+            if self._presser.get(p.sign) is p:
                 gx = -FIELD_HALF_LENGTH * p.sign
                 dx, dy = gx - self.ball_x, -self.ball_y
                 n = math.hypot(dx, dy) or 1.0

@@ -87,7 +87,7 @@ class TeamPolicy:
 
     style = "base"
     #: cycles an opponent of this team gives away in a race for a loose ball (how passive its defence is)
-    reaction = 7
+    reaction = 10
 
     def __init__(self, params: dict[str, float] | None = None) -> None:
         self.params = dict(self.default_params())
@@ -136,6 +136,17 @@ class TeamPolicy:
                 return power, d
         return power, wrap180(direction(ax, ay) - p.body)
 
+    def full_power_shot(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
+                        restart: bool, dir_sigma: float) -> KickDecision | None:
+        """A power-100 shot at the far side of the goal when within shot_range (not from a restart)."""
+        if restart or feats["d_goal"] > self.params["shot_range"]:
+            return None
+        target = self.shot_target(match, p)
+        d = self.aim(match, p, target, 100.0, geo)
+        if d is None:
+            return None
+        return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, dir_sigma)), target, None, feats)
+
     def shot_target(self, match: "Match", p: "Player") -> tuple[float, float]:
         """A point inside the opponent goal, on the side away from its goalie (global coordinates)."""
         gx = FIELD_HALF_LENGTH * p.sign
@@ -145,15 +156,19 @@ class TeamPolicy:
         return gx, aim_y
 
 
-def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True) -> "Player":
+def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True, ahead: float | None = None) -> "Player":
+    """The nearest teammate; with `ahead`, the nearest one at least that far up the field (own frame), if any."""
     best, best_d = None, 1e9
     for q in match.team_players(p.sign):
         if q is p or (exclude_goalie and q.goalie):
             continue
+        if ahead is not None and q.sign * q.x < p.sign * p.x + ahead:
+            continue
         d = math.hypot(q.x - p.x, q.y - p.y)
         if d < best_d:
             best, best_d = q, d
-    assert best is not None
+    if best is None:
+        return nearest_teammate(match, p, exclude_goalie)
     return best
 
 
@@ -171,12 +186,12 @@ class PowerPolicy(TeamPolicy):
     """
 
     style = "power"
-    reaction = 7
+    reaction = 10
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
         return {"a0": 25.0, "a1": 0.4, "a2": 35.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
-                "dir_sigma": 2.0, "shot_range": 30.0, "clear_x": -30.0, "clear_pressure": 4.0}
+                "dir_sigma": 2.0, "shot_range": 30.0, "clear_x": -30.0, "clear_pressure": 5.5, "ahead": 2.0}
 
     def power(self, match: "Match", feats: dict[str, float]) -> float:
         q = self.params
@@ -210,7 +225,7 @@ class PowerPolicy(TeamPolicy):
             d = self.aim(match, p, target, power, geo)
             if d is not None and travel_distance(speed_out, match.ball_decay) > dist * 1.3 + 3.0:
                 return KickDecision("clear", "clear", power, wrap180(d + noise), target, None, feats)
-        mate = nearest_teammate(match, p)
+        mate = nearest_teammate(match, p, ahead=q["ahead"])
         target = (mate.x, mate.y)
         d = self.aim(match, p, target, power, geo)
         if d is None:  # too weak to cancel the ball's motion: kick straight at the mate's bearing
@@ -221,7 +236,8 @@ class PowerPolicy(TeamPolicy):
         return {
             "style": self.style,
             "kick_power": "clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + N(0, sigma^2), p_min, p_max)",
-            "kick_direction": "pass: bearing of the nearest teammate (aimed so the moving ball travels at him); "
+            "kick_direction": "pass: bearing of the nearest teammate at least `ahead` m further up the field (the "
+                              "nearest overall if none), aimed so that the moving ball travels at him; "
                               "shot: a point 5 m inside the post away from the goalie, when the power carries the "
                               "ball over the line and d_goal <= shot_range; clear: towards the nearest touch line, "
                               "when x_own < clear_x and an opponent is within clear_pressure; + N(0, dir_sigma^2)",
@@ -242,13 +258,14 @@ class DribblePolicy(TeamPolicy):
     """
 
     style = "dribble"
-    reaction = 7
+    reaction = 10
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
         return {"power_low": 20.0, "power_sigma": 1.5, "dir_sigma": 4.0, "turn_moment": 30.0, "turn_sigma": 2.5,
                 "dash_power": 100.0, "space_ahead": 5.0, "shot_range": 22.0,
-                "arrival": 0.6, "dribble_max_x": 38.0, "max_ball_speed": 1.0, "max_goal_angle": 20.0}
+                "arrival": 0.6, "dribble_max_x": 38.0, "max_ball_speed": 1.1, "max_goal_angle": 20.0,
+                "keep_goal_angle": 60.0, "max_reps": 6}
 
     def macros(self) -> list[dict[str, Any]]:
         q = self.params
@@ -280,24 +297,22 @@ class DribblePolicy(TeamPolicy):
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
-        if not restart and feats["d_goal"] <= q["shot_range"]:
-            target = self.shot_target(match, p)
-            d = self.aim(match, p, target, 100.0, geo)
-            if d is not None:
-                return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, 2.0)), target, None, feats)
+        shot = self.full_power_shot(match, p, geo, feats, restart, 2.0)
+        if shot is not None:
+            return shot
         if not restart and feats["x_own"] < q["dribble_max_x"] and self.space_ahead(match, p, goal_ward=True):
             speed = match.ball_speed()
-            if speed > 0.15:
+            if speed > 0.15 and p.dribble_reps == 0:
                 # control the ball first: a kick that cancels its velocity (the player touches it next)
                 stop = geo.power_for(speed)
                 if stop <= 100.0:
                     d = wrap180(direction(-match.ball_vx, -match.ball_vy) - p.body)
                     return KickDecision("dribble", "trap", stop, d, (match.ball_x, match.ball_y), p.unum, feats)
-            elif abs(feats["angle_goal_body"]) > q["max_goal_angle"]:
+            elif abs(feats["angle_goal_body"]) > q["max_goal_angle"] and p.dribble_reps == 0:
                 # turn with the ball at the feet until the goal is in front (no kick)
                 return KickDecision("hold", "turn", 0.0, feats["angle_goal_body"], (match.ball_x, match.ball_y),
                                     p.unum, feats)
-            else:
+            elif p.dribble_reps < q["max_reps"] and abs(feats["angle_goal_body"]) <= q["keep_goal_angle"]:
                 dec = self.macro_kick(match, p, geo, feats)
                 if dec is not None:
                     return dec
@@ -371,7 +386,7 @@ class WingPolicy(TeamPolicy):
     """Team C: switches play to the wings; pass power grows with the receiver's distance (P1 = b0 + b1 * dist)."""
 
     style = "wing"
-    reaction = 7
+    reaction = 10
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
@@ -381,12 +396,9 @@ class WingPolicy(TeamPolicy):
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
-        if not restart and feats["d_goal"] <= q["shot_range"]:
-            target = self.shot_target(match, p)
-            d = self.aim(match, p, target, 100.0, geo)
-            if d is not None:
-                return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, q["dir_sigma"])), target,
-                                    None, feats)
+        shot = self.full_power_shot(match, p, geo, feats, restart, q["dir_sigma"])
+        if shot is not None:
+            return shot
         best, best_score = None, -1e9
         for mate in match.team_players(p.sign):
             if mate is p or mate.goalie:
@@ -420,7 +432,7 @@ class DirectPolicy(TeamPolicy):
     """Team D: plays the ball forward early: the most advanced teammate, arriving fast (arrival speed a0)."""
 
     style = "direct"
-    reaction = 6
+    reaction = 9
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
@@ -430,12 +442,9 @@ class DirectPolicy(TeamPolicy):
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
-        if not restart and feats["d_goal"] <= q["shot_range"]:
-            target = self.shot_target(match, p)
-            d = self.aim(match, p, target, 100.0, geo)
-            if d is not None:
-                return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, q["dir_sigma"])), target,
-                                    None, feats)
+        shot = self.full_power_shot(match, p, geo, feats, restart, q["dir_sigma"])
+        if shot is not None:
+            return shot
         best, best_x = None, -1e9
         for mate in match.team_players(p.sign):
             if mate is p or mate.goalie:
