@@ -1,0 +1,161 @@
+-- belief_context: one row per player per show: the columns belief predicates of the domain file may use (own state, ball, nearest agents, offside reference, landmarks), all in the player's own frame.
+{#- The column names are listed in pylogmine.domain.BELIEF_COLUMNS (plus the landmark columns); a test checks this
+    view has each, so a predicate that validates also runs. #}
+with
+
+agent_state as (select * from {{ ref('agent_state') }}),
+env_state as (select * from {{ ref('env_state') }}),
+log as (select * from {{ ref('log') }}),
+player_type as (select * from {{ ref('player_type') }}),
+perception as (select * from {{ ref('perception') }}),
+
+match_params as (
+    select
+        log_id,
+        coalesce(try_cast(json_extract_string(server_param, '$.goal_width') as double), 14.02) as goal_width,
+        coalesce(try_cast(json_extract_string(server_param, '$.ball_size') as double), 0.085) as ball_size,
+    from log
+),
+
+own as (
+    select
+        a.log_id,
+        a.cycle,
+        a.stopped,
+        a.side,
+        a.unum,
+        a.is_goalie,
+        e.playmode,
+        case a.side when 'l' then 1.0 else -1.0 end as flip,
+        case a.side when 'l' then a.body else a.body + 180.0 end as body_own,
+        a.x as gx,
+        a.y as gy,
+        a.vx as gvx,
+        a.vy as gvy,
+        a.neck,
+        a.stamina,
+        e.ball_x as gball_x,
+        e.ball_y as gball_y,
+        e.ball_vx as gball_vx,
+        e.ball_vy as gball_vy,
+        coalesce(t.kickable_margin, 0.7) + coalesce(t.player_size, 0.3) + m.ball_size as kickable_area,
+        m.goal_width,
+    from agent_state as a
+    inner join env_state as e using (log_id, cycle, stopped)
+    inner join match_params as m using (log_id)
+    left join player_type as t on t.log_id = a.log_id and t.id = a.player_type
+),
+
+-- every player's distance to its nearest opponent at each show: how closely it is marked
+marking as (
+    select
+        a.log_id,
+        a.cycle,
+        a.stopped,
+        a.side,
+        a.unum,
+        min(sqrt(power(b.x - a.x, 2) + power(b.y - a.y, 2))) as marking_dist,
+    from agent_state as a
+    inner join agent_state as b
+        on b.log_id = a.log_id
+        and b.cycle = a.cycle
+        and b.stopped = a.stopped
+        and b.side <> a.side
+    group by a.log_id, a.cycle, a.stopped, a.side, a.unum
+),
+
+-- the offside reference of each side: its opponents' second-highest x in its own frame (goalie included)
+offside as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        case side when 'l' then 'r' else 'l' end as side,
+        list_sort(list(case side when 'r' then x else -x end), 'DESC')[2] as second_last_opponent_x,
+    from agent_state
+    group by log_id, cycle, stopped, side
+),
+
+-- the side of the player nearest the ball at each show
+ball_owner as (
+    select
+        a.log_id,
+        a.cycle,
+        a.stopped,
+        arg_min(a.side, power(e.ball_x - a.x, 2) + power(e.ball_y - a.y, 2)) as nearest_side,
+    from agent_state as a
+    inner join env_state as e using (log_id, cycle, stopped)
+    group by a.log_id, a.cycle, a.stopped
+),
+
+sensed as (
+    select
+        p.log_id,
+        p.cycle,
+        p.stopped,
+        p.observer_side as side,
+        p.observer_unum as unum,
+        bool_or(p.visible) filter (where p.object_kind = 'ball') as ball_visible,
+        min(p.distance) filter (where p.object_kind = 'opponent') as nearest_opponent_dist,
+        min(p.distance) filter (where p.object_kind = 'teammate') as nearest_teammate_dist,
+        min(p.distance) filter (where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }}))
+            as nearest_perceived_teammate_dist,
+        arg_min(k.marking_dist, p.distance) filter (
+            where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }})
+        ) as nearest_perceived_teammate_marking_dist,
+        count(*) filter (
+            where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }})
+            and k.marking_dist >= {{ domain.landmarks.open_for_pass_distance }}
+        ) as perceived_open_teammates,
+    from perception as p
+    left join marking as k
+        on k.log_id = p.log_id
+        and k.cycle = p.cycle
+        and k.stopped = p.stopped
+        and k.side = p.object_side
+        and k.unum = p.object_unum
+        and p.object_kind = 'teammate'
+    group by p.log_id, p.cycle, p.stopped, p.observer_side, p.observer_unum
+),
+
+final as (
+    select
+        o.log_id,
+        o.cycle,
+        o.stopped,
+        o.side,
+        o.unum,
+        o.is_goalie,
+        o.playmode,
+        o.flip * o.gx as x,
+        o.flip * o.gy as y,
+        o.flip * o.gvx as vx,
+        o.flip * o.gvy as vy,
+        o.body_own - 360.0 * floor((o.body_own + 180.0) / 360.0) as body,
+        o.neck,
+        o.body_own + o.neck - 360.0 * floor((o.body_own + o.neck + 180.0) / 360.0) as face,
+        o.stamina,
+        o.kickable_area,
+        o.flip * o.gball_x as ball_x,
+        o.flip * o.gball_y as ball_y,
+        o.flip * o.gball_vx as ball_vx,
+        o.flip * o.gball_vy as ball_vy,
+        s.ball_visible,
+        s.nearest_opponent_dist,
+        s.nearest_teammate_dist,
+        s.nearest_perceived_teammate_dist,
+        s.nearest_perceived_teammate_marking_dist,
+        s.perceived_open_teammates,
+        f.second_last_opponent_x,
+        b.nearest_side = o.side as nearest_to_ball_is_own_team,
+        o.goal_width,
+        {%- for lm in domain.compiled.landmarks %}
+        cast({{ lm.sql }} as double) as {{ lm.name }},
+        {%- endfor %}
+    from own as o
+    left join sensed as s using (log_id, cycle, stopped, side, unum)
+    left join offside as f using (log_id, cycle, stopped, side)
+    left join ball_owner as b using (log_id, cycle, stopped)
+)
+
+select * from final

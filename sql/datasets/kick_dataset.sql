@@ -1,0 +1,23 @@
+-- kick_dataset: one row per executed kick: the kicker's S_t (agent_view) and B_t (belief) at the show it decided on, with the kick's parameters raw, mirrored and cyclic.
+-- COLUMN NAMING CONTRACT (the learning flow depends on it; every *_dataset view follows it):
+-- identity   log_id, cycle, stopped (the show the agent decided on: a command logged at (T, s) is decided on show
+--            (T, s) and executed into the next show, exec_cycle / exec_stopped), side, unum, team, is_goalie,
+--            line_no, cmd_index (the command in the rcl); the rows and targets come from action_target
+-- targets    p1, p2: the parameters as the server used them (a flag such as tackle's foul is 1.0 / 0.0, an omitted
+--            parameter takes its domain default); for each angle parameter <p>: <p>_mirror (|angle| in [0, 180],
+--            thesis 4.3), <p>_sign (-1 / 1, so angle = sign * mirror), <p>_sin, <p>_cos (thesis 3.2.2)
+-- features   s_*   own state and perceived ball, goals and agents in unum order (s_x, s_body_sin, s_ball_dist,
+--                  s_tm3_dist, s_op5_dir_sin: slot = uniform number), NULL when not perceived
+--            ord_* the same perceived agents ordered by distance (ord_tm1_dist is the nearest perceived teammate)
+--            b_*   beliefs (domain [[beliefs]]), angles with _sin / _cos
+-- Parameters, slots and beliefs come from the domain file; a new entry there becomes a new column here.
+with
+
+action_target as (select * from {{ ref('action_target') }}),
+decision_state as (select * from {{ ref('decision_state') }}),
+
+targets as (select {{ domain.compiled.target_columns['kick'] }} from action_target where action = 'kick'),
+
+final as (select * from targets inner join decision_state using (log_id, cycle, stopped, side, unum))
+
+select * from final
