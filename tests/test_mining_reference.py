@@ -194,3 +194,19 @@ def test_patterns_file_round_trip(tmp_path: Path) -> None:
         n = out.write(tmp_path / name)
         assert n == len(out.patterns)
         assert read_patterns(tmp_path / name) == list(zip(out.patterns["pattern"], out.patterns["support"]))
+
+
+def test_wide_patterns_use_128_bit_keys(tmp_path: Path) -> None:
+    """With 2^17 nodes a pattern of 4 items needs 72 bits: the 128-bit key path must count the same."""
+    rng = random.Random(42)
+    nodes, parents = random_dag(rng, n_leaves=6)
+    sequences = [[rng.choice(nodes[:6]) for _ in range(rng.randint(3, 8))] for _ in range(10)]
+    seq, tax = write_input(tmp_path, sequences, parents)
+    with tax.open("a") as handle:  # unrelated nodes that only make the ids wide
+        handle.write("".join(f"filler{i} Filler{i}\n" for i in range(66_000)))
+    params = MiningParams(2, 1, 4, closed=True)
+    out = mine_files(seq, tax, params)
+    assert out.stats.n_nodes > 2**17
+    assert dict(zip(out.patterns["pattern"], out.patterns["support"].astype(int))) == brute_force(
+        sequences, parents, params
+    )

@@ -306,12 +306,12 @@ class Counter:
             specialised as (
                 select
                     p.key,
-                    (p.key & ~(({self._lit(self.item_mask)}) << (p.slot * {self.bits})))
-                        | (e.child::{kt} << (p.slot * {self.bits})) as child_key,
+                    (p.key & ~(({self._lit(self.item_mask)}) << (p.slot * {self.bits})::{kt}))
+                        | (e.child::{kt} << (p.slot * {self.bits})::{kt}) as child_key,
                     p.support,
                 from positions as p
                 join _mine_edge as e
-                    on e.parent::{kt} = (p.key >> (p.slot * {self.bits})) & {self._lit(self.item_mask)}
+                    on e.parent::{kt} = (p.key >> (p.slot * {self.bits})::{kt}) & {self._lit(self.item_mask)}
             ),
             not_closed as (
                 select distinct s.key
@@ -332,7 +332,7 @@ class Counter:
                 select s.key, s.length, s.support, s.slot, n.name
                 from slots as s
                 join {names_table} as n
-                    on n.id::{self.key_type} = (s.key >> ((s.length - 1 - s.slot) * {self.bits}))
+                    on n.id::{self.key_type} = (s.key >> ((s.length - 1 - s.slot) * {self.bits})::{self.key_type})
                         & {self._lit(self.item_mask)}
             )
             select
