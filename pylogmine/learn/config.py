@@ -82,6 +82,7 @@ class LearnConfig:
     chosen_clustering: str = "GaussianMixture"
     max_fit_rows: int = 2000
     n_jobs: int = -1
+    threads: int = 1
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:

@@ -9,6 +9,7 @@ code. The goal parts (FF-*, Cluster-*) are not columns of the view; `pylogmine.l
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -58,15 +59,22 @@ class FeatureSet:
         return FeatureSet.parse("+".join(parts))
 
 
-def perceived_slot_columns(columns: Iterable[str]) -> set[str]:
-    """The s_ columns that describe perceived agents: those with an ord_ counterpart of the same suffix.
+def _family(suffix: str) -> str:
+    return re.sub(r"\d+", "#", suffix)
 
-    `order` swaps exactly these for their ord_ twins; the own-state s_ columns (position, stamina, view, ...) have no
-    twin and stay. Deriving the rule from the names keeps it right when the perception views add slots or fields.
+
+def perceived_slot_columns(columns: Iterable[str]) -> set[str]:
+    """The s_ columns that describe perceived agents: those of a slot family the ord_ columns also have.
+
+    A family is a name with its slot numbers blanked (`s_tm3_dist` and `ord_tm1_dist` are both `tm#_dist`), so the
+    unum-ordered slots (`s_tm11_dist`) match the distance-ordered ones even when the two number their slots
+    differently. `order` swaps exactly these for the ord_ columns; the own-state s_ columns (position, stamina,
+    view, the ball and goals) have no ord_ family and stay. Deriving the rule from the names keeps it right when the
+    perception views add slots or fields.
     """
     columns = list(columns)
-    ordered = {c[len(ORDER_PREFIX):] for c in columns if c.startswith(ORDER_PREFIX)}
-    return {c for c in columns if c.startswith(STATE_PREFIX) and c[len(STATE_PREFIX):] in ordered}
+    families = {_family(c[len(ORDER_PREFIX):]) for c in columns if c.startswith(ORDER_PREFIX)}
+    return {c for c in columns if c.startswith(STATE_PREFIX) and _family(c[len(STATE_PREFIX):]) in families}
 
 
 def select_columns(columns: Iterable[str], fs: FeatureSet) -> list[str]:

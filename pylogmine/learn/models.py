@@ -18,6 +18,13 @@ from sklearn import cross_decomposition, svm, tree, dummy
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.multioutput import MultiOutputRegressor
 from sklearn.utils import get_tags
+from threadpoolctl import threadpool_limits
+
+
+def limited_threads(threads: int = 1) -> threadpool_limits:
+    """Cap OpenMP and BLAS threads while fitting. On a shared machine their spin-waiting threads make
+    HistGradientBoosting 20x slower than one thread; forests still parallelise through joblib's n_jobs."""
+    return threadpool_limits(limits=threads)
 
 # The sweep's regressors: every family scikit-learn offers for a dense multi-target problem.
 SWEEP_REGRESSORS: dict[str, Callable[[], BaseEstimator]] = {

@@ -1,0 +1,190 @@
+"""A learned action policy: state (and goal) features in, action parameters out, scikit-learn style.
+
+`FeaturePipeline` is everything between a dataset frame and a model (column choice, encoding, goal features) and
+is fitted on training rows only; `ActionPolicy` pairs it with an estimator so a user can fit a team's kick policy,
+predict the parameters for states of their own agent, and save it to disk.
+"""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator
+
+from ..domain import load_domain
+from .clustering import ParamClusterer, clustering_columns
+from .config import ActionSpec, LearnConfig, Task, load_config
+from .features import Encoder, FeatureSet, select_columns, target_columns
+from .goals import GoalFeature
+from .models import fit_predict, limited_threads, make_model
+
+FF_LABEL = "ff_label"
+PRIOR_PREFIX = "prior_"
+
+
+class FeaturePipeline:
+    """Frame -> design matrix for one (action, task, feature set); every statistic comes from the training rows.
+
+    Order of the steps follows thesis Fig. 5-1: the state features (S / order / B) are encoded; a goal feature is
+    then added from the true label (Perfect) or from a classifier on those state features (AUTO, cross-fitted on
+    the training rows). Cluster labels come from the domain's chosen clustering algorithm fitted on the training
+    rows' mirrored parameters, so even the cluster boundaries never see a test row.
+    """
+
+    def __init__(self, spec: ActionSpec, task: Task, feature_set: str | FeatureSet, config: LearnConfig) -> None:
+        self.spec = spec
+        self.task = task
+        self.fs = feature_set if isinstance(feature_set, FeatureSet) else FeatureSet.parse(feature_set)
+        self.config = config
+
+    # -- columns -------------------------------------------------------------------------------
+    def targets(self, frame: pd.DataFrame) -> list[str]:
+        return target_columns(self.task.targets, frame.columns, self.fs.mirror)
+
+    def target_values(self, frame: pd.DataFrame) -> np.ndarray:
+        columns = self.targets(frame)
+        if self.task.kind == "classification":
+            return frame[columns[0]].astype(str).to_numpy()
+        return frame[columns].to_numpy(dtype="float64")
+
+    def _base_columns(self, frame: pd.DataFrame) -> list[str]:
+        columns = select_columns(frame.columns, self.fs)
+        if self.fs.prior:
+            prior = [c for c in frame.columns if c.startswith(PRIOR_PREFIX)]
+            if not prior:
+                raise ValueError("feature set uses `prior` but the frame has no prior_ columns (Part II's "
+                                 "next-action prior)")
+            columns += prior
+        if not columns:
+            raise ValueError(f"feature set {self.fs.name!r} selects no columns of the dataset")
+        return columns
+
+    def _cluster_labels(self, frame: pd.DataFrame) -> np.ndarray:
+        return self.clusterer_.predict(frame[self.cluster_columns_].to_numpy(dtype="float64")).astype(str)
+
+    # -- fit / transform -----------------------------------------------------------------------
+    def fit_transform(self, frame: pd.DataFrame) -> np.ndarray:
+        cfg = self.config
+        self.columns_ = self._base_columns(frame)
+        self.encoder_ = Encoder().fit(frame, self.columns_)
+        X = self.encoder_.transform(frame)
+        blocks = [X]
+        self.goals_: list[GoalFeature] = []
+        if self.fs.ff:
+            if FF_LABEL not in frame.columns:
+                raise ValueError(f"{self.spec.name}: FF features need fast-forward labels "
+                                 f"({self.spec.goal_view or 'no goal view for this action'})")
+            goal = GoalFeature("FF", self.fs.ff, cfg.goal_classifier, cfg.cv_folds, cfg.seed, cfg.n_jobs)
+            blocks.append(goal.fit_transform(frame[FF_LABEL].to_numpy(), X))
+            self.goals_.append(goal)
+        if self.fs.cluster:
+            self.cluster_columns_ = clustering_columns(self.spec.parameters, frame.columns)
+            algorithm = cfg.chosen_clustering
+            self.clusterer_ = ParamClusterer(algorithm, cfg.clustering_params.get(algorithm, {}), cfg.seed,
+                                             cfg.max_fit_rows).fit(frame[self.cluster_columns_].to_numpy("float64"))
+            goal = GoalFeature("Cluster", self.fs.cluster, cfg.cluster_classifier, cfg.cv_folds, cfg.seed,
+                               cfg.n_jobs)
+            blocks.append(goal.fit_transform(self.clusterer_.labels_.astype(str), X))
+            self.goals_.append(goal)
+        return np.hstack(blocks)
+
+    def transform(self, frame: pd.DataFrame) -> np.ndarray:
+        X = self.encoder_.transform(frame)
+        blocks = [X]
+        for goal in self.goals_:
+            labels = None
+            if goal.mode == "perfect":
+                labels = frame[FF_LABEL].to_numpy() if goal.name == "FF" else self._cluster_labels(frame)
+            blocks.append(goal.transform(labels, X))
+        return np.hstack(blocks)
+
+    @property
+    def feature_names_(self) -> list[str]:
+        names = list(self.encoder_.feature_names_)
+        for goal in self.goals_:
+            names += [f"{goal.name}-{goal.mode}={c}" for c in goal.categories_]
+        return names
+
+
+class ActionPolicy(BaseEstimator):
+    """A team's policy for one action: `fit` on a dataset frame, `predict` the action's parameters.
+
+    >>> policy = ActionPolicy("kick", feature_set="S+B", model="ExtraTreesRegressor").fit(train)  # doctest: +SKIP
+    >>> policy.predict(states)  # DataFrame with columns p1, p2  # doctest: +SKIP
+
+    The frame is a dataset view's rows (`ws.table("kick_dataset")`), with `ff_label` joined for FF feature sets.
+    With `mirror` the predicted angles are the mirrored ones (thesis 4.3: [-180, 0] onto [0, 180]).
+    """
+
+    def __init__(self, action: str = "kick", feature_set: str = "S+B", model: str = "ExtraTreesRegressor",
+                 task: str | None = None, domain: dict[str, Any] | str | None = None, seed: int = 0) -> None:
+        self.action = action
+        self.feature_set = feature_set
+        self.model = model
+        self.task = task
+        self.domain = domain
+        self.seed = seed
+
+    def _config(self) -> LearnConfig:
+        domain = self.domain if isinstance(self.domain, dict) else load_domain(self.domain)
+        return load_config(domain, seed=self.seed)
+
+    def _task(self, spec: ActionSpec) -> Task:
+        if self.task is None:
+            return spec.tasks[0]
+        for task in spec.tasks:
+            if task.name == self.task:
+                return task
+        raise KeyError(f"{spec.name} has no task {self.task!r}; tasks: {', '.join(t.name for t in spec.tasks)}")
+
+    def fit(self, frame: pd.DataFrame, y: None = None) -> "ActionPolicy":
+        config = self._config()
+        spec = config.action(self.action)
+        task = self._task(spec)
+        pipeline = FeaturePipeline(spec, task, self.feature_set, config)
+        with limited_threads(config.threads):
+            X = pipeline.fit_transform(frame)
+            Y = pipeline.target_values(frame)
+            estimator = make_model(self.model, 1 if Y.ndim == 1 else Y.shape[1], config.seed, config.n_jobs)
+            estimator, _ = fit_predict(estimator, X, Y, X[:1])
+        return self._set_fitted(pipeline, estimator, pipeline.targets(frame))
+
+    def _set_fitted(self, pipeline: FeaturePipeline, estimator: Any, targets: list[str]) -> "ActionPolicy":
+        self.pipeline_ = pipeline
+        self.estimator_ = estimator
+        self.targets_ = targets
+        return self
+
+    @classmethod
+    def from_fitted(cls, pipeline: FeaturePipeline, estimator: Any, targets: list[str], model: str,
+                    domain: dict[str, Any] | None = None) -> "ActionPolicy":
+        """Wrap a pipeline and model the flow already fitted (it fits one pipeline for several models)."""
+        policy = cls(pipeline.spec.name, pipeline.fs.name, model, pipeline.task.name, domain, pipeline.config.seed)
+        return policy._set_fitted(pipeline, estimator, targets)
+
+    def predict(self, frame: pd.DataFrame) -> pd.DataFrame:
+        with limited_threads(self.pipeline_.config.threads):
+            X = self.pipeline_.transform(frame)
+            predicted = np.asarray(self.estimator_.predict(X)).reshape(len(frame), -1)
+        return pd.DataFrame(predicted, columns=self.targets_, index=frame.index)
+
+    def save(self, path: str | Path) -> Path:
+        """Pickle the fitted policy (pipeline, goal classifiers, estimator) to one file."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("wb") as handle:
+            pickle.dump(self, handle, protocol=pickle.HIGHEST_PROTOCOL)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ActionPolicy":
+        """Read a policy written by `save` (pickle: load only files you trust)."""
+        with Path(path).open("rb") as handle:
+            policy = pickle.load(handle)
+        if not isinstance(policy, cls):
+            raise TypeError(f"{path} does not hold an ActionPolicy")
+        return policy

@@ -1,0 +1,252 @@
+"""The learning flow on frames built here with the dataset views' column names (issue 7).
+
+The synthetic truth is planted so each check can fail: p1 depends on a belief column and on the goal label, p2 on
+another belief and on a perceived-agent slot, and the goal label is partly predictable from the beliefs.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pylogmine.domain import load_domain
+from pylogmine.learn import ActionPolicy, FeaturePipeline, FeatureSet, evaluate_group, load_config
+from pylogmine.learn.clustering import ALGORITHMS, ParamClusterer, run_all
+from pylogmine.learn.data import Group, split_indices
+from pylogmine.learn.features import Encoder, perceived_slot_columns, select_columns
+from pylogmine.learn.models import SWEEP_REGRESSORS, discretise, make_model, sweep_models
+from pylogmine.learn.states import transitions
+
+LABELS = np.array(["pass", "dribble", "shot"])
+
+
+def synthetic_frame(n: int = 600, team: str = "Alpha", seed: int = 1) -> pd.DataFrame:
+    """A kick dataset with the contract's columns and a planted dependence of p1/p2 on b_ columns and the goal."""
+    rng = np.random.default_rng(seed)
+    goal_dist = rng.uniform(0, 60, n)
+    goal_angle = rng.uniform(-90, 90, n)
+    noise = rng.normal(0, 1, n)
+    # the goal is mostly determined by the distance to goal, with some randomness the state cannot explain
+    label_idx = np.where(goal_dist < 18, 2, np.where(noise > 0.3, 1, 0))
+    flip = rng.random(n) < 0.15
+    label_idx[flip] = rng.integers(0, 3, flip.sum())
+    labels = LABELS[label_idx]
+    tm_dist = np.where(rng.random(n) < 0.3, np.nan, rng.uniform(1, 40, n))
+    p1 = np.clip(40 + 0.6 * goal_dist + np.select([label_idx == 0, label_idx == 1, label_idx == 2], [25, -30, 40])
+                 + rng.normal(0, 4, n), 0, 100)
+    p2 = np.clip(goal_angle * 1.5 + np.nan_to_num(tm_dist, nan=0.0) * 0.5 + rng.normal(0, 5, n), -180, 179)
+    frame = pd.DataFrame({
+        "log_id": "L" + pd.Series(np.arange(n) // 300).astype(str),
+        "cycle": np.arange(n) % 300 * 10 + 1,
+        "stopped": 0,
+        "side": "l",
+        "unum": rng.integers(2, 12, n),
+        "team": team,
+        "is_goalie": False,
+        "s_self_x": rng.uniform(-52, 52, n),
+        "s_self_stamina": rng.uniform(2000, 8000, n),
+        "s_view_quality": rng.choice(["high", "low"], n),
+        "s_tm_1_dist": tm_dist,
+        "s_tm_1_dir": np.where(np.isnan(tm_dist), np.nan, rng.uniform(-180, 180, n)),
+        "ord_tm_1_dist": np.where(np.isnan(tm_dist), np.nan, rng.uniform(1, 10, n)),
+        "ord_tm_1_dir": np.where(np.isnan(tm_dist), np.nan, rng.uniform(-180, 180, n)),
+        "b_goal_dist": goal_dist,
+        "b_goal_angle": goal_angle,
+        "b_ball_in_box": goal_dist < 18,
+        "p1": p1,
+        "p2": p2,
+        "p2_mirror": np.abs(p2),
+        "p2_sign": np.sign(p2),
+        "p2_sin": np.sin(np.radians(p2)),
+        "p2_cos": np.cos(np.radians(p2)),
+        "ff_label": labels,
+    })
+    return frame
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_config(load_domain(), seed=0, n_jobs=1)
+
+
+@pytest.fixture(scope="module")
+def frame() -> pd.DataFrame:
+    return synthetic_frame()
+
+
+def r2_of(result, feature_set: str, model: str = "ExtraTreesRegressor") -> float:
+    rows = [r for r in result.records if r["feature_set"] == feature_set and r["model"] == model]
+    assert len(rows) == 1 and rows[0]["status"] == "ok", rows
+    return rows[0]["r2"]
+
+
+def test_feature_sets_parse_and_select_by_prefix(frame):
+    columns = list(frame.columns)
+    assert perceived_slot_columns(columns) == {"s_tm_1_dist", "s_tm_1_dir"}
+    assert select_columns(columns, FeatureSet.parse("S")) == [
+        "s_self_x", "s_self_stamina", "s_view_quality", "s_tm_1_dist", "s_tm_1_dir"]
+    # order swaps the perceived-agent slots for their distance-ordered twins; own state stays
+    assert select_columns(columns, FeatureSet.parse("S+order")) == [
+        "s_self_x", "s_self_stamina", "s_view_quality", "ord_tm_1_dist", "ord_tm_1_dir"]
+    assert select_columns(columns, FeatureSet.parse("S+B"))[-3:] == ["b_goal_dist", "b_goal_angle", "b_ball_in_box"]
+    fs = FeatureSet.parse("S+order+B+FF-AUTO")
+    assert (fs.order, fs.beliefs, fs.ff, fs.cluster, fs.base.name) == (True, True, "auto", None, "S+order+B")
+    for bad in ("S+X", "S+FF-AUTO+FF-Perfect", "mirror", "", "S+S"):
+        with pytest.raises(ValueError):
+            FeatureSet.parse(bad)
+
+
+def test_encoder_uses_training_statistics_only(frame):
+    train, test = frame.iloc[:400], frame.iloc[400:].copy()
+    columns = ["s_self_x", "s_view_quality", "s_tm_1_dist", "s_tm_1_dir", "b_ball_in_box"]
+    encoder = Encoder().fit(train, columns)
+    X_train = encoder.transform(train)
+    assert np.allclose(X_train.mean(axis=0), 0, atol=1e-9)
+    assert not np.isnan(X_train).any()
+    # the two slot columns share one missing pattern, so they share one indicator
+    assert [n for n in encoder.feature_names_ if n.startswith("missing(")] == ["missing(s_tm_1_dist)"]
+    test.loc[:, "s_self_x"] = 1e6  # an extreme test value must not move the training statistics
+    again = Encoder().fit(train, columns)
+    assert np.array_equal(again.mean_, encoder.mean_)
+    assert encoder.transform(test).shape[1] == X_train.shape[1]
+
+
+def test_discretisation_follows_the_thesis_rounding_rule():
+    # thesis 3.3.2: label = round(p / step) * step. Its P2 examples follow it (303 -> 300, 296 -> 300, 10 -> 0 with
+    # step 30); its P1 examples (97 -> 100, 103 -> 100 with step 5) do not (the formula gives 95 and 105), so the
+    # written formula is what is implemented, with Python's round (half to even: 12.5 / 5 -> 2 -> 10).
+    bins = discretise(np.array([[97, 303], [103, 296], [2, 10], [12.5, 45]]), (5, 30))
+    assert bins.tolist() == [[95, 300], [105, 300], [0, 0], [10, 60]]
+    model = make_model("ExtraTreeClassifier[5, 30]", 2, seed=0)
+    assert model.labels(np.array([[97, 303]])).tolist() == ["95|300"]
+
+
+def test_sweep_has_at_least_thirty_estimators(config):
+    names = sweep_models(config.action("kick").discretisations)
+    assert len(names) >= 30 and len(set(names)) == len(names)
+    assert "ExtraTreeClassifier[5, 30]" in names and len(SWEEP_REGRESSORS) >= 25
+
+
+def test_goal_features_lift_the_score_and_beliefs_matter(frame, config):
+    spec = config.action("kick")
+    result = evaluate_group(Group("Alpha", "outfield", frame), spec, config,
+                            ["S", "S+B", "S+B+FF-Perfect", "S+B+FF-AUTO"], ["ExtraTreesRegressor"])
+    s, sb, perfect, auto = (r2_of(result, f) for f in ("S", "S+B", "S+B+FF-Perfect", "S+B+FF-AUTO"))
+    assert sb > s + 0.2, (s, sb)  # p1 and p2 are planted on b_ columns
+    assert perfect > sb + 0.05, (sb, perfect)
+    assert sb - 0.05 <= auto <= perfect + 0.02, (sb, auto, perfect)
+    record = next(r for r in result.records if r["feature_set"] == "S+B")
+    assert record["n_train"] + record["n_test"] == len(frame) and record["n_test"] == 150
+    assert {"r2", "rmse", "mae", "mse", "explained_variance"} <= set(record)
+    goal = result.goal_classifiers[0]
+    assert goal["goal"] == "FF" and goal["cross_fitted"]["f1"] > 0.5
+
+
+def test_leakage_shuffling_test_goal_labels_leaves_ff_auto_unchanged(frame, config):
+    spec = config.action("kick")
+    _, test_idx = split_indices(len(frame), config.test_size, config.seed)
+    shuffled = frame.copy()
+    labels = shuffled["ff_label"].to_numpy().copy()
+    labels[test_idx] = np.random.default_rng(7).permutation(labels[test_idx])
+    shuffled["ff_label"] = labels
+    assert (shuffled["ff_label"] != frame["ff_label"]).sum() > 30
+    sets = ["S+B+FF-AUTO", "S+B+FF-Perfect"]
+    a = evaluate_group(Group("Alpha", "outfield", frame), spec, config, sets, ["ExtraTreesRegressor"])
+    b = evaluate_group(Group("Alpha", "outfield", shuffled), spec, config, sets, ["ExtraTreesRegressor"])
+    assert r2_of(a, "S+B+FF-AUTO") == r2_of(b, "S+B+FF-AUTO")
+    # the Perfect feature does read the test labels, so the same shuffle must hurt it: the test can fail
+    assert r2_of(b, "S+B+FF-Perfect") < r2_of(a, "S+B+FF-Perfect") - 0.02
+
+
+def test_policy_fit_predict_save_load(tmp_path, frame):
+    train, test = frame.iloc[:450], frame.iloc[450:]
+    policy = ActionPolicy("kick", feature_set="S+B+FF-AUTO", model="RandomForestRegressor").fit(train)
+    predicted = policy.predict(test.drop(columns=["ff_label", "p1", "p2"]))
+    assert list(predicted.columns) == ["p1", "p2"] and len(predicted) == len(test)
+    again = ActionPolicy.load(policy.save(tmp_path / "kick.pkl"))
+    # equal up to the order in which parallel trees add their predictions
+    assert np.allclose(again.predict(test).to_numpy(), predicted.to_numpy(), rtol=1e-12, atol=0)
+    mirrored = ActionPolicy("kick", feature_set="S+B+mirror", model="ExtraTreesRegressor").fit(train)
+    assert list(mirrored.predict(test).columns) == ["p1", "p2_mirror"]
+    assert (mirrored.predict(test)["p2_mirror"] >= 0).all()
+
+
+def test_classifiers_on_bins_are_scored_like_regressors(frame, config):
+    spec = config.action("kick")
+    result = evaluate_group(Group("Alpha", "outfield", frame), spec, config, ["S+B"],
+                            ["DecisionTreeClassifier[10, 45]", "LinearRegression"])
+    by_model = {r["model"]: r for r in result.records}
+    assert by_model["DecisionTreeClassifier[10, 45]"]["kind"] == "discretised"
+    assert {"f1", "precision", "recall", "r2", "mse"} <= set(by_model["DecisionTreeClassifier[10, 45]"])
+    assert by_model["LinearRegression"]["status"] == "ok"
+
+
+def test_failures_and_timeouts_are_reported(frame, config):
+    from pylogmine.learn.budget import BudgetRunner
+
+    spec = config.action("kick")
+    with BudgetRunner(0.05) as runner:  # 100 trees cannot be fitted in 50 ms; the worker is restarted after it
+        result = evaluate_group(Group("Alpha", "outfield", frame), spec, config, ["S"],
+                                ["RandomForestRegressor", "DummyRegressor"], runner=runner)
+    by_model = {r["model"]: r for r in result.records}
+    assert by_model["RandomForestRegressor"]["status"] == "timeout" and "budget" in by_model[
+        "RandomForestRegressor"]["error"]
+    assert by_model["DummyRegressor"]["status"] == "ok" and abs(by_model["DummyRegressor"]["r2"]) < 0.05
+    # RadiusNeighbors finds no neighbour within radius 1 in 5-D standardised space for some rows: NaN -> failed
+    sparse = evaluate_group(Group("Alpha", "outfield", frame), spec, config, ["S+B"], ["RadiusNeighborsRegressor"])
+    assert sparse.records[0]["status"] == "failed" and "NaN" in sparse.records[0]["error"]
+    missing = evaluate_group(Group("Alpha", "outfield", frame.drop(columns=["ff_label"])), spec, config,
+                             ["S+B+FF-Perfect"], ["ExtraTreesRegressor"])
+    assert missing.records[0]["status"] == "skipped" and "fast-forward" in missing.records[0]["error"]
+
+
+def test_clustering_runs_all_ten_and_reports_failures(frame, config):
+    run = run_all(frame, ["p1", "p2_mirror"], config.clustering_params, 0, 2000, "Alpha", "outfield", "kick")
+    assert set(run.labels) | set(run.errors) == set(ALGORITHMS)
+    # Appendix B's min_samples = 512 with eps 4.5 leaves 600 scattered points as noise or fails: reported either way
+    assert "GaussianMixture" in run.labels and run.n_clusters["GaussianMixture"] == 5
+    assert run.n_clusters["Birch"] == 3 and run.n_clusters["Ward"] == 4
+    for row in run.summary():
+        assert row["status"] in ("ok", "failed") and (row["status"] == "ok" or row["error"])
+    gm = ParamClusterer("GaussianMixture", {"n_components": 3}, 0).fit(frame[["p1", "p2_mirror"]].to_numpy())
+    assert np.array_equal(gm.predict(frame[["p1", "p2_mirror"]].to_numpy()), gm.labels_)
+    nearest = ParamClusterer("DBSCAN", {"eps": 10, "min_samples": 5}, 0).fit(frame[["p1"]].to_numpy())
+    assert np.array_equal(nearest.predict(frame[["p1"]].to_numpy()), nearest.labels_)
+
+
+def test_cluster_goal_features(frame, config):
+    spec = config.action("kick")
+    result = evaluate_group(Group("Alpha", "outfield", frame), spec, config,
+                            ["S+B", "S+B+Cluster-Perfect", "S+B+Cluster-AUTO"], ["ExtraTreesRegressor"])
+    assert r2_of(result, "S+B+Cluster-Perfect") > r2_of(result, "S+B")
+    assert [g["goal"] for g in result.goal_classifiers] == ["Cluster"]
+
+
+def test_transitions_count_consecutive_actions_of_one_player():
+    states = pd.DataFrame({
+        "log_id": ["a"] * 5, "side": ["l"] * 5, "unum": [2, 2, 2, 3, 3], "cycle": [1, 5, 9, 2, 4],
+        "stopped": [0] * 5, "action": ["kick"] * 5, "state": ["kick:0", "kick:1", "kick:1", "kick:0", "kick:0"]})
+    names, counts = transitions(states)
+    assert names == ["kick:0", "kick:1"]
+    assert counts.tolist() == [[1, 1], [0, 1]]
+
+
+def test_same_seed_same_records(frame, config):
+    spec = config.action("kick")
+    sets = ["S+B+FF-AUTO", "S+B+Cluster-AUTO"]
+    a = evaluate_group(Group("Alpha", "outfield", frame), spec, config, sets, "fast")
+    b = evaluate_group(Group("Alpha", "outfield", frame), spec, config, sets, "fast")
+    assert json.dumps(a.to_json(), sort_keys=True) == json.dumps(b.to_json(), sort_keys=True)
+    other = evaluate_group(Group("Alpha", "outfield", frame), spec, load_config(load_domain(), seed=1, n_jobs=1),
+                           sets, "fast")
+    assert json.dumps(other.to_json(), sort_keys=True) != json.dumps(a.to_json(), sort_keys=True)
+
+
+def test_pipeline_rejects_missing_inputs(frame, config):
+    spec = config.action("kick")
+    pipeline = FeaturePipeline(spec, spec.tasks[0], "S+B+FF-Perfect", config)
+    with pytest.raises(ValueError, match="fast-forward"):
+        pipeline.fit_transform(frame.drop(columns=["ff_label"]))
