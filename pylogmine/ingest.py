@@ -13,13 +13,12 @@ from pathlib import Path
 
 import duckdb
 
-from .adapters.rcg import PLAYER_TYPE_COLUMNS, RcgInfo, parse_rcg
-from .adapters.rcl import RclInfo, parse_rcl, teams_from_stem
+from .adapters.rcg import RcgInfo, check_rcg, insert_rcg, parse_rcg
+from .adapters.rcl import RclInfo, check_rcl, insert_rcl, parse_rcl, teams_from_stem
 from .adapters.source import LogFormatError, file_kind, match_stem, read_source
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
-_STAGING = ["_rcg_line", "_rcg_show", "_rcg_block", "_rcg_player", "_rcg_env", "_rcg_agent", "_rcg_event",
-            "_rcg_player_type", "_rcl_line", "_rcl_cmd_line", "_rcl_cmd", "_rcl_referee"]
+_STAGING = ["_rcg_line", "_rcg_env", "_rcg_event", "_rcg_player_type", "_rcl_line", "_rcl_deep"]
 
 
 @dataclass
@@ -84,24 +83,31 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
             result.status = "already loaded"
             return result
         result.status = "replaced"
+    rcg = rcl = None
     try:
         rcg = parse_rcg(con, sources["rcg"], lenient) if "rcg" in sources else None
         rcl = parse_rcl(con, sources["rcl"], lenient) if "rcl" in sources else None
-        for kind, info in (("rcg", rcg), ("rcl", rcl)):
-            if info is not None:
-                result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in info.skipped)
         con.execute("begin transaction")
         try:
             if result.status == "replaced":
                 for table in TABLES:
                     con.execute(f"delete from {table} where log_id = ?", [log_id])
-            _insert(con, log_id, stem, files, rcg, rcl)
+            team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
+            if rcg is not None:
+                insert_rcg(con, log_id, rcg.version, team_l, team_r)
+                check_rcg(con, log_id, sources["rcg"], lenient, rcg.skipped)
+            if rcl is not None:
+                insert_rcl(con, log_id, team_l, team_r)
+                check_rcl(con, log_id, sources["rcl"], lenient, rcl.skipped)
             con.execute("commit")
         except Exception:
             con.execute("rollback")
             raise
     finally:
         _drop_staging(con)
+    for kind, info in (("rcg", rcg), ("rcl", rcl)):
+        if info is not None:
+            result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in info.skipped)
     for table in TABLES:
         result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
     return result
@@ -119,12 +125,14 @@ def _teams(stem: str, rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | N
     return left, right
 
 
-def _insert(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[str, Path],
-            rcg: RcgInfo | None, rcl: RclInfo | None) -> None:
+def _insert_log(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[str, Path],
+                rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | None, str | None]:
     team_l, team_r = _teams(stem, rcg, rcl)
     final = (rcg.final_team if rcg else None) or {}
     protocol = rcl.protocol if rcl else {}
-    cycles = [c for c in ((rcg.first_cycle, rcg.last_cycle) if rcg else ()) + ((rcl.first_cycle, rcl.last_cycle) if rcl else ()) if c is not None]
+    spans = [(rcg.first_cycle, rcg.last_cycle)] if rcg else []
+    spans += [(rcl.first_cycle, rcl.last_cycle)] if rcl else []
+    cycles = [c for span in spans for c in span if c is not None]
     con.execute(
         """
         insert into log values (?, ?, ?, ?, null, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, current_timestamp)
@@ -139,29 +147,7 @@ def _insert(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[
             _compact(rcg.server_param) if rcg else None, _compact(rcg.player_param) if rcg else None,
         ],
     )
-    side = "case team when $team_l then 'l' when $team_r then 'r' end"
-    names = {"team_l": team_l, "team_r": team_r}
-    if rcg is not None:
-        typed = ", ".join(f"try_cast(params->>'{c}' as double) as {c}" for c in PLAYER_TYPE_COLUMNS)
-        con.execute(f"insert into player_type select $log_id, id, {typed}, params from _rcg_player_type",
-                    {"log_id": log_id})
-        con.execute("insert into env_state select $log_id, * from _rcg_env", {"log_id": log_id})
-        con.execute(
-            """
-            insert into agent_state by name
-            select $log_id as log_id, case side when 'l' then $team_l else $team_r end as team, *
-            from _rcg_agent
-            """,
-            {"log_id": log_id, **names},
-        )
-        con.execute("insert into team_event by name select $log_id as log_id, * from _rcg_event", {"log_id": log_id})
-    if rcl is not None:
-        con.execute(
-            f"insert into agent_action by name select $log_id as log_id, {side} as side, * from _rcl_cmd",
-            {"log_id": log_id, **names},
-        )
-        con.execute("insert into referee_event by name select $log_id as log_id, * from _rcl_referee",
-                    {"log_id": log_id})
+    return team_l, team_r
 
 
 def _compact(params: dict) -> str:

@@ -128,16 +128,26 @@ def test_every_rcl_command_is_loaded(full: duckdb.DuckDBPyConnection) -> None:
 def test_executed_kicks_join_their_show(full: duckdb.DuckDBPyConnection) -> None:
     rows = full.execute(
         """
-        select count(*), count(*) filter (where s.is_kick), count(*) filter (where s.cycle = e.cycle + 1 or e.stopped > 0)
-        from executed_action as e
-        join agent_state as s on s.log_id = e.log_id and s.cycle = e.exec_cycle and s.stopped = e.exec_stopped
-            and s.side = e.side and s.unum = e.unum
-        where e.action = 'kick' and e.executed
+        with kicks as (
+            select e.*, s.is_kick or s.is_kick_fault as flagged,
+                   (e.exec_cycle = e.cycle + 1 and e.exec_stopped = 0)
+                   or (e.exec_cycle = e.cycle and e.exec_stopped = e.stopped + 1) as next_show
+            from executed_action as e
+            join agent_state as s on s.log_id = e.log_id and s.cycle = e.exec_cycle and s.stopped = e.exec_stopped
+                and s.side = e.side and s.unum = e.unum
+            where e.action = 'kick' and e.executed
+        )
+        select count(*), count(*) filter (where next_show), count(*) filter (where next_show and flagged),
+               list(cycle) filter (where not next_show)
+        from kicks
         """
     ).fetchone()
-    assert rows[0] > 1000
-    assert rows[1] == rows[0]  # the KICK bit is set on the show where the counter rose
-    assert rows[2] == rows[0]
+    total, next_show, flagged, late = rows
+    assert total > 1000
+    # KICK (or KICK_FAULT, a miss) is set on the next show, where the counter rose
+    assert flagged == next_show
+    # the server writes no show at cycle 3000 (half time): a kick at 2999 shows its counter only at 3001
+    assert late == [2999]
 
 
 def test_partial_and_unpaired_logs(shared_data: Path) -> None:

@@ -99,7 +99,7 @@ def test_binary_header(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("garbage,message", [("hello world", "unrecognised line"),
-                                             ("(show 12 ((b) 1 2 3 4) ((l 1) oops))", "malformed player"),
+                                             ("(show 12 ((b) 1 2 3 4) ((l 1) oops))", "malformed show line"),
                                              ("", "empty line"), ("(playmode 12 Play On!)", "malformed playmode")])
 def test_garbage_rcg_line(tmp_path: Path, rcg_lines: list[str], garbage: str, message: str) -> None:
     lines = list(rcg_lines)

@@ -18,17 +18,11 @@ from .source import LogFormatError, SourceText, report_bad_lines
 NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _N = f"({NUM})"
 PLAYER_BLOCK = r"\(\([lr] \d+\)[^()]*(?:\([^()]*\)[^()]*)*\)"
-SHOW_LINE = rf"\(show \d+ \(\(b\)(?: {NUM}){{4}}\)(?: {PLAYER_BLOCK})*\)"
 PLAYER_FIELDS = [
     "side", "unum", "player_type", "state", "x", "y", "vx", "vy", "body", "neck", "point_x", "point_y",
     "view_quality", "view_width", "focus_dist", "focus_dir", "stamina", "effort", "recovery", "capacity",
     "attention_side", "attention_unum", "counts",
 ]
-PLAYER_RE = (
-    rf"^\(\(([lr]) (\d+)\) (\d+) (0x[0-9a-fA-F]+|0) {_N} {_N} {_N} {_N} {_N} {_N}(?: {_N} {_N})?"
-    rf" \(v ([hl]) {_N}\)(?: \(fp {_N} {_N}\))? \(s {_N} {_N} {_N}(?: {_N})?\)"
-    rf"(?: \(f ([lr]) (\d+)\))? \(c (\d+(?: \d+)*)\)\)$"
-)
 COUNTERS = [
     "kick", "dash", "turn", "catch", "move", "turn_neck", "change_view", "say", "tackle", "pointto",
     "attentionto", "change_focus",
@@ -71,7 +65,7 @@ def _version(source: SourceText) -> int:
 
 
 def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RcgInfo:
-    """Parse into temp tables _rcg_env, _rcg_agent, _rcg_event, _rcg_player_type (log_id left out)."""
+    """Check every line and stage the small tables (_rcg_line, _rcg_env, _rcg_event, _rcg_player_type)."""
     version = _version(source)
     skipped: list[tuple[int, str]] = []
     con.execute(
@@ -103,7 +97,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         where line_no > 1 and reason is not null
         order by line_no
         """,
-        {"show": SHOW_LINE, "param": PARAM_LINE},
+        {"show": show_line_re(version), "param": PARAM_LINE},
     ).fetchall()
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
@@ -111,7 +105,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
 
     params = _parse_params(con)
     _parse_events(con)
-    _parse_shows(con, source, version, lenient, skipped)
+    _parse_shows(con)
 
     teams = con.execute(
         "select team_l, team_r, score_l, score_r, pen_score_l, pen_miss_l, pen_score_r, pen_miss_r "
@@ -214,87 +208,48 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
     )
 
 
-def _parse_shows(con: duckdb.DuckDBPyConnection, source: SourceText, version: int, lenient: bool,
-                 skipped: list[tuple[int, str]]) -> None:
-    n_counters = 12 if version == 6 else 11
-    con.execute(
-        f"""
-        create or replace temp table _rcg_show as
-        select line_no,
-               row_number() over (order by line_no) - 1 as show_no,
-               regexp_extract(line, '^\\(show (\\d+) \\(\\(b\\) ({NUM}) ({NUM}) ({NUM}) ({NUM})\\)',
-                              ['cycle', 'bx', 'by', 'bvx', 'bvy']) as h,
-               regexp_extract_all(line, $block) as blocks
-        from _rcg_line where starts_with(line, '(show ')
-        """,
-        {"block": PLAYER_BLOCK},
-    )
-    con.execute(
-        """
-        create or replace temp table _rcg_block as
-        select line_no, unnest(blocks) as block from _rcg_show
-        """
-    )
-    fields = ", ".join(f"'{f}'" for f in PLAYER_FIELDS)
-    con.execute(
-        f"""
-        create or replace temp table _rcg_player as
-        select line_no, regexp_extract(block, $re, [{fields}]) as p
-        from _rcg_block
-        """,
-        {"re": PLAYER_RE},
-    )
-    bad = con.execute(
-        f"""
-        select line_no, reason from (
-            select line_no, case
-                when p.side = '' then 'malformed player in show line'
-                when len(string_split(p.counts, ' ')) <> {n_counters} then
-                    'expected {n_counters} command counters (ULG{version}), found ' || len(string_split(p.counts, ' '))
-                when {version} = 6 and p.focus_dist = '' then 'ULG6 player without (fp ...)'
-                when {version} <> 6 and p.focus_dist <> '' then 'focus point (fp ...) in a ULG{version} file'
-                when {version} = 4 and p.capacity <> '' then 'stamina capacity in a ULG4 file'
-                when {version} > 4 and p.capacity = '' then 'ULG{version} stamina without capacity'
-                when abs(p.x::double) > {LIMITS['position']} or abs(p.y::double) > {LIMITS['position']}
-                    then 'absurd player position'
-                when abs(p.vx::double) > {LIMITS['velocity']} or abs(p.vy::double) > {LIMITS['velocity']}
-                    then 'absurd player velocity'
-                when abs(p.body::double) > {LIMITS['angle']} or abs(p.neck::double) > {LIMITS['angle']}
-                    then 'absurd player angle'
-                when p.stamina::double > {LIMITS['stamina']} then 'absurd stamina'
-            end as reason
-            from _rcg_player
-            union all
-            select line_no, case
-                when h.cycle = '' then 'malformed show header'
-                when abs(h.bx::double) > {LIMITS['position']} or abs(h.by::double) > {LIMITS['position']}
-                    then 'absurd ball position'
-                when abs(h.bvx::double) > {LIMITS['velocity']} or abs(h.bvy::double) > {LIMITS['velocity']}
-                    then 'absurd ball velocity'
-                when h.cycle::bigint > 1000000 then 'absurd cycle'
-                when len(blocks) <> len(list_distinct(list_transform(blocks, lambda b: regexp_extract(b, '^\\(\\(([lr] \\d+)\\)', 1))))
-                    then 'the same player twice in one show'
-            end
-            from _rcg_show
-        )
-        where reason is not null
-        order by line_no
-        """
-    ).fetchall()
-    report_bad_lines(source, bad, lenient, skipped)
-    if bad:
-        lines = [b[0] for b in bad]
-        for table in ("_rcg_line", "_rcg_show", "_rcg_player"):
-            con.execute(f"delete from {table} where line_no in (select unnest(?))", [lines])
+def _player_re(version: int, capture: bool) -> str:
+    """One player of a show line in this version's exact layout (counters, focus point, capacity)."""
+    def group(pattern: str) -> str:
+        return f"({pattern})" if capture else f"(?:{pattern})"
 
+    n = group(NUM)
+    digits = group(r"\d+")
+    focus = rf" \(fp {n} {n}\)" if version == 6 else ""
+    capacity = f" {n}" if version > 4 else ""
+    counters = group(r"\d+(?: \d+){%d}" % ((12 if version == 6 else 11) - 1))
+    return (
+        rf"\(\({group('[lr]')} {digits}\) {digits} {group('0x[0-9a-fA-F]+|0')} {n} {n} {n} {n} {n} {n}(?: {n} {n})?"
+        rf" \(v {group('[hl]')} {n}\){focus} \(s {n} {n} {n}{capacity}\)"
+        rf"(?: \(f {group('[lr]')} {digits}\))? \(c {counters}\)\)"
+    )
+
+
+def show_line_re(version: int) -> str:
+    return rf"\(show \d+ \(\(b\)(?: {NUM}){{4}}\)(?: {_player_re(version, False)})*\)"
+
+
+def _player_fields(version: int) -> list[str]:
+    skip = set() if version == 6 else {"focus_dist", "focus_dir"}
+    if version == 4:
+        skip.add("capacity")
+    return [f for f in PLAYER_FIELDS if f not in skip]
+
+
+def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
+    """The per-show staging table (small): cycle, stopped, ball, playmode and score in force."""
     con.execute(
-        """
+        f"""
         create or replace temp table _rcg_env as
         with
         shows as (
             select line_no, h.cycle::integer as cycle, h.bx::double as ball_x, h.by::double as ball_y,
                    h.bvx::double as ball_vx, h.bvy::double as ball_vy
-            from _rcg_show
+            from (
+                select line_no, regexp_extract(line, '^\\(show (\\d+) \\(\\(b\\) ({NUM}) ({NUM}) ({NUM}) ({NUM})\\)',
+                                               ['cycle', 'bx', 'by', 'bvx', 'bvy']) as h
+                from _rcg_line where starts_with(line, '(show ')
+            )
         ),
         playmode as (select line_no, playmode from _rcg_event where kind = 'playmode'),
         team as (select line_no, score_l, score_r from _rcg_event where kind = 'team'),
@@ -314,28 +269,93 @@ def _parse_shows(con: duckdb.DuckDBPyConnection, source: SourceText, version: in
         from with_score
         """
     )
+
+
+def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, version: int, team_l: str | None, team_r: str | None) -> None:
+    """Write the match's shows, players, events and player types (inside the caller's transaction)."""
+    fields = _player_fields(version)
+    names = ", ".join(f"'{f}'" for f in fields)
+    n_counters = 12 if version == 6 else 11
     counts = ", ".join(
         f"cast(c[{i + 1}] as integer) as count_{name}" if i < n_counters else f"null::integer as count_{name}"
         for i, name in enumerate(COUNTERS)
     )
+    optional = {f: f"null::double as {f}" for f in ("focus_dist", "focus_dir", "capacity") if f not in fields}
+    value = lambda f, cast: optional.get(f, f"nullif(p.{f}, '')::{cast} as {f}")  # noqa: E731
+    typed = ", ".join(f"try_cast(params->>'{c}' as double) as {c}" for c in PLAYER_TYPE_COLUMNS)
+    con.execute(f"insert into player_type select $log_id, id, {typed}, params from _rcg_player_type", {"log_id": log_id})
+    con.execute("insert into env_state select $log_id, * from _rcg_env", {"log_id": log_id})
+    con.execute("insert into team_event by name select $log_id as log_id, * from _rcg_event", {"log_id": log_id})
     con.execute(
         f"""
-        create or replace temp table _rcg_agent as
-        with players as (
-            select line_no, p, string_split(p.counts, ' ') as c from _rcg_player
+        insert into agent_state by name
+        with
+        blocks as (
+            select line_no, unnest(regexp_extract_all(line, $block)) as block
+            from _rcg_line where starts_with(line, '(show ')
+        ),
+        players as (
+            select line_no, regexp_extract(block, $re, [{names}]) as p from blocks
+        ),
+        typed as (
+            select line_no, p, string_split(p.counts, ' ') as c from players
         )
-        select e.cycle, e.stopped, p.side, p.unum::integer as unum,
-               p.player_type::integer as player_type, cast(p.state as uinteger) as state,
+        select $log_id as log_id, e.cycle, e.stopped, p.side,
+               case p.side when 'l' then $team_l else $team_r end as team,
+               p.unum::integer as unum, p.player_type::integer as player_type, cast(p.state as uinteger) as state,
                p.x::double as x, p.y::double as y, p.vx::double as vx, p.vy::double as vy,
                p.body::double as body, p.neck::double as neck,
                nullif(p.point_x, '')::double as point_x, nullif(p.point_y, '')::double as point_y,
                p.view_quality, p.view_width::double as view_width,
-               nullif(p.focus_dist, '')::double as focus_dist, nullif(p.focus_dir, '')::double as focus_dir,
+               {value('focus_dist', 'double')}, {value('focus_dir', 'double')},
                p.stamina::double as stamina, p.effort::double as effort, p.recovery::double as recovery,
-               nullif(p.capacity, '')::double as capacity,
+               {value('capacity', 'double')},
                nullif(p.attention_side, '') as attention_side, nullif(p.attention_unum, '')::integer as attention_unum,
                {counts}
-        from players as p
+        from typed as p
         inner join _rcg_env as e using (line_no)
-        """
+        """,
+        {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or "", "block": PLAYER_BLOCK,
+         "re": _player_re(version, True)},
     )
+
+
+def check_rcg(con: duckdb.DuckDBPyConnection, log_id: str, source: SourceText, lenient: bool,
+              skipped: list[tuple[int, str]]) -> None:
+    """Values no server writes (checked on the inserted rows); lenient mode drops those shows."""
+    limit = LIMITS
+    bad = con.execute(
+        f"""
+        select line_no, reason from (
+            select e.line_no, case
+                when abs(a.x) > {limit['position']} or abs(a.y) > {limit['position']} then 'absurd player position'
+                when abs(a.vx) > {limit['velocity']} or abs(a.vy) > {limit['velocity']} then 'absurd player velocity'
+                when abs(a.body) > {limit['angle']} or abs(a.neck) > {limit['angle']} then 'absurd player angle'
+                when a.stamina > {limit['stamina']} then 'absurd stamina'
+            end as reason
+            from agent_state as a join env_state as e using (log_id, cycle, stopped)
+            where a.log_id = $log_id
+            union all
+            select line_no, case
+                when abs(ball_x) > {limit['position']} or abs(ball_y) > {limit['position']} then 'absurd ball position'
+                when abs(ball_vx) > {limit['velocity']} or abs(ball_vy) > {limit['velocity']} then 'absurd ball velocity'
+                when cycle > 1000000 then 'absurd cycle'
+            end
+            from env_state where log_id = $log_id
+            union all
+            select min(e.line_no), 'the same player twice in one show'
+            from agent_state as a join env_state as e using (log_id, cycle, stopped)
+            where a.log_id = $log_id
+            group by a.cycle, a.stopped, a.side, a.unum having count(*) > 1
+        )
+        where reason is not null
+        order by line_no
+        """,
+        {"log_id": log_id},
+    ).fetchall()
+    report_bad_lines(source, bad, lenient, skipped)
+    if bad:
+        shows = "select cycle, stopped from env_state where log_id = $log_id and line_no in (select unnest($lines))"
+        params = {"log_id": log_id, "lines": [b[0] for b in bad]}
+        con.execute(f"delete from agent_state where log_id = $log_id and (cycle, stopped) in ({shows})", params)
+        con.execute("delete from env_state where log_id = $log_id and line_no in (select unnest($lines))", params)

@@ -54,109 +54,120 @@ def _scan_commands(body: str) -> list[str] | None:
     return commands if depth == 0 and not quoted else None
 
 
+RECV_NAME = r"(?:Coach|.+_(?:\d+|Coach))"
+LINE_RE = rf"\d+,\d+\t(?:Recv {RECV_NAME}: (?:{CMD_RE}\s*)+|\(referee [A-Za-z0-9_]+\))"
+PREFIX_RE = re.compile(r"^(\d+),(\d+)\t(?:Recv (.+?): (.*)|\(referee ([A-Za-z0-9_]+)\))$", re.S)
+
+
+def _diagnose(line: str) -> tuple[str | None, list[str] | None]:
+    """For a line the fast pattern refused: its commands if only nesting was too deep, else the reason."""
+    if line == "":
+        return "empty line", None
+    match = PREFIX_RE.match(line)
+    if not match:
+        if re.match(r"^\d+,\d+\t", line) and not line.endswith(")"):
+            return "truncated line", None
+        return "not an rcl line (expected CYCLE,STOPPED<TAB>...): " + line[:60], None
+    cycle, stopped, name, body, _ = match.groups()
+    if int(cycle) > 1_000_000 or int(stopped) > 1_000_000:
+        return "absurd cycle", None
+    if name is None:
+        return None, []
+    if not re.fullmatch(RECV_NAME, name):
+        return f"player name without _UNUM or _Coach: {name}", None
+    commands = _scan_commands(body)
+    if not commands:
+        reason = "truncated command line" if body.count("(") > body.count(")") else "malformed commands"
+        return f"{reason}: {body[:60]}", None
+    return None, commands
+
+
 def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RclInfo:
-    """Parse into temp tables _rcl_action and _rcl_referee (log_id, side left out)."""
+    """Check every line and stage them (_rcl_line, _rcl_deep for commands nested deeper than the pattern)."""
     skipped: list[tuple[int, str]] = []
     con.execute(
         """
         create or replace temp table _rcl_line as
-        with split as (select string_split(?, chr(10)) as lines),
-        numbered as (select unnest(range(1, len(lines) + 1)) as line_no, unnest(lines) as line from split)
-        select line_no::integer as line_no,
-               regexp_extract(line, '^(\\d+),(\\d+)\\t(.*)$', ['cycle', 'stopped', 'body']) as f,
-               line
-        from numbered
+        with split as (select string_split(?, chr(10)) as lines)
+        select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
         """,
         [source.text],
     )
     n_lines = con.execute("select max(line_no) from _rcl_line").fetchone()[0]
     con.execute("delete from _rcl_line where line_no = ? and line = ''", [n_lines])
-    con.execute(
-        f"""
-        create or replace temp table _rcl_cmd_line as
-        with recv as (
-            select line_no, f.cycle::bigint as cycle, f.stopped::bigint as stopped,
-                   regexp_extract(f.body, '^Recv (.+?): (.*)$', ['name', 'cmds']) as r,
-                   regexp_extract(f.body, '^\\(referee ([A-Za-z0-9_]+)\\)$', 1) as referee
-            from _rcl_line
-            where f.cycle <> ''
-        )
-        select line_no, cycle, stopped, r, referee,
-               regexp_extract_all(r.cmds, $cmd) as commands,
-               list_sum(list_transform(commands, lambda c: len(c))) = len(r.cmds) as covered
-        from recv
-        """,
-        {"cmd": CMD_RE},
-    )
-    bad = con.execute(
-        """
-        select line_no, reason from (
-            select line_no,
-                   case when line = '' then 'empty line'
-                        when not ends_with(line, ')') and regexp_matches(line, '^\\d+,\\d+\\t') then 'truncated line'
-                        else 'not an rcl line (expected CYCLE,STOPPED<TAB>...): ' || left(line, 60) end as reason
-            from _rcl_line where f.cycle = ''
-            union all
-            select line_no, case
-                when cycle > 1000000 or stopped > 1000000 then 'absurd cycle'
-                when r.name = '' and referee = '' then 'neither a Recv nor a referee line'
-                when r.name <> '' and r.name <> 'Coach' and not regexp_full_match(r.name, '.+_(\\d+|Coach)')
-                    then 'player name without _UNUM or _Coach: ' || r.name
-            end
-            from _rcl_cmd_line
-        ) where reason is not null order by line_no
-        """
+    refused = con.execute(
+        "select line_no, line from _rcl_line where not regexp_full_match(line, $re) order by line_no", {"re": LINE_RE}
     ).fetchall()
-    uncovered = con.execute(
-        "select line_no, r.cmds from _rcl_cmd_line where r.name <> '' and not coalesce(covered, false) order by line_no"
-    ).fetchall()
-    rescued_lines, rescued_cmds = [], []
-    for line_no, body in uncovered:
-        commands = _scan_commands(body)
-        if commands is None or not commands:
-            stripped = body.rstrip()
-            reason = "truncated command line" if stripped.count("(") > stripped.count(")") else "malformed commands"
-            bad.append((line_no, f"{reason}: {body[:60]}"))
-        else:
-            rescued_lines.append(line_no)
-            rescued_cmds.append(commands)
-    if rescued_lines:
-        con.execute(
-            """
-            update _rcl_cmd_line as t set commands = s.commands, covered = true
-            from (select unnest(?) as line_no, unnest(?) as commands) as s
-            where t.line_no = s.line_no
-            """,
-            [rescued_lines, rescued_cmds],
-        )
-    bad.sort()
+    bad, deep = [], []
+    for line_no, line in refused:
+        reason, commands = _diagnose(line)
+        if reason is not None:
+            bad.append((line_no, reason))
+        elif commands:
+            deep.append((line_no, commands))
     report_bad_lines(source, bad, lenient, skipped)
-
-    con.execute(
+    if bad:
+        con.execute("delete from _rcl_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
+    con.execute("create or replace temp table _rcl_deep (line_no integer, commands varchar[])")
+    if deep:
+        con.execute("insert into _rcl_deep select unnest(?), unnest(?)", [[d[0] for d in deep], [d[1] for d in deep]])
+    inits = con.execute(
+        r"""
+        select regexp_extract(line, '\tRecv (.+)_\d+: ', 1) as team, min(line_no) as first_line,
+               arg_min(try_cast(regexp_extract(line, '\(init [^()]*\(version ([0-9.]+)\)', 1) as double), line_no)
+        from _rcl_line
+        where contains(line, '(init ') and regexp_matches(line, '\tRecv .+_\d+: \(init ')
+        group by team order by first_line
         """
-        create or replace temp table _rcl_cmd as
-        with commands as (
-            select line_no, cycle, stopped, r.name as name,
-                   unnest(commands) as raw, generate_subscripts(commands, 1) - 1 as cmd_index
-            from _rcl_cmd_line
-            where r.name <> '' and covered
+    ).fetchall()
+    first, last, count = con.execute(
+        "select min(split_part(line, ',', 1)::integer), max(split_part(line, ',', 1)::integer), count(*) from _rcl_line"
+    ).fetchone()
+    count += len(bad)  # the file's lines, the skipped ones included
+    return RclInfo(
+        line_count=count,
+        teams=[t for t, _, _ in inits],
+        protocol={t: p for t, _, p in inits if p is not None},
+        first_cycle=first,
+        last_cycle=last,
+        skipped=skipped,
+    )
+
+
+def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+    """Write every command and referee line (inside the caller's transaction)."""
+    params = {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or "", "cmd": CMD_RE}
+    con.execute(
+        r"""
+        insert into agent_action by name
+        with
+        recv as (
+            select line_no, regexp_extract(line, '^(\d+),(\d+)\tRecv (.+?): (.*)$', ['cycle', 'stopped', 'name', 'cmds']) as f
+            from _rcl_line
+            where not contains(line, chr(9) || '(referee ')
+        ),
+        cut as (
+            select r.line_no, r.f.cycle::integer as cycle, r.f.stopped::integer as stopped, r.f.name as name,
+                   coalesce(d.commands, regexp_extract_all(r.f.cmds, $cmd)) as commands
+            from recv as r left join _rcl_deep as d using (line_no)
+        ),
+        commands as (
+            select line_no, cycle, stopped, name, unnest(commands) as raw, generate_subscripts(commands, 1) - 1 as cmd_index
+            from cut
         ),
         parts as (
             select *,
                    rtrim(split_part(raw[2:], ' ', 1), ')') as action,
-                   trim(raw[len(action) + 2:-2]) as inner_text
+                   trim(raw[len(action) + 2:-2]) as inner_text,
+                   string_split(inner_text, ' ') as t,
+                   case when name = 'Coach' then 'trainer'
+                        when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
+                   case when name = 'Coach' then null else regexp_extract(name, '^(.+)_[^_]+$', 1) end as team
             from commands
-        ),
-        tokens as (
-            select *, string_split(inner_text, ' ') as t from parts
         )
-        select line_no::integer as line_no, cmd_index::integer as cmd_index,
-               cycle::integer as cycle, stopped::integer as stopped,
-               case when name = 'Coach' then 'trainer'
-                    when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
-               case when name = 'Coach' then null else regexp_extract(name, '^(.+)_[^_]+$', 1) end as team,
-               case when name = 'Coach' or ends_with(name, '_Coach') then null
-                    else regexp_extract(name, '_(\\d+)$', 1)::integer end as unum,
+        select $log_id as log_id, line_no, cmd_index::integer as cmd_index, cycle, stopped, sender, team,
+               case team when $team_l then 'l' when $team_r then 'r' end as side,
+               case when sender = 'player' then regexp_extract(name, '_(\d+)$', 1)::integer end as unum,
                action,
                try_cast(t[1] as double) as p1,
                case when p1 is not null then try_cast(t[2] as double) end as p2,
@@ -166,9 +177,25 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
                    else nullif(array_to_string(t[(case when p1 is null then 0 when p2 is null then 1 else 2 end) + 1:], ' '), '')
                end as arg,
                raw
-        from tokens
-        """
+        from parts
+        """,
+        params,
     )
+    con.execute(
+        r"""
+        insert into referee_event
+        select $log_id, line_no, split_part(line, ',', 1)::integer, split_part(split_part(line, ',', 2), chr(9), 1)::integer,
+               event, regexp_replace(event, '_\d+$', '')
+        from (select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event from _rcl_line)
+        where event <> ''
+        """,
+        {"log_id": log_id},
+    )
+
+
+def check_rcl(con: duckdb.DuckDBPyConnection, log_id: str, source: SourceText, lenient: bool,
+              skipped: list[tuple[int, str]]) -> None:
+    """Parameters no client can have meant (checked on the inserted rows); lenient mode drops those lines."""
     checks = " ".join(
         f"when action = '{a}' and ({' or '.join(f'p{i + 1} is null' for i in range(n))}) "
         f"then '{a} needs {n} numeric parameter{'s' if n > 1 else ''}: ' || raw"
@@ -183,43 +210,15 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
                 when abs(p1) > {ABSURD} or abs(p2) > {ABSURD} then 'absurd parameter: ' || raw
                 {checks}
             end as reason
-            from _rcl_cmd
+            from agent_action where log_id = $log_id
         ) where reason is not null order by line_no
-        """
+        """,
+        {"log_id": log_id},
     ).fetchall()
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
-        con.execute("delete from _rcl_cmd where line_no in (select unnest(?))", [[b[0] for b in bad]])
-
-    con.execute(
-        """
-        create or replace temp table _rcl_referee as
-        select line_no::integer as line_no, cycle::integer as cycle, stopped::integer as stopped,
-               referee as event, regexp_replace(referee, '_\\d+$', '') as playmode
-        from _rcl_cmd_line where referee <> ''
-        """
-    )
-    inits = con.execute(
-        """
-        select team, min(line_no) as first_line,
-               arg_min(try_cast(regexp_extract(arg, '\\(version ([0-9.]+)\\)', 1) as double), line_no) as protocol
-        from _rcl_cmd where action = 'init' and sender = 'player'
-        group by team order by first_line
-        """
-    ).fetchall()
-    first, last, count = con.execute(
-        "select min(cycle), max(cycle), (select count(*) from _rcl_line) from _rcl_cmd_line"
-    ).fetchone()
-    return RclInfo(
-        line_count=count,
-        teams=[t for t, _, _ in inits],
-        protocol={t: p for t, _, p in inits if p is not None},
-        first_cycle=first,
-        last_cycle=last,
-        skipped=skipped,
-    )
-
-
+        con.execute("delete from agent_action where log_id = $log_id and line_no in (select unnest($lines))",
+                    {"log_id": log_id, "lines": [b[0] for b in bad]})
 
 
 STEM = re.compile(r"^(?:\d{14}-)?(?P<left>.+?)(?:_(?P<sl>\d+))?-vs-(?P<right>.+?)(?:_(?P<sr>\d+))?$")
