@@ -146,6 +146,19 @@ def test_counts_equal_brute_force(
     assert out.stats.n_sequences == len(sequences)
 
 
+def test_many_sequences_span_several_bitmap_blocks(tmp_path: Path) -> None:
+    """600 sequences fill several 256-sequence blocks; supports must add up across blocks."""
+    rng = random.Random(7)
+    nodes, parents = random_dag(rng, n_leaves=6)
+    sequences = [[rng.choice(nodes[:6]) for _ in range(rng.randint(1, 6))] for _ in range(600)]
+    params = MiningParams(40, 1, 3)
+    seq, tax = write_input(tmp_path, sequences, parents)
+    out = mine_files(seq, tax, params)
+    expected = brute_force(sequences, parents, params)
+    assert max(expected.values()) > 300
+    assert dict(zip(out.patterns["pattern"], out.patterns["support"].astype(int))) == expected
+
+
 def test_small_example_by_hand(tmp_path: Path) -> None:
     sequences = [["a", "b", "a", "b"], ["a", "b"], ["b", "a"]]
     parents = {"a": {"X"}, "b": {"X"}}

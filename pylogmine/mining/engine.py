@@ -10,10 +10,11 @@ How it stays small (a join of every generalisation of every window is far too la
 * Items and patterns are integers. Node ids are 1..n, a pattern of length k is its ids packed into one unsigned
   integer, B bits each, p1 in the highest bits; ids start at 1 so the packing also encodes the length, and prefixes and
   suffixes are one shift or mask away.
-* Sets of sequences are bitmaps in 64-sequence words: one row (pattern, w, bits) says which of the sequences
-  64w..64w+63 support the pattern. Sequences are renumbered longest first so the many patterns of the long
-  sequences share words. A union of sequence sets is `bit_or` grouped by (pattern, w), a support is
-  `sum(bit_count(bits))`; both are plain vectorised aggregates.
+* Sets of sequences are bitmaps in blocks of WORDS 64-bit words: one row (pattern, w, b0..b3) says which of the
+  sequences 256w..256w+255 support the pattern. Sequences are renumbered longest first so the many patterns of the
+  long sequences share blocks. A union of sequence sets is `bit_or` grouped by (pattern, w), a support is the sum
+  of `bit_count`s; both are plain vectorised aggregates, and their cost is per row, so few wide rows beat many
+  narrow ones (one 64-bit word per row was twice as slow on the real 2018 log).
 * Level k starts from the ground k-tuples that occur with gaps <= gamma (`lead()` columns, one union branch per gap
   vector, so no range join), and generalises one position at a time, from the last to the first. After position j
   is generalised, the suffix pj..pk is a pattern in its own right and must be frequent (apriori: every sequence that
@@ -29,8 +30,9 @@ from dataclasses import dataclass, field
 
 import duckdb
 
-#: Sequences per bitmap word.
-WORD_BITS = 6
+#: A row's sequence set is a block of WORDS 64-bit words (columns b0..), i.e. 64 * WORDS consecutive sequences.
+#: Wider blocks mean fewer rows per pattern (the aggregates' cost is per row) but more bytes per row.
+WORDS = 4
 
 
 @dataclass(frozen=True)
@@ -101,6 +103,7 @@ class Counter:
         self.item_mask = (1 << self.bits) - 1
         self.stats = MiningStats(n_nodes=n_nodes)
         self._allowed_tables: set[str] = set()
+        self.words = WORDS
 
     # -- SQL fragments -------------------------------------------------------------------------------------------
     def _lit(self, value: int) -> str:
@@ -118,12 +121,13 @@ class Counter:
         """(columns carried per row, their aggregate), for the support and the occurrence count."""
         if self.params.occurrences:
             return "cnt", "sum(cnt)::ubigint as cnt"
-        return "w, bits", "w, bit_or(bits) as bits"
+        words = range(self.words)
+        return "w, " + ", ".join(f"b{i}" for i in words), "w, " + ", ".join(f"bit_or(b{i}) as b{i}" for i in words)
 
     def _total(self) -> str:
         if self.params.occurrences:
             return "sum(cnt)"
-        return "sum(bit_count(bits))"
+        return "sum(" + " + ".join(f"bit_count(b{i})" for i in range(self.words)) + ")"
 
     # -- steps ---------------------------------------------------------------------------------------------------
     def run(self) -> MiningStats:
@@ -215,10 +219,13 @@ class Counter:
         tuples = "\nunion all\n".join(branches)
         if p.occurrences:
             return f"select key, count(*)::ubigint as cnt from ({tuples}) group by key"
-        return (
-            f"select key, (rid >> {WORD_BITS})::uinteger as w, "
-            f"bit_or(1::ubigint << (rid & {(1 << WORD_BITS) - 1})) as bits from ({tuples}) group by key, w"
+        block_shift = 6 + (self.words - 1).bit_length()
+        words = ", ".join(
+            f"bit_or(case when (rid >> 6) & {self.words - 1} = {i} then 1::ubigint << (rid & 63) else 0::ubigint end)"
+            f" as b{i}"
+            for i in range(self.words)
         )
+        return f"select key, (rid >> {block_shift})::uinteger as w, {words} from ({tuples}) group by key, w"
 
     def _allowed(self, m: int) -> str:
         """A table mapping a window of m items whose first is still ground to the frequent patterns it can become.
