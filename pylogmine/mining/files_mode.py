@@ -8,27 +8,40 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import duckdb
-import pandas as pd
+import numpy as np
 
 from .engine import Counter, MiningParams, MiningStats
 from .files import Vocabulary, read_sequences, read_taxonomy, write_patterns
 from .session import closure_sql, mining_connection
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 @dataclass
 class MiningOutput:
-    """The frequent patterns (pattern, length, support; sorted by support desc, then pattern) and run sizes."""
+    """The frequent patterns (pattern, length, support), sorted by support desc then pattern, and run sizes.
 
-    patterns: pd.DataFrame
+    The rows are plain tuples so the command line writes them without loading pandas (a third of its start-up);
+    `patterns` gives them as a DataFrame.
+    """
+
+    rows: list[tuple[str, int, int]]
     stats: MiningStats
+
+    @property
+    def patterns(self) -> "pd.DataFrame":
+        import pandas as pd
+
+        frame = pd.DataFrame(self.rows, columns=["pattern", "length", "support"])
+        return frame.astype({"length": "int64", "support": "int64"})
 
     def write(self, out: str | Path) -> int:
         """Write `items<TAB>support` lines, the LASH/DESQ output format; return how many."""
-        return write_patterns(
-            zip(self.patterns["pattern"].tolist(), self.patterns["support"].tolist()), out
-        )
+        return write_patterns(((pattern, support) for pattern, _, support in self.rows), out)
 
 
 def load_files(con: duckdb.DuckDBPyConnection, sequences: str | Path, taxonomy: str | Path) -> tuple[int, int]:
@@ -36,18 +49,16 @@ def load_files(con: duckdb.DuckDBPyConnection, sequences: str | Path, taxonomy: 
     vocabulary = Vocabulary()
     seqs = read_sequences(sequences, vocabulary)
     tax = read_taxonomy(taxonomy, vocabulary)
-    seq_frame = pd.DataFrame({"sid": seqs.sid, "pos": seqs.pos, "item": seqs.item})
-    edge_frame = pd.DataFrame({"child": tax.child, "parent": tax.parent})
-    node_frame = pd.DataFrame({"id": range(1, len(vocabulary.ids) + 1), "name": vocabulary.names})
-    con.register("_seq_frame", seq_frame)
-    con.register("_edge_frame", edge_frame)
-    con.register("_node_frame", node_frame)
-    con.execute("create or replace temp table _mine_seq as select sid::uinteger as sid, pos::uinteger as pos, "
-                "item::uinteger as item from _seq_frame")
-    con.execute("create or replace temp table _mine_edge as select child::uinteger as child, "
-                "parent::uinteger as parent from _edge_frame")
-    con.execute("create or replace temp table _mine_node as select id::uinteger as id, name from _node_frame")
-    for name in ("_seq_frame", "_edge_frame", "_node_frame"):
+    nodes = {"id": np.arange(1, len(vocabulary.ids) + 1, dtype=np.uint32),
+             "name": np.asarray(vocabulary.names, dtype=object)}
+    for name, columns in (("_seq_arrays", {"sid": seqs.sid, "pos": seqs.pos, "item": seqs.item}),
+                          ("_edge_arrays", {"child": tax.child, "parent": tax.parent}),
+                          ("_node_arrays", nodes)):
+        con.register(name, columns)
+    con.execute("create or replace temp table _mine_seq as select sid, pos, item from _seq_arrays")
+    con.execute("create or replace temp table _mine_edge as select child, parent from _edge_arrays")
+    con.execute("create or replace temp table _mine_node as select id, name::varchar as name from _node_arrays")
+    for name in ("_seq_arrays", "_edge_arrays", "_node_arrays"):
         con.unregister(name)
     con.execute(
         f"""
@@ -74,7 +85,7 @@ def mine_files(
         stats = counter.run()
         # empty lines are sequences too, though they have no rows in _mine_seq
         stats.n_sequences = n_sequences
-        frame = con.execute(
+        rows = con.execute(
             f"select pattern, length, support from ({counter.decoded()}) order by support desc, pattern"
-        ).df()
-    return MiningOutput(frame, stats)
+        ).fetchall()
+    return MiningOutput(rows, stats)
