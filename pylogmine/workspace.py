@@ -63,6 +63,34 @@ class Workspace:
         params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
         return mine_workspace(self, params, team=team).patterns
 
+    # -- summaries -------------------------------------------------------------------------------
+    def summarize(self, team: str, length: int, k: int | None = None, **options: Any) -> "pd.DataFrame":
+        """Choose a summary of a team's action windows (thesis ch. 8-10; pylogmine.summary).
+
+        Stored in summary_run / summary_element / summary_tuple (``select * from summary_measure``); the
+        frame is the summary, one row per tuple in the order chosen, with its measures in ``frame.attrs``.
+        """
+        from .summary.windows import summarize_workspace
+
+        result = summarize_workspace(self, team, length, k=k, **options)
+        frame = result.summary
+        frame.attrs.update(result.report())
+        return frame
+
+    def next_action_priors(self, run_id: int) -> "pd.DataFrame":
+        """P(next symbol | previous symbols) implied by a stored summary, one row per (prefix, next)."""
+        from .summary.priors import priors_for_run
+
+        return priors_for_run(self.con, run_id)
+
+    # -- learning (Part I) -------------------------------------------------------------------------
+    def learn(self, actions: Iterable[str] = ("kick",), **options: Any) -> Any:
+        """Run the learning flow on this database's dataset views (pylogmine.learn.run_learning); returns a
+        LearnResult (`.records`, `.frame()`, `.write(dir)`); pylogmine.report.write_report makes the HTML."""
+        from .learn.flow import run_learning
+
+        return run_learning(self.con, self.domain, actions, **options)
+
     def close(self) -> None:
         self.con.close()
 

@@ -32,14 +32,22 @@ def summary_view_names() -> list[str]:
 
 
 def create_summary_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any] | None = None) -> list[str]:
-    """Create only the sql/summary objects, in dependency order.
+    """Create the sql/summary objects that this database can have, in dependency order.
 
     ``views.create_views`` would also create whatever they reference in other stages (the
     ``taxonomy_closure`` view over action symbols), which a file-mode database does not have: there the
-    closure is a table loaded from the taxonomy file.
+    closure is a table loaded from the taxonomy file, and summary_action_window (over action_symbol) is
+    left out.
     """
     names = summary_view_names()
     rendered = {name: views.render(name, domain or {}) for name in names}
+    existing = {r[0] for r in con.execute("select table_name from information_schema.tables").fetchall()}
+    while True:  # leave out what reads relations this database lacks (action_symbol in file mode)
+        missing = [n for n, v in rendered.items() if any(r not in rendered and r not in existing for r in v.refs)]
+        if not missing:
+            break
+        for name in missing:
+            del rendered[name]
     graph = {name: [r for r in view.refs if r in rendered] for name, view in rendered.items()}
     order = list(graphlib.TopologicalSorter(graph).static_order())
     for name in order:
@@ -112,6 +120,18 @@ def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str]
     con.execute("set enable_progress_bar = false")
     con.execute("create table taxonomy_closure (item varchar, ancestor varchar, distance integer)")
     set_taxonomy(con, edges, extra_items)
+    create_summary_views(con)
+    return con
+
+
+def closure_connection(closure: pd.DataFrame) -> duckdb.DuckDBPyConnection:
+    """An in-memory database over a given taxonomy closure (item, ancestor, distance), e.g. a workspace's."""
+    con = db.connect(None)
+    con.execute("set enable_progress_bar = false")
+    con.register("closure_input", closure)
+    con.execute("create table taxonomy_closure as select item::varchar as item, ancestor::varchar as ancestor, "
+                "distance::integer as distance from closure_input")
+    con.unregister("closure_input")
     create_summary_views(con)
     return con
 
