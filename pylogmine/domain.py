@@ -359,6 +359,100 @@ def _check_numbers(domain: Mapping[str, Any], path: Path) -> None:
         if not isinstance(fade.get("team_always_known", False), bool):
             raise DomainError(f"{path}: perception.identity_fade[{i}].team_always_known must be true or false")
 
+#: Columns a fast-forward rule ([[goals.kick]] `when`) may read: the facts of sql/goals/kick_outcome.sql. A test checks
+#: that the view has every one of them.
+KICK_GOAL_COLUMNS: dict[str, str] = {
+    "side": "kicker's side, 'l' or 'r'",
+    "unum": "kicker's uniform number",
+    "is_goalie": "the kicker is the goalie",
+    "playmode": "play mode of the show the kicker decided on",
+    "exec_playmode": "play mode of the show where the kick took effect",
+    "simultaneous": "other touches in the same step",
+    "ax": "kicker x in its attacking frame (grows towards the opponent goal)",
+    "ay": "kicker y in its attacking frame",
+    "ball_x": "ball x (global) when kicked",
+    "ball_y": "ball y (global) when kicked",
+    "ball_speed_after": "ball speed in the show after the kick",
+    "next_event": "'touch', 'stoppage' or 'end': what came first after the kick",
+    "next_kind": "kind of the next touch: kick, tackle or catch",
+    "next_side": "side of the next toucher",
+    "next_unum": "uniform number of the next toucher",
+    "next_is_goalie": "the next toucher is a goalie",
+    "next_is_self": "the next touch is the kicker's own",
+    "next_is_teammate": "the next touch is by a teammate of the kicker",
+    "next_is_opponent": "the next touch is by an opponent",
+    "next_cycles": "cycles from the kick to the next touch (when it came first)",
+    "next_distance": "metres the ball travelled to the next touch (when it came first)",
+    "next_ax": "next toucher's x in the kicker's attacking frame",
+    "next_ay": "next toucher's y in the kicker's attacking frame",
+    "defence_ax": "the opponents' last outfield defender's x (kicker's frame) when kicked",
+    "next_defence_ax": "the same at the next touch",
+    "stop_playmode": "play mode of the next stoppage",
+    "stop_mode": "that play mode without its side (goal, kick_in, foul_charge, ...)",
+    "stop_side": "the side suffix of that play mode",
+    "stop_to_side": "the side that restarts after the stoppage",
+    "stop_cycles": "cycles from the kick to the stoppage (when it came first)",
+    "event_cycles": "cycles from the kick to the next event",
+    "event_distance": "metres the ball travelled to the next event",
+    "mode_changes": "play mode changes between the kick and the next event",
+    "ball_decay": "the match's ball_decay",
+    "goal_width": "the match's goal_width",
+    "path_reaches_goal_line": "the extrapolated ball path reaches the opponent goal line",
+    "path_goal_y": "y (kicker's frame) where the path meets that line",
+    "path_on_target": "the path meets the line between the posts",
+    "path_near_goal": "the path meets the line within the posts +- goals.shot_wide_margin",
+}
+
+#: Columns a [[goals.tackle]] rule may read: the facts of sql/goals/tackle_outcome.sql.
+TACKLE_GOAL_COLUMNS: dict[str, str] = {
+    **{k: KICK_GOAL_COLUMNS[k] for k in (
+        "side", "unum", "is_goalie", "playmode", "exec_playmode", "ball_x", "ball_y", "ball_speed_after",
+        "next_event", "next_kind", "next_side", "next_unum", "next_cycles", "next_distance", "stop_playmode",
+        "stop_mode", "stop_side", "stop_to_side", "stop_cycles", "mode_changes")},
+    "missed": "the tackle missed the ball (TACKLE_FAULT)",
+    "exec_mode": "play mode of the show after the tackle, without its side",
+    "exec_mode_side": "the side suffix of that play mode",
+    "x": "tackler x (global) when it decided",
+    "y": "tackler y (global) when it decided",
+}
+
+
+def _compile_goals(domain: Mapping[str, Any], path: Path) -> dict[str, list[dict[str, str]]]:
+    """Check the fast-forward rules of [goals] (sql/goals, issue 4) and return their SQL, per kind, in rank order.
+
+    A rule's `when` goes into a CASE of kick_outcome / tackle_outcome, so it gets the same check as a belief; labels
+    and play-mode names are pasted into the SQL as string literals, so they must be plain lower-case names.
+    """
+    goals = domain["goals"]
+    for key in ("default_ball_decay", "default_goal_width", "shot_wide_margin", "failed_pass_min_distance"):
+        value = goals.get(key)
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or value < 0:
+            raise DomainError(f"{path}: goals.{key} must be a non-negative number, got {value!r}")
+    if not 0 < goals["default_ball_decay"] < 1:
+        raise DomainError(f"{path}: goals.default_ball_decay must be in (0, 1)")
+    names = {"offence_modes": goals.get("offence_modes", [])}
+    names.update({f"summary.{k}": v for k, v in goals.get("summary", {}).items()})
+    for key, values in names.items():
+        if not isinstance(values, list) or not all(isinstance(v, str) and _NAME.match(v) for v in values):
+            raise DomainError(f"{path}: goals.{key} must be a list of lower-case names, got {values!r}")
+    compiled: dict[str, list[dict[str, str]]] = {}
+    for kind, columns in (("kick", KICK_GOAL_COLUMNS), ("tackle", TACKLE_GOAL_COLUMNS)):
+        fallback = goals.get(f"{kind}_fallback")
+        if not isinstance(fallback, str) or not _NAME.match(fallback):
+            raise DomainError(f"{path}: goals.{kind}_fallback must be a lower-case name, got {fallback!r}")
+        seen: set[str] = set()
+        compiled[kind] = []
+        for i, rule in enumerate(goals.get(kind, [])):
+            label = rule.get("label") if isinstance(rule, dict) else None
+            where = f"{path}: goals.{kind}[{i}] {label!r}"
+            if not isinstance(label, str) or not _NAME.match(label):
+                raise DomainError(f"{where}: every rule needs a lower-case identifier as label")
+            if label in seen:
+                raise DomainError(f"{where}: the label is used twice")
+            seen.add(label)
+            compiled[kind].append({"label": label, "sql": compile_expression(rule.get("when"), columns, where)})
+    return compiled
+
 
 def load_domain(domain: str | Path | None = None) -> dict[str, Any]:
     """Read and check a domain file; the result is what templates see as `domain`.
@@ -376,5 +470,7 @@ def load_domain(domain: str | Path | None = None) -> dict[str, Any]:
         from .mining.symbols import compile_symbols
 
         data["symbols_sql"] = compile_symbols(data, path)
+    if "goals" in data:  # fast-forward goal rules (sql/goals, issue 4)
+        data["goals_sql"] = _compile_goals(data, path)
     data["_path"] = str(path)
     return data

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 import pylogmine
-from pylogmine.domain import load_domain
+from pylogmine.domain import KICK_GOAL_COLUMNS, TACKLE_GOAL_COLUMNS, DomainError, load_domain
 
 from conftest import FULL_MATCH, ROBOCUP
 
@@ -379,6 +379,31 @@ def test_an_expert_adds_a_through_pass_goal(goals_db: Path, tmp_path: Path) -> N
         if receiver > defenders.max():
             expected.add((k["cycle"], k["stopped"], k["side"], k["unum"]))
     assert set(zip(through["cycle"], through["stopped"], through["side"], through["unum"])) == expected
+
+
+def test_goal_rules_read_only_the_views_fact_columns(con: duckdb.DuckDBPyConnection) -> None:
+    """The columns pylogmine.domain lets a rule read are columns of the view the rule is pasted into."""
+    for view, allowed in (("kick_outcome", KICK_GOAL_COLUMNS), ("tackle_outcome", TACKLE_GOAL_COLUMNS)):
+        columns = set(con.execute(f"select * from {view} limit 0").df().columns)
+        assert set(allowed) <= columns, (view, set(allowed) - columns)
+
+
+@pytest.mark.parametrize("label, when, message", [
+    ("sneaky", "(select count(*) from agent_state) > 0", "subqueries"),
+    ("sneaky", "read_csv('/etc/passwd') is not null", "not allowed"),
+    ("sneaky", "next_event = 'touch'; drop table log", "statements"),
+    ("sneaky", "cycle > 100", "unknown column"),
+    ("bad'label", "next_is_teammate", "label"),
+    ("pass", "next_is_self", "used twice"),
+])
+def test_domain_refuses_unsafe_goal_rules(tmp_path: Path, label: str, when: str, message: str) -> None:
+    """A rule the expert adds is checked before any view is rendered: no statements, tables, file readers, columns
+    outside the view's facts, or labels that are not plain names."""
+    domain_file = tmp_path / "robocup_bad.toml"
+    when_toml = when.replace("\\", "\\\\").replace('"', '\\"')
+    domain_file.write_text(load_domain_text() + f'\n[[goals.kick]]\nlabel = "{label}"\nwhen = "{when_toml}"\n')
+    with pytest.raises(DomainError, match=message):
+        load_domain(domain_file)
 
 
 def load_domain_text() -> str:

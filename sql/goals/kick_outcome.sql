@@ -3,7 +3,8 @@
 -- (log_id, cycle, stopped, side, unum) is the show the kicker decided on, which is the rcl kick command's
 -- (cycle, stopped); exec_cycle / exec_stopped is the show where the kick took effect (ROBOCUP.md alignment).
 -- `label` is the first rule of domain.goals.kick whose SQL condition holds, in the order of the domain file, else
--- domain.goals.kick_fallback; the conditions read only the fact columns of this view (checked by pylogmine.domain).
+-- domain.goals.kick_fallback; the conditions read only the fact columns of this view (checked by pylogmine.domain
+-- against KICK_GOAL_COLUMNS, rendered from domain.goals_sql).
 -- Facts: the next event (touch or stoppage) from touch_lookahead, and the ball's path extrapolated from the show after
 -- the kick with the match's ball_decay: the ball still travels v / (1 - ball_decay), and path_goal_y is where that
 -- straight path meets the opponent goal line. Everything is in the kicker's attacking frame (`ax` grows towards the
@@ -141,8 +142,8 @@ labelled as (
     select
         *,
         case
-            {% for rule in domain.goals.kick %}
-            when ({{ rule.when }}) then '{{ rule.label }}'
+            {% for rule in domain.goals_sql.kick %}
+            when {{ rule.sql }} then '{{ rule.label }}'
             {% endfor %}
             else '{{ domain.goals.kick_fallback }}'
         end as label,

@@ -62,8 +62,8 @@ labelled as (
     select
         *,
         case
-            {% for rule in domain.goals.tackle %}
-            when ({{ rule.when }}) then '{{ rule.label }}'
+            {% for rule in domain.goals_sql.tackle %}
+            when {{ rule.sql }} then '{{ rule.label }}'
             {% endfor %}
             else '{{ domain.goals.tackle_fallback }}'
         end as label,
