@@ -2,10 +2,16 @@
 with
 
 action_target as (select * from {{ ref('action_target') }}),
-decision_state as (select * from {{ ref('decision_state') }}),
+agent_view as (select * from {{ ref('agent_view') }}),
+belief as (select * from {{ ref('belief') }}),
 
 targets as (select {{ domain.compiled.target_columns['dash'] }} from action_target where action = 'dash'),
 
-final as (select * from targets inner join decision_state using (log_id, cycle, stopped, side, unum))
+final as (
+    select *
+    from targets
+    inner join agent_view using (log_id, cycle, stopped, side, unum)
+    inner join belief using (log_id, cycle, stopped, side, unum)
+)
 
 select * from final

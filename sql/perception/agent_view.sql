@@ -93,6 +93,29 @@ sensed as (
     from perception
 ),
 
+-- the ball and the goals: one row each per observer and show; features NULL when not visible
+objects_seen as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        observer_side as side,
+        observer_unum as unum,
+        bool_or(visible) filter (where object_kind = 'ball') as s_ball_visible,
+        {%- for f in feats %}
+        first(case when visible then f_{{ f.name }} end) filter (where object_kind = 'ball') as s_ball_{{ f.name }},
+        {%- endfor %}
+        {%- for goal, id in [('own_goal', 'own_goal'), ('opp_goal', 'opponent_goal')] %}
+        bool_or(visible) filter (where object_id = '{{ id }}') as s_{{ goal }}_visible,
+        first(case when visible then f_dist end) filter (where object_id = '{{ id }}') as s_{{ goal }}_dist,
+        first(case when visible then f_dir end) filter (where object_id = '{{ id }}') as s_{{ goal }}_dir,
+        {%- endfor %}
+    from sensed
+    where object_kind in ('ball', 'goal')
+    group by log_id, cycle, stopped, observer_side, observer_unum
+),
+
+-- perceived agents of each kind as one list, sorted on the first struct field (the distance)
 slots as (
     select
         log_id,
@@ -100,55 +123,44 @@ slots as (
         stopped,
         observer_side as side,
         observer_unum as unum,
-        -- the ball and the goals: always one row each; NULL features when not visible
-        first(struct_pack(
-            visible := visible,
-            {%- for f in feats %}
-            {{ f.name }} := case when visible then f_{{ f.name }} end{{ ',' if not loop.last }}
-            {%- endfor %}
-        )) filter (where object_kind = 'ball') as s_ball,
-        first(struct_pack(
-            visible := visible,
-            dist := case when visible then f_dist end,
-            dir := case when visible then f_dir end
-        )) filter (where object_id = 'own_goal') as s_own_goal,
-        first(struct_pack(
-            visible := visible,
-            dist := case when visible then f_dist end,
-            dir := case when visible then f_dir end
-        )) filter (where object_id = 'opponent_goal') as s_opp_goal,
         {%- for kind, tag in kinds %}
-        -- perceived agents of one kind, sorted on the first struct field (the distance)
         list_sort(list(struct_pack(
             sort_key := f_dist,
             unum := object_unum,
             {%- for f in feats %}
             {{ f.name }} := f_{{ f.name }}{{ ',' if not loop.last }}
             {%- endfor %}
-        )) filter (where object_kind = '{{ kind }}' and perceived)) as {{ tag }}_list,
+        )) filter (where object_kind = '{{ kind }}')) as {{ tag }}_list,
         {%- endfor %}
-        count(*) filter (where object_kind = 'teammate' and perceived) as s_tm_count,
-        count(*) filter (where object_kind = 'opponent' and perceived) as s_op_count,
     from sensed
+    where object_kind in ('teammate', 'opponent') and perceived
     group by log_id, cycle, stopped, observer_side, observer_unum
+),
+
+-- one list per slot feature (scalar lists index cheaply), and where each uniform number sits in them
+fields as (
+    select
+        *,
+        {%- for kind, tag in kinds %}
+        list_transform({{ tag }}_list, lambda e: e.unum) as {{ tag }}_unum,
+        {%- for f in feats %}
+        list_transform({{ tag }}_list, lambda e: e.{{ f.name }}) as {{ tag }}_{{ f.name }},
+        {%- endfor %}
+        {%- endfor %}
+    from slots
 ),
 
 picked as (
     select
         *,
-        {%- for kind, tag in kinds %}
         {%- if 'unum' in av.orders %}
+        {%- for kind, tag in kinds %}
         {%- for n in range(1, av.max_unum + 1) %}
-        {{ tag }}_list[list_position(list_transform({{ tag }}_list, lambda e: e.unum), {{ n }})] as s_{{ tag }}{{ n }},
+        list_position({{ tag }}_unum, {{ n }}) as pos_{{ tag }}{{ n }},
+        {%- endfor %}
         {%- endfor %}
         {%- endif %}
-        {%- if 'distance' in av.orders %}
-        {%- for k in range(1, av.max_unum + 1) %}
-        {{ tag }}_list[{{ k }}] as ord_{{ tag }}{{ k }},
-        {%- endfor %}
-        {%- endif %}
-        {%- endfor %}
-    from slots
+    from fields
 ),
 
 final as (
@@ -185,31 +197,31 @@ final as (
         o.s_is_goalie,
         o.s_playmode,
         o.s_playmode_rel,
-        s.s_tm_count,
-        s.s_op_count,
-        s.s_ball.visible as s_ball_visible,
+        coalesce(len(s.tm_list), 0) as s_tm_count,
+        coalesce(len(s.op_list), 0) as s_op_count,
+        b.s_ball_visible,
         {%- for f in feats %}
-        s.s_ball.{{ f.name }} as s_ball_{{ f.name }},
+        b.s_ball_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.s_ball.{{ f.name }})) as s_ball_{{ f.name }}_sin,
-        cos(radians(s.s_ball.{{ f.name }})) as s_ball_{{ f.name }}_cos,
+        sin(radians(b.s_ball_{{ f.name }})) as s_ball_{{ f.name }}_sin,
+        cos(radians(b.s_ball_{{ f.name }})) as s_ball_{{ f.name }}_cos,
         {%- endif %}
         {%- endfor %}
         {%- for goal in ['own_goal', 'opp_goal'] %}
-        s.s_{{ goal }}.visible as s_{{ goal }}_visible,
-        s.s_{{ goal }}.dist as s_{{ goal }}_dist,
-        s.s_{{ goal }}.dir as s_{{ goal }}_dir,
-        sin(radians(s.s_{{ goal }}.dir)) as s_{{ goal }}_dir_sin,
-        cos(radians(s.s_{{ goal }}.dir)) as s_{{ goal }}_dir_cos,
+        b.s_{{ goal }}_visible,
+        b.s_{{ goal }}_dist,
+        b.s_{{ goal }}_dir,
+        sin(radians(b.s_{{ goal }}_dir)) as s_{{ goal }}_dir_sin,
+        cos(radians(b.s_{{ goal }}_dir)) as s_{{ goal }}_dir_cos,
         {%- endfor %}
         {%- if 'unum' in av.orders %}
         {%- for kind, tag in kinds %}
         {%- for n in range(1, av.max_unum + 1) %}
         {%- for f in feats %}
-        s.s_{{ tag }}{{ n }}.{{ f.name }} as s_{{ tag }}{{ n }}_{{ f.name }},
+        s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}] as s_{{ tag }}{{ n }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.s_{{ tag }}{{ n }}.{{ f.name }})) as s_{{ tag }}{{ n }}_{{ f.name }}_sin,
-        cos(radians(s.s_{{ tag }}{{ n }}.{{ f.name }})) as s_{{ tag }}{{ n }}_{{ f.name }}_cos,
+        sin(radians(s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as s_{{ tag }}{{ n }}_{{ f.name }}_sin,
+        cos(radians(s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as s_{{ tag }}{{ n }}_{{ f.name }}_cos,
         {%- endif %}
         {%- endfor %}
         {%- endfor %}
@@ -217,20 +229,21 @@ final as (
         {%- endif %}
         {%- if 'distance' in av.orders %}
         {%- for kind, tag in kinds %}
-        {%- for k in range(1, av.max_unum + 1) %}
-        s.ord_{{ tag }}{{ k }}.unum as ord_{{ tag }}{{ k }}_unum,
+        {%- for k in range(1, av.max_unum + (0 if tag == 'tm' else 1)) %}
+        s.{{ tag }}_unum[{{ k }}] as ord_{{ tag }}{{ k }}_unum,
         {%- for f in feats %}
-        s.ord_{{ tag }}{{ k }}.{{ f.name }} as ord_{{ tag }}{{ k }}_{{ f.name }},
+        s.{{ tag }}_{{ f.name }}[{{ k }}] as ord_{{ tag }}{{ k }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.ord_{{ tag }}{{ k }}.{{ f.name }})) as ord_{{ tag }}{{ k }}_{{ f.name }}_sin,
-        cos(radians(s.ord_{{ tag }}{{ k }}.{{ f.name }})) as ord_{{ tag }}{{ k }}_{{ f.name }}_cos,
+        sin(radians(s.{{ tag }}_{{ f.name }}[{{ k }}])) as ord_{{ tag }}{{ k }}_{{ f.name }}_sin,
+        cos(radians(s.{{ tag }}_{{ f.name }}[{{ k }}])) as ord_{{ tag }}{{ k }}_{{ f.name }}_cos,
         {%- endif %}
         {%- endfor %}
         {%- endfor %}
         {%- endfor %}
         {%- endif %}
     from own_state as o
-    inner join picked as s using (log_id, cycle, stopped, side, unum)
+    left join objects_seen as b using (log_id, cycle, stopped, side, unum)
+    left join picked as s using (log_id, cycle, stopped, side, unum)
 )
 
 select * from final
