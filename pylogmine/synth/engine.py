@@ -44,9 +44,18 @@ HOME: dict[int, tuple[float, float]] = {
 }
 KICKOFF_TAKER = 10
 #: cycles a goalie needs to react to a shot (a planted weakness, so that goals happen)
-GOALIE_DELAY = 4
+GOALIE_DELAY = 7
 #: a defender reaches only for balls slower than this (m/cycle); fast passes go through (a planted weakness)
-OPP_CATCH_SPEED = 0.5
+OPP_CATCH_SPEED = 0.7
+#: off-ball players start a run when their formation spot is this far (m) and stop within DRIFT_STOP
+DRIFT_START = 7.0
+DRIFT_STOP = 1.0
+#: how close (m) the defender nearest the ball closes down, between ball and own goal, without tackling
+PRESS_DISTANCE = 7.0
+#: stamina below which off-ball players stop running unless far out of position
+TIRED = 3500.0
+#: size (m) of the ball zones the formation follows
+ZONE = 15.0
 RESTART_MODES = ("kick_off", "kick_in", "corner_kick", "goal_kick")
 
 
@@ -55,7 +64,7 @@ class Player:
 
     __slots__ = ("side", "sign", "unum", "team", "ptype", "kr", "goalie", "x", "y", "vx", "vy", "body", "neck",
                  "view_width", "stamina", "effort", "recovery", "capacity", "counts", "state", "cooldown",
-                 "macro", "planned_turn", "dribble_reps", "idx")
+                 "macro", "planned_turn", "dribble_reps", "moving", "idx")
 
     def __init__(self, side: str, unum: int, team: str, ptype: PlayerType, ball_size: float, capacity: float,
                  idx: int) -> None:
@@ -81,6 +90,7 @@ class Player:
         self.macro: str | None = None
         self.planned_turn = 0.0
         self.dribble_reps = 0
+        self.moving = False
         self.idx = idx
 
     @property
@@ -503,7 +513,7 @@ class Match:
             q.macro = None
             if q is not p:
                 q.dribble_reps = 0
-        p.dribble_reps = p.dribble_reps + 1 if k.kind == "dribble" else 0 if k.kind != "trap" else p.dribble_reps
+        p.dribble_reps = p.dribble_reps + 1 if k.kind == "dribble" else 0
         self.last_touch = p
         p.cooldown = 0 if k.intent == "dribble" else 10
         self.dribbler = p if k.intent == "dribble" else None
@@ -546,7 +556,7 @@ class Match:
                     if dd < 1e-6:
                         dx, dy, dd = -p.sign, 0.0, 1.0
                     tx, ty = self.ball_x + dx / dd * 10.0, self.ball_y + dy / dd * 10.0
-            self._go_to(p, tx, ty, cmds[p.idx], tolerance=1.5)
+            self._drift_to(p, tx, ty, cmds[p.idx])
         return kick
 
     def _attack_point(self, p: Player) -> tuple[float, float]:
@@ -698,6 +708,28 @@ class Match:
         dash_dir = float(round(rel)) if abs(rel) > 3.0 else 0.0
         c.append(Command("dash", (int(power),) if dash_dir == 0.0 else (int(power), int(dash_dir))))
 
+    def _drift_to(self, p: Player, tx: float, ty: float, c: list[Command]) -> None:
+        """Off-ball movement in bursts: start running when the target is more than DRIFT_START m away, turn to it,
+        run at full power (steering by the dash direction within 30 degrees), stop within DRIFT_STOP m and stand (no
+        command) until the target moves away again; tired players rest."""
+        dist = math.hypot(tx - p.x, ty - p.y)
+        if not p.moving:
+            if dist <= DRIFT_START:
+                return
+            p.moving = True
+        if dist <= DRIFT_STOP:
+            p.moving = False
+            return
+        if p.stamina < TIRED and dist < 15.0:  # a tired player rests unless far out of position
+            p.moving = False
+            return
+        rel = wrap180(direction(tx - p.x, ty - p.y) - p.body)
+        if abs(rel) > 30.0:
+            c.append(self._turn_to(p, rel))
+            return
+        dash_dir = int(round(rel)) if abs(rel) >= 1.0 else 0
+        c.append(Command("dash", (100, dash_dir) if dash_dir else (100,)))
+
     def _dribble_dash(self, p: Player, tx: float, ty: float, c: list[Command]) -> None:
         """The macro's dash: full power after the ball, steering with the dash direction only (within +-14)."""
         rel = wrap180(direction(tx - p.x, ty - p.y) - p.body)
@@ -708,6 +740,8 @@ class Match:
         """Formation anchored to the ball (own frame): lines sit behind, level with and ahead of the ball."""
         hx, hy = HOME[p.unum]
         bx, by = self.ball_x * p.sign, self.ball_y * p.sign
+        if not p.goalie:  # the formation shifts in zones, not with every metre the ball moves
+            bx, by = round(bx / ZONE) * ZONE, round(by / ZONE) * ZONE
         if p.goalie:
             return p.sign * -50.5, p.sign * clip(by * 0.12, -3.5, 3.5)
         line = 0 if p.unum <= 5 else 1 if p.unum <= 9 else 2
@@ -715,7 +749,7 @@ class Match:
             x = (clip(bx - 22.0, -40.0, 18.0), clip(bx - 5.0, -30.0, 36.0), clip(bx + 11.0, -12.0, 43.0))[line]
             y = hy * 1.05 + 0.2 * by
         else:
-            x = (clip(bx - 20.0, -45.0, -10.0), clip(bx - 12.0, -40.0, 0.0), clip(bx - 3.0, -25.0, 15.0))[line]
+            x = (clip(bx - 20.0, -45.0, -10.0), clip(bx - 12.0, -40.0, 0.0), clip(bx + 8.0, -25.0, 25.0))[line]
             y = hy * 0.75 + 0.35 * by
         return p.sign * x, p.sign * clip(y, -31.0, 31.0)
 
@@ -724,15 +758,18 @@ class Match:
         poss_sign = self.last_touch.sign if self.last_touch is not None else 1.0
         attacking = p.sign == poss_sign
         if not attacking and not p.goalie and (own_chaser is not None or opp_chaser is not None):
-            # the defender nearest the ball closes down to ~4 m, between ball and own goal, without tackling
+            # the defender nearest the ball closes down to PRESS_DISTANCE, between ball and own goal
             if self._presser.get(p.sign) is p:
                 gx = -FIELD_HALF_LENGTH * p.sign
                 dx, dy = gx - self.ball_x, -self.ball_y
                 n = math.hypot(dx, dy) or 1.0
-                self._go_to(p, self.ball_x + dx / n * 5.0, self.ball_y + dy / n * 5.0, c, tolerance=1.0)
+                self._drift_to(p, self.ball_x + dx / n * PRESS_DISTANCE, self.ball_y + dy / n * PRESS_DISTANCE, c)
                 return
         tx, ty = self._formation_target(p, attacking)
-        self._go_to(p, tx, ty, c, tolerance=2.0 if not p.goalie else 0.8)
+        if p.goalie:
+            self._go_to(p, tx, ty, c, tolerance=0.8)
+        else:
+            self._drift_to(p, tx, ty, c)
 
     def _neck_and_view(self, p: Player, c: list[Command]) -> None:
         """Look at the ball in 30-degree steps (straight ahead when it is close), widen the view when it is far."""

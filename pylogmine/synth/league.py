@@ -8,6 +8,7 @@ from datetime import datetime, timedelta
 from pathlib import Path
 from typing import Any, Sequence
 
+from . import engine
 from .engine import Match, MatchSpec
 from .params import ServerParams
 from .policies import INTENT_LABELS, POLICIES, TeamPolicy
@@ -89,7 +90,9 @@ def generate_match(out_dir: str | Path, seed: int, team_l: str = "Power_A", team
         "rcg_version": version,
         "score": {"l": result.score_l, "r": result.score_r},
         "teams": {
-            side: {"name": name, "side": side, "policy": pol.describe(), "macros": pol.macros()}
+            side: {"name": name, "side": side, "policy": pol.describe(), "macros": pol.macros(),
+                   "defence": {"reaction_cycles": pol.reaction, "catch_speed": engine.OPP_CATCH_SPEED,
+                               "press_distance": engine.PRESS_DISTANCE, "goalie_delay": engine.GOALIE_DELAY}}
             for side, name, pol in (("l", team_l, spec.policy_l), ("r", team_r, spec.policy_r))
         },
         "intent_labels": {k: list(v) for k, v in INTENT_LABELS.items()},

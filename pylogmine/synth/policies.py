@@ -87,7 +87,7 @@ class TeamPolicy:
 
     style = "base"
     #: cycles an opponent of this team gives away in a race for a loose ball (how passive its defence is)
-    reaction = 10
+    reaction = 8
 
     def __init__(self, params: dict[str, float] | None = None) -> None:
         self.params = dict(self.default_params())
@@ -186,7 +186,7 @@ class PowerPolicy(TeamPolicy):
     """
 
     style = "power"
-    reaction = 10
+    reaction = 8
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
@@ -258,14 +258,14 @@ class DribblePolicy(TeamPolicy):
     """
 
     style = "dribble"
-    reaction = 10
+    reaction = 12
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
         return {"power_low": 20.0, "power_sigma": 1.5, "dir_sigma": 4.0, "turn_moment": 30.0, "turn_sigma": 2.5,
-                "dash_power": 100.0, "space_ahead": 5.0, "shot_range": 22.0,
+                "dash_power": 100.0, "space_ahead": 3.0, "shot_range": 27.0,
                 "arrival": 0.6, "dribble_max_x": 38.0, "max_ball_speed": 1.1, "max_goal_angle": 20.0,
-                "keep_goal_angle": 60.0, "max_reps": 6}
+                "keep_goal_angle": 75.0, "max_reps": 12}
 
     def macros(self) -> list[dict[str, Any]]:
         q = self.params
@@ -302,7 +302,8 @@ class DribblePolicy(TeamPolicy):
             return shot
         if not restart and feats["x_own"] < q["dribble_max_x"] and self.space_ahead(match, p, goal_ward=True):
             speed = match.ball_speed()
-            if speed > 0.15 and p.dribble_reps == 0:
+            if speed > 0.15 and (p.dribble_reps == 0 or p.dribble_reps >= q["max_reps"]
+                                 or self.macro_kick(match, p, geo, feats, dry=True) is None):
                 # control the ball first: a kick that cancels its velocity (the player touches it next)
                 stop = geo.power_for(speed)
                 if stop <= 100.0:
@@ -320,15 +321,20 @@ class DribblePolicy(TeamPolicy):
         power, d = self.pass_by_speed(match, p, (mate.x, mate.y), q["arrival"], geo)
         return KickDecision("pass", "restart" if restart else "pass", power, d, (mate.x, mate.y), mate.unum, feats)
 
-    def macro_kick(self, match: "Match", p: "Player", geo: KickGeometry,
-                   feats: dict[str, float]) -> KickDecision | None:
+    def macro_kick(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
+                   dry: bool = False) -> KickDecision | None:
         """The macro's low kick: the ball sent where the body will point after the macro's turn, or None when that
         needs a kick direction outside +-14 degrees (the macro's `kick#20#0`) or a ball faster than max_ball_speed."""
         q = self.params
-        power = clip(q["power_low"] + match.rng.gauss(0.0, q["power_sigma"]), q["power_low"] - 4.4, q["power_low"] + 4.4)
-        moment = self.turn_moment(match)
+        if dry:  # would the mean kick be possible? (no random draws, so a check leaves the match unchanged)
+            power, moment, noise = q["power_low"], q["turn_moment"], 0.0
+        else:
+            power = clip(q["power_low"] + match.rng.gauss(0.0, q["power_sigma"]), q["power_low"] - 4.4,
+                         q["power_low"] + 4.4)
+            moment = self.turn_moment(match)
+            noise = match.rng.gauss(0.0, q["dir_sigma"])
         turn_effect = moment / (1.0 + p.ptype.inertia_moment * p.speed() * p.ptype.player_decay)
-        heading = p.body + clip(turn_effect + match.rng.gauss(0.0, q["dir_sigma"]), -14.0, 14.0)
+        heading = p.body + clip(turn_effect + noise, -14.0, 14.0)
         hx, hy = unit(heading)
         sol = solve_kick(match.ball_vx, match.ball_vy, hx, hy, geo.accel(power))
         if sol is None or sol[1] > q["max_ball_speed"]:
@@ -365,8 +371,11 @@ class DribblePolicy(TeamPolicy):
     def describe(self) -> dict[str, Any]:
         return {
             "style": self.style,
-            "dribble_when": "|angle_goal_body| <= max_goal_angle and x_own < dribble_max_x and no opponent within "
-                            "3 m or in the cone space_ahead + 2 m ahead and ball speed < max_ball_speed",
+            "dribble_when": "x_own < dribble_max_x, no opponent within 3 m nor in the cone space_ahead + 2 m deep "
+                            "towards the goal; a moving ball is first trapped (a kick cancelling its velocity, "
+                            "intent dribble), the player turns with it until |angle_goal_body| <= max_goal_angle, "
+                            "then repeats the macro up to max_reps times while |angle_goal_body| <= "
+                            "keep_goal_angle (trapping again when the macro's kick is not possible)",
             "dribble_kick": "power = clip(power_low + N(0, power_sigma^2), power_low +- 4.4); "
                             "direction: the ball is sent at body + clip(turn_moment / (1 + inertia_moment * speed * "
                             "player_decay) + N(0, dir_sigma^2), -14, 14) (towards where the body will point after "
@@ -386,7 +395,7 @@ class WingPolicy(TeamPolicy):
     """Team C: switches play to the wings; pass power grows with the receiver's distance (P1 = b0 + b1 * dist)."""
 
     style = "wing"
-    reaction = 10
+    reaction = 8
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
@@ -432,7 +441,7 @@ class DirectPolicy(TeamPolicy):
     """Team D: plays the ball forward early: the most advanced teammate, arriving fast (arrival speed a0)."""
 
     style = "direct"
-    reaction = 9
+    reaction = 7
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
