@@ -81,10 +81,8 @@ def test_executed_commands_only_when_there_is_a_game_record(full_match_db: Path,
             where action in ('dash', 'kick', 'turn', 'tackle', 'catch', 'move', 'turn_neck')
             """
         ).iloc[0]
-    # a game record tells which commands ran; the rcl-only fixture (293,940 with moves) keeps them all
-    assert executed < body
-    assert kept <= executed
-    assert kept >= executed - 5  # only kicks logged without a direction have no symbol
+    # a game record tells which commands ran (12 of this match's were not); the rcl alone keeps all 293,940
+    assert kept == executed < body
 
 
 def test_cli_database_mode(shared_data: Path, tmp_path: Path) -> None:
