@@ -1,0 +1,64 @@
+"""Time to materialise perception, agent_view, belief and the five action datasets for one full match.
+
+    python benchmarks/features.py [--match STEM] [--db FILE] [--repeat N]
+
+Ingests the match into a fresh database (not timed), creates the views, then materialises the chain once per
+repeat (pylogmine.cli.render.materialize: each view is computed from the temp table of the one before) and prints
+per-view seconds, rows and columns, and the best total. Target: <= 10 s on the 2-core development machine.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+# Python puts this script's folder first on sys.path, where benchmarks/select.py would shadow the standard `select`
+# module that duckdb's imports need: look in the repository root instead.
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[0] = str(ROOT)
+
+import argparse  # noqa: E402
+import os  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+
+import pylogmine  # noqa: E402
+from pylogmine.cli.render import FEATURE_VIEWS, drop_materialised, materialize  # noqa: E402
+
+DEFAULT_MATCH = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--match", type=Path, default=DEFAULT_MATCH, help="match file stem (.rcg.gz and .rcl.gz)")
+    parser.add_argument("--db", type=Path, help="use this already ingested database instead of a fresh one")
+    parser.add_argument("--repeat", type=int, default=2, help="materialise the chain this many times, report best")
+    args = parser.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = args.db or Path(tmp) / "bench.duckdb"
+        with pylogmine.open(path) as ws:
+            if args.db is None:
+                start = time.perf_counter()
+                ws.ingest([args.match.with_suffix(".rcg.gz"), args.match.with_suffix(".rcl.gz")])
+                print(f"ingest {args.match.name}: {time.perf_counter() - start:.2f} s (not counted)")
+            ws.build_views(FEATURE_VIEWS)
+            threads = ws.con.execute("select current_setting('threads')").fetchone()[0]
+            print(f"duckdb threads {threads}, cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
+            best = None
+            for run in range(args.repeat):
+                drop_materialised(ws.con, FEATURE_VIEWS)
+                cpu = time.process_time()
+                start = time.perf_counter()
+                done = materialize(ws.con, FEATURE_VIEWS)
+                total = time.perf_counter() - start
+                cpu = time.process_time() - cpu
+                print(f"\nrun {run + 1}: {total:.2f} s wall, {cpu:.2f} s cpu")
+                for m in done:
+                    print(f"  {m.name:20s} {m.seconds:6.2f} s  {m.rows:>10,} rows  {m.columns:>4} columns")
+                best = total if best is None else min(best, total)
+    print(f"\nbest total to materialise {len(FEATURE_VIEWS)} views: {best:.2f} s (target <= 10 s)")
+
+
+if __name__ == "__main__":
+    main()
