@@ -533,7 +533,7 @@ class Match:
         taker = self.taker
         assert taker is not None
         kick = None
-        if self.kickable(taker) and self.taker_wait <= 0:
+        if self.kickable(taker) and self.taker_wait <= 0 and self.t + 1 != self.spec.cycles // 2:
             dec = self._policy(taker).on_ball(self, taker, restart=True)
             cmds[taker.idx].append(Command("kick", (r3(dec.power), r3(dec.direction))))
             dec.power, dec.direction = r3(dec.power), r3(dec.direction)
@@ -571,7 +571,8 @@ class Match:
                          for sign in (1.0, -1.0)}
         kicker: Player | None = None
         first = own_chaser if winner == "own" else opp_chaser
-        if first is not None and self.kickable(first) and first.macro not in ("turn", "dash0"):
+        if (first is not None and self.kickable(first) and first.macro not in ("turn", "dash0")
+                and self.t + 1 != self.spec.cycles // 2):  # the step into half time is never shown: no kick
             kicker = first
         # only the race's winner goes for the ball; the other side's best player closes down instead
         if winner == "own":
