@@ -47,21 +47,66 @@ command as (
         and coalesce(executed, true)
 ),
 
-referee_line as (
+-- commands and referee lines in rcl line order: a command's segment is the number of referee lines before it
+referee_stream as (
     select
         log_id,
         line_no,
-        row_number() over (partition by log_id order by line_no) as segment_no,
+        -1 as cmd_index,
+        false as is_command,
     from referee_event
+    union all
+    select
+        log_id,
+        line_no,
+        cmd_index,
+        true as is_command,
+    from command
 ),
 
-playmode_change as (
+referee_segment as (
+    select
+        log_id,
+        line_no,
+        cmd_index,
+        is_command,
+        sum(case when is_command then 0 else 1 end) over (
+            partition by log_id order by line_no, cmd_index rows between unbounded preceding and current row
+        ) as segment_no,
+    from referee_stream
+),
+
+-- the same over the rcg's playmode changes, by cycle (a change at cycle c holds for the commands of cycle c)
+playmode_stream as (
     select
         log_id,
         cycle,
-        row_number() over (partition by log_id order by line_no) as segment_no,
+        line_no,
+        -1 as cmd_index,
+        false as is_command,
     from team_event
     where kind = 'playmode'
+    union all
+    select
+        log_id,
+        cycle,
+        line_no,
+        cmd_index,
+        true as is_command,
+    from command
+),
+
+playmode_segment as (
+    select
+        log_id,
+        line_no,
+        cmd_index,
+        is_command,
+        sum(case when is_command then 0 else 1 end) over (
+            partition by log_id order by cycle, is_command, line_no, cmd_index
+            rows between unbounded preceding and current row
+        ) as segment_no,
+    from playmode_stream
 ),
 
 log_with_referee as (
@@ -71,13 +116,12 @@ log_with_referee as (
 segmented as (
     select
         c.*,
-        case
-            when h.log_id is not null then coalesce(r.segment_no, 0)
-            else coalesce(p.segment_no, 0)
-        end as segment_id,
+        case when h.log_id is not null then r.segment_no else p.segment_no end as segment_id,
     from command as c
-    asof left join referee_line as r on r.log_id = c.log_id and c.line_no > r.line_no
-    asof left join playmode_change as p on p.log_id = c.log_id and c.cycle >= p.cycle
+    inner join referee_segment as r
+        on r.log_id = c.log_id and r.line_no = c.line_no and r.cmd_index = c.cmd_index and r.is_command
+    inner join playmode_segment as p
+        on p.log_id = c.log_id and p.line_no = c.line_no and p.cmd_index = c.cmd_index and p.is_command
     left join log_with_referee as h on h.log_id = c.log_id
 ),
 
