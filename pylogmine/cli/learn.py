@@ -1,0 +1,75 @@
+"""`pylogmine learn`: the thesis' Part I flow on a database's dataset views (issue 7)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .app import app, console, err_console, fail
+
+
+@app.command()
+def learn(
+    db: Path = typer.Option(..., "--db", help="a pylogmine database with the dataset views (pylogmine ingest)"),
+    action: str = typer.Option("kick", "--action", help="action(s), comma-separated: kick, tackle, dash, turn, "
+                                                        "turn_neck, or all"),
+    out: Path = typer.Option(..., "--out", help="folder for results.json, timings.json and report.html"),
+    team: Optional[list[str]] = typer.Option(None, "--team", help="only this team (repeat for several)"),
+    feature_sets: Optional[str] = typer.Option(
+        None, "--feature-sets", help="comma-separated, parts joined by '+': S, order, B, mirror, FF-Perfect, FF-AUTO, "
+                                     "Cluster-Perfect, Cluster-AUTO (default: the domain's list, thesis Fig. 6-1)"),
+    models: str = typer.Option("fast", "--models", help="fast (HistGradientBoosting, ExtraTrees, RandomForest), all "
+                                                        "(the >= 30-estimator sweep) or a comma-separated list"),
+    seed: Optional[int] = typer.Option(None, "--seed", help="split, sampling and model seed (default: domain's)"),
+    domain: Optional[Path] = typer.Option(None, "--domain", help="domain file (default: robocup)"),
+    goalie: bool = typer.Option(False, "--goalie", help="also learn each team's goalie as its own dataset"),
+    time_budget: Optional[float] = typer.Option(None, "--time-budget", help="seconds per fit before a model is "
+                                                                            "reported as timeout"),
+    no_states: bool = typer.Option(False, "--no-states", help="skip the execution-state model"),
+    no_write: bool = typer.Option(False, "--no-write", help="do not write cluster labels to the database"),
+) -> None:
+    """Fit and score action-parameter models per team; write results.json and report.html."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ..learn.flow import best_by_team, run_learning
+    from ..report import write_report
+    from ..workspace import Workspace
+
+    if not db.exists():
+        raise fail(f"{db}: no such database")
+    ws = Workspace(db, domain)
+    try:
+        known = list(ws.domain.get("learning", {}).get("actions", {}))
+        actions = known if action == "all" else [a.strip() for a in action.split(",") if a.strip()]
+        unknown = [a for a in actions if a not in known]
+        if unknown:
+            raise fail(f"unknown action(s) {', '.join(unknown)}; the domain's [learning.actions] are {', '.join(known)}")
+        chosen_models: str | list[str] = models if models in ("fast", "all") else [
+            m.strip() for m in models.split(",") if m.strip()]
+        sets = [f.strip() for f in feature_sets.split(",") if f.strip()] if feature_sets else None
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=err_console, transient=False) as progress:
+            bar = progress.add_task("loading datasets", total=None)
+            try:
+                result = ws.learn(
+                    actions=actions, teams=team or None, feature_sets=sets, models=chosen_models, seed=seed,
+                    roles=("outfield", "goalie") if goalie else ("outfield",), states=not no_states,
+                    write_clusters=not no_write, time_budget=time_budget,
+                    progress=lambda n, text: progress.update(bar, advance=n, description=text[:60]),
+                    total=lambda n: progress.update(bar, total=n, description="fitting"),
+                )
+            except (KeyError, LookupError, ValueError) as error:
+                raise fail(str(error).strip("'\""))
+        result.write(out)
+        report = write_report(result, out)
+    finally:
+        ws.close()
+    best = best_by_team(result.records)
+    if not best.empty:
+        key = best.pivot_table(index=["action", "task", "feature_set"], columns="team", values="r2")
+        console.print(key.round(3).to_string(), highlight=False)
+    failed = sum(1 for r in result.records if r.get("status") != "ok")
+    err_console.print(f"{len(result.records)} records ({failed} failed, timed out or skipped) -> "
+                      f"{out / 'results.json'}, {report}", highlight=False, soft_wrap=True)

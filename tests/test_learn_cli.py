@@ -1,0 +1,77 @@
+"""`pylogmine learn` end to end on a small database whose dataset and fast-forward tables are built here with the
+views' column names: results.json (deterministic), report.html (images embedded), labels written back to SQL."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import duckdb
+import pandas as pd
+import pytest
+
+import pylogmine
+from test_learn import synthetic_frame
+
+FEATURE_SETS = "S,S+B,S+B+FF-Perfect,S+B+FF-AUTO,S+B+Cluster-AUTO"
+
+
+@pytest.fixture(scope="module")
+def synthetic_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("learn") / "synthetic.duckdb"
+    frame = pd.concat([synthetic_frame(300, "Alpha", seed=1), synthetic_frame(300, "Beta", seed=2)],
+                      ignore_index=True)
+    frame.loc[frame["team"] == "Beta", "side"] = "r"
+    frame.loc[frame.index[:3], "is_goalie"] = True  # a goalie row must not join the outfield dataset
+    with pylogmine.open(path) as ws:
+        ws.con.register("frame", frame)
+        ws.con.execute("create table kick_dataset as select * exclude (ff_label) from frame")
+        ws.con.execute("create table kick_outcome as select log_id, cycle, stopped, side, unum, ff_label as label "
+                       "from frame")
+    return path
+
+
+def run_cli(db: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "pylogmine", "learn", "--db", str(db), "--action", "kick", "--feature-sets",
+         FEATURE_SETS, "--models", "ExtraTreesRegressor,DummyRegressor", "--out", str(out), *extra],
+        capture_output=True, text=True, timeout=600)
+
+
+def test_learn_command_writes_results_report_and_labels(synthetic_db, tmp_path):
+    first = run_cli(synthetic_db, tmp_path / "a")
+    assert first.returncode == 0, first.stderr
+    second = run_cli(synthetic_db, tmp_path / "b")
+    assert second.returncode == 0, second.stderr
+    a = (tmp_path / "a" / "results.json").read_text()
+    assert a == (tmp_path / "b" / "results.json").read_text()  # same seed, same file
+    results = json.loads(a)
+    records = results["records"]
+    assert {r["team"] for r in records} == {"Alpha", "Beta"}
+    assert len(records) == 2 * 5 * 2 and all(r["status"] == "ok" for r in records)
+    alpha = next(r for r in records if r["team"] == "Alpha" and r["feature_set"] == "S+B")
+    assert alpha["n_train"] + alpha["n_test"] == 297  # the three goalie rows are a dataset apart
+    assert {"r2", "rmse", "mae", "mse", "explained_variance"} <= set(alpha)
+    html = (tmp_path / "a" / "report.html").read_text()
+    assert html.count("data:image/png;base64,") >= 8 and "Final comparison" in html
+    assert "GaussianMixture" in html and "Execution states" in html
+    with duckdb.connect(str(synthetic_db), read_only=True) as con:
+        joined = con.execute("""
+            select k.team, count(*) as n, count(distinct c.label) as clusters
+            from kick_dataset as k
+            join param_cluster as c using (log_id, cycle, stopped, side, unum)
+            where c.algorithm = 'GaussianMixture' and c.action = 'kick'
+            group by k.team order by k.team
+        """).fetchall()
+    assert joined == [("Alpha", 297, 5), ("Beta", 300, 5)]
+
+
+def test_learn_command_refuses_bad_input(synthetic_db, tmp_path):
+    bad = subprocess.run([sys.executable, "-m", "pylogmine", "learn", "--db", str(synthetic_db), "--action",
+                          "pass", "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 1 and "unknown action" in bad.stderr
+    bad = subprocess.run([sys.executable, "-m", "pylogmine", "learn", "--db", str(synthetic_db), "--feature-sets",
+                          "S+Q", "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 1 and "unknown part" in bad.stderr
