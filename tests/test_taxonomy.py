@@ -62,7 +62,8 @@ def _symbols(rows: list[tuple], referee_lines: list[int] = (), playmode_cycles: 
     for action, p1, p2, executed, line_no, cycle in rows:
         con.execute("insert into ea values ('m', ?, 0, ?, 0, 'A', 'l', 7, ?, ?, ?, ?)",
                     [line_no, cycle, action, p1, p2, executed])
-    con.execute("create table re as select 'm' as log_id, unnest(?::integer[]) as line_no", [list(referee_lines)])
+    con.execute("create table re as select 'm' as log_id, unnest(?::integer[]) as line_no, 0 as cycle",
+                [list(referee_lines)])
     con.execute("create table te as select 'm' as log_id, unnest(?::integer[]) as cycle, 'playmode' as kind, "
                 "unnest(?::integer[]) as line_no", [list(playmode_cycles), list(range(len(playmode_cycles)))])
     sql = render_with("action_symbol", load_domain(), {"executed_action": "ea", "referee_event": "re",

@@ -47,42 +47,26 @@ command as (
         and coalesce(executed, true)
 ),
 
--- commands and referee lines in rcl line order: a command's segment is the number of referee lines before it
-referee_stream as (
-    select
-        log_id,
-        line_no,
-        -1 as cmd_index,
-        false as is_command,
-    from referee_event
-    union all
-    select
-        log_id,
-        line_no,
-        cmd_index,
-        true as is_command,
-    from command
-),
-
-referee_segment as (
-    select
-        log_id,
-        line_no,
-        cmd_index,
-        is_command,
-        sum(case when is_command then 0 else 1 end) over (
-            partition by log_id order by line_no, cmd_index rows between unbounded preceding and current row
-        ) as segment_no,
-    from referee_stream
-),
-
--- the same over the rcg's playmode changes, by cycle (a change at cycle c holds for the commands of cycle c)
-playmode_stream as (
+-- commands, referee lines and rcg playmode changes in one stream per log; a command's segment is the number of
+-- referee lines before it in the rcl, or (for a log without referee lines) of playmode changes up to its cycle
+boundary_stream as (
     select
         log_id,
         cycle,
         line_no,
         -1 as cmd_index,
+        1 as is_referee,
+        0 as is_playmode,
+        false as is_command,
+    from referee_event
+    union all
+    select
+        log_id,
+        cycle,
+        line_no,
+        -1 as cmd_index,
+        0 as is_referee,
+        1 as is_playmode,
         false as is_command,
     from team_event
     where kind = 'playmode'
@@ -92,21 +76,25 @@ playmode_stream as (
         cycle,
         line_no,
         cmd_index,
+        0 as is_referee,
+        0 as is_playmode,
         true as is_command,
     from command
 ),
 
-playmode_segment as (
+segment_count as (
     select
         log_id,
         line_no,
         cmd_index,
-        is_command,
-        sum(case when is_command then 0 else 1 end) over (
+        sum(is_referee) over (
+            partition by log_id order by line_no, cmd_index rows between unbounded preceding and current row
+        ) as referee_segment,
+        sum(is_playmode) over (
             partition by log_id order by cycle, is_command, line_no, cmd_index
             rows between unbounded preceding and current row
-        ) as segment_no,
-    from playmode_stream
+        ) as playmode_segment,
+    from boundary_stream
 ),
 
 log_with_referee as (
@@ -116,12 +104,10 @@ log_with_referee as (
 segmented as (
     select
         c.*,
-        case when h.log_id is not null then r.segment_no else p.segment_no end as segment_id,
+        case when h.log_id is not null then n.referee_segment else n.playmode_segment end as segment_id,
     from command as c
-    inner join referee_segment as r
-        on r.log_id = c.log_id and r.line_no = c.line_no and r.cmd_index = c.cmd_index and r.is_command
-    inner join playmode_segment as p
-        on p.log_id = c.log_id and p.line_no = c.line_no and p.cmd_index = c.cmd_index and p.is_command
+    inner join segment_count as n  -- boundaries have cmd_index -1, so only the command's own row matches
+        on n.log_id = c.log_id and n.line_no = c.line_no and n.cmd_index = c.cmd_index
     left join log_with_referee as h on h.log_id = c.log_id
 ),
 
