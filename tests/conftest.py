@@ -31,3 +31,21 @@ def full_match_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
         ws.ingest([FULL_MATCH.with_suffix(".rcg.gz"), FULL_MATCH.with_suffix(".rcl.gz")])
         ws.build_views()
     return path
+
+
+@pytest.fixture(scope="session")
+def features_con(full_match_db: Path, tmp_path_factory: pytest.TempPathFactory):
+    """A connection to a copy of full_match_db with the feature chain (perception, agent_view, belief, the datasets)
+    materialised once per session as temp tables shadowing the views, so feature tests query tables, not views."""
+    import shutil
+
+    import duckdb
+
+    from pylogmine.cli.render import materialize
+
+    path = tmp_path_factory.mktemp("features") / "features.duckdb"
+    shutil.copy(full_match_db, path)
+    con = duckdb.connect(str(path))
+    materialize(con)
+    yield con
+    con.close()
