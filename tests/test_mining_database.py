@@ -54,6 +54,8 @@ def test_team_selection_and_levels(real_2018_db: Path, tmp_path: Path) -> None:
         exported = export_connection(ws.con, ws.domain, tmp_path / "mt", team="MT2018")
         frame = ws.mine(200, gap=0, max_len=2, team="MT2018")
         runs = ws.sql("select run_id, team, n_sequences from pattern_run order by run_id")
+        leftovers = ws.sql("select table_name from duckdb_tables() where starts_with(table_name, '_mine')")
+    assert leftovers.empty, "counting leaves no work tables in the user's session"
     sizes = [exported.n_sequences]
     assert 0 < sizes[0] < 1891
     assert runs["team"].tolist() == ["MT2018"] and runs["n_sequences"][0] == sizes[0]

@@ -185,6 +185,7 @@ def mine_connection(
             """
         )
         con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
+        counter.drop_work_tables()
     finally:
         con.execute("reset preserve_insertion_order")
         con.execute("reset enable_progress_bar")
@@ -226,7 +227,7 @@ def mine_connection(
         [run_id],
     ).df()
     for name in ("_mine_selected", "_mine_tax_edge", "_mine_node", "_mine_seq", "_mine_edge", "_mine_anc",
-                 "_mine_level", "_mine_decoded", "_mine_result", "_mine_win", "_mine_rank", "_mine_fanc"):
+                 "_mine_level", "_mine_decoded", "_mine_result"):
         con.execute(f"drop table if exists {name}")
     return DatabaseRun(run_id, stats, patterns)
 
