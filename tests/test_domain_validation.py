@@ -1,0 +1,144 @@
+"""The domain file is user input that becomes SQL: every expression is checked, and editing it changes the views."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import duckdb
+import pytest
+import sqlglot
+
+from pylogmine import views
+from pylogmine.domain import (
+    BELIEF_COLUMNS,
+    DomainError,
+    compile_expression,
+    domain_path,
+    landmark_columns,
+    load_domain,
+)
+
+FIRST_BELIEF = 'expr = "pitch_half_width - ball_y"'
+
+
+def _edited(tmp_path: Path, old: str, new: str) -> Path:
+    text = domain_path().read_text()
+    assert old in text, f"the default domain file no longer contains {old!r}"
+    path = tmp_path / "edited.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+REFUSED = {
+    "statement": ("select 1", "subqueries and tables are not allowed"),
+    "two statements": ("ball_y; select 1", "statements"),
+    "subquery": ("ball_y + (select max(x) from agent_state)", "subqueries"),
+    "in subquery": ("ball_y in (select y from agent_state)", "subqueries"),
+    "table function": ("(select * from range(3))", "subqueries"),
+    "range": ("range(3)", "not allowed"),
+    "read_csv": ("read_csv('/etc/passwd')", "read_csv"),
+    "read_parquet": ("read_parquet('x.parquet')", "read_parquet"),
+    "read_json": ("read_json_auto('x.json')", "not allowed"),
+    "copy": ("COPY agent_state TO '/tmp/out.csv'", "Copy"),
+    "attach": ("ATTACH '/tmp/other.duckdb'", "Attach"),
+    "pragma": ("PRAGMA database_list", "Pragma"),
+    "set": ("SET threads = 1", "Set"),
+    "unknown function": ("getenv('HOME')", "getenv"),
+    "aggregate": ("max(ball_y)", "not allowed"),
+    "window": ("sum(ball_y) over ()", "window"),
+    "unknown column": ("ball_z + 1", "unknown column 'ball_z'"),
+    "qualified column": ("agent_state.x", "qualified column"),
+    "helper arity": ("dist(x, y, ball_x)", "takes 4 arguments"),
+}
+
+
+@pytest.mark.parametrize("name", list(REFUSED))
+def test_refused_expression_names_file_and_entry(tmp_path: Path, name: str) -> None:
+    expression, reason = REFUSED[name]
+    path = _edited(tmp_path, FIRST_BELIEF, "expr = '''" + expression + "'''")
+    with pytest.raises(DomainError) as caught:
+        load_domain(path)
+    message = str(caught.value)
+    assert str(path) in message
+    assert "ball_dist_bottom_line" in message
+    assert reason in message
+
+
+def test_refused_in_perceived_rule_and_landmarks(tmp_path: Path) -> None:
+    path = _edited(tmp_path, 'perceived = "visible and p_team_known > 0"', "perceived = \"read_csv('x')\"")
+    with pytest.raises(DomainError, match="agent_view.perceived.*read_csv"):
+        load_domain(path)
+    path = _edited(tmp_path, 'own_goal_top = [-52.5, "-goal_width / 2"]', 'own_goal_top = [-52.5, "ball_x"]')
+    with pytest.raises(DomainError, match="landmarks.points.own_goal_top.*unknown column 'ball_x'"):
+        load_domain(path)
+
+
+def test_numbers_and_names_are_checked(tmp_path: Path) -> None:
+    path = _edited(tmp_path, "visible_distance = 3.0", 'visible_distance = "3; drop table log"')
+    with pytest.raises(DomainError, match="perception.visible_distance must be a number"):
+        load_domain(path)
+    path = _edited(tmp_path, 'name = "ball_dist_top_line"', 'name = "ball_dist_bottom_line"')
+    with pytest.raises(DomainError, match="used twice"):
+        load_domain(path)
+    path = _edited(tmp_path, 'type = "float"', 'type = "vector"')
+    with pytest.raises(DomainError, match="type must be one of"):
+        load_domain(path)
+    path = _edited(tmp_path, '{ name = "p1", meaning = "power", column = "p1"',
+                   '{ name = "power", meaning = "power", column = "p1"')
+    with pytest.raises(DomainError, match="named p1 or p2"):
+        load_domain(path)
+
+
+def test_helpers_expand_to_plain_sql() -> None:
+    sql = compile_expression("angle_to(x, y, 0.0, 0.0, body) + dist(x, y, 1.0, 2.0)", ["x", "y", "body"], "t")
+    assert "angle_to" not in sql and "dist(" not in sql
+    value = duckdb.connect().execute(f"select {sql} from (select 3.0 as x, 4.0 as y, 90.0 as body)").fetchone()[0]
+    # direction to the origin from (3, 4) is atan2(-4, -3) = -126.87 degrees; minus body 90 -> -216.87 -> 143.13
+    # distance to (1, 2) is sqrt(8)
+    assert value == pytest.approx(143.13010235415598 + 8 ** 0.5)
+    for statement in sqlglot.parse(f"select {sql}", read="duckdb"):
+        assert statement is not None
+
+
+def test_every_belief_compiles_against_columns_the_context_view_has(features_con: duckdb.DuckDBPyConnection) -> None:
+    domain = load_domain()
+    have = {d[0] for d in features_con.execute("select * from belief_context limit 0").description}
+    missing = (set(BELIEF_COLUMNS) | set(landmark_columns(domain))) - have
+    assert not missing, f"belief_context lacks {missing}"
+    assert len(domain["compiled"].beliefs) == len(domain["beliefs"]) >= 23
+
+
+def test_editing_the_domain_file_changes_the_views(full_match_db: Path, tmp_path: Path) -> None:
+    """A wider visible_distance senses more, a new belief entry becomes a column, a dropped order drops its slots."""
+    text = domain_path().read_text()
+    edited = text.replace("visible_distance = 3.0", "visible_distance = 10.0", 1)
+    edited = edited.replace('orders = ["unum", "distance"]', 'orders = ["distance"]', 1)
+    edited += (
+        '\n[[beliefs]]\nname = "ball_far_ahead"\ntype = "bool"\n'
+        'description = "ball more than 20 m ahead of the agent"\nexpr = "ball_x - x > 20"\n'
+    )
+    path = tmp_path / "edited.toml"
+    path.write_text(edited)
+    copy = tmp_path / "copy.duckdb"
+    shutil.copy(full_match_db, copy)
+    con = duckdb.connect(str(copy))
+    try:
+        counts = []
+        for domain in (load_domain(), load_domain(path)):
+            views.create_views(con, domain, ["perception", "agent_view", "belief"])
+            counts.append(con.execute(
+                "select count(*) filter (where visible), count(*) filter (where visible and not in_cone) "
+                "from perception where cycle between 100 and 110"
+            ).fetchone())
+        assert counts[1][0] > counts[0][0] and counts[1][1] > counts[0][1]
+        belief_columns = [d[0] for d in con.execute("select * from belief limit 0").description]
+        assert "b_ball_far_ahead" in belief_columns
+        view_columns = [d[0] for d in con.execute("select * from agent_view limit 0").description]
+        assert "ord_tm1_dist" in view_columns and "s_tm3_dist" not in view_columns
+        far, total = con.execute(
+            "select count(*) filter (where b_ball_far_ahead), count(*) from belief where cycle = 300"
+        ).fetchone()
+        assert total == 22 and 0 < far < 22
+    finally:
+        con.close()
