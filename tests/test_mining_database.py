@@ -112,6 +112,7 @@ def test_cli_database_mode(shared_data: Path, tmp_path: Path) -> None:
     with pylogmine.open(db) as ws:
         with pytest.raises(InputError, match="team 'Nobody' has no action sequences.*teams: HELIOS_base"):
             ws.mine(10, team="Nobody")
+        assert ws.sql("select table_name from duckdb_tables() where starts_with(table_name, '_mine')").empty
 
     both = subprocess.run(
         [sys.executable, "-m", "pylogmine", "mine", "--db", str(db), "--sequences", str(prefix.with_suffix(".seq")),

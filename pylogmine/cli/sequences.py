@@ -68,6 +68,8 @@ def mine(
                 where += f", and {out}"
     except InputError as error:
         raise fail(str(error))
+    except OSError as error:
+        raise fail(f"{error.filename or out}: {error.strerror or error}")
     lengths = ", ".join(f"length {k}: {n:,}" for k, n in sorted(stats.patterns_by_length.items()))
     err_console.print(
         f"{stats.n_sequences:,} sequences, {stats.n_items:,} items, {stats.n_nodes:,} taxonomy nodes; "
@@ -86,9 +88,16 @@ def export_sequences(
     """Write the action_symbol sequences and their taxonomy in the LASH/DESQ input format."""
     from ..mining.database import export_database
 
+    from ..mining.files import InputError
+
     if not db.exists():
         raise fail(f"{db}: no such database")
-    written = export_database(db, out, team=team)
+    try:
+        written = export_database(db, out, team=team)
+    except InputError as error:
+        raise fail(str(error))
+    except OSError as error:
+        raise fail(f"{error.filename or out}: {error.strerror or error}")
     console.print(
         f"{written.seq_path}: {written.n_sequences:,} sequences, {written.n_items:,} items; "
         f"{written.tax_path}: {written.n_edges:,} edges",

@@ -24,7 +24,7 @@ import pandas as pd
 from .. import views
 from .engine import Counter, MiningParams, MiningStats
 from .files import InputError, find_cycle, open_text_out
-from .session import closure_sql, render_with, tune
+from .session import closure_sql, render_with, tuned
 
 if TYPE_CHECKING:
     from ..workspace import Workspace
@@ -159,39 +159,9 @@ def _load(con: duckdb.DuckDBPyConnection) -> int:
     return con.execute("select count(*) from _mine_node").fetchone()[0]
 
 
-def mine_connection(
-    con: duckdb.DuckDBPyConnection,
-    domain: dict[str, Any],
-    params: MiningParams,
-    team: str | None = None,
-    threads: int | None = None,
-) -> DatabaseRun:
-    """Count the selected sequences; store the run in pattern_run and its patterns in pattern."""
-    params.check()
-    started = time.perf_counter()
-    _select(con, domain, team)
-    tune(con, threads)
-    try:
-        n_nodes = _load(con)
-        counter = Counter(con, n_nodes, params)
-        stats = counter.run()
-        con.execute(
-            f"""
-            create or replace temp table _mine_level as
-            select c.ancestor as name, min(c.distance)::integer as level
-            from ({closure_sql('_mine_tax_edge')}) as c
-            semi join _mine_selected as s on s.symbol = c.item
-            group by c.ancestor
-            """
-        )
-        con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
-        counter.drop_work_tables()
-    finally:
-        con.execute("reset preserve_insertion_order")
-        con.execute("reset enable_progress_bar")
-        if threads is not None:
-            con.execute("reset threads")
-    stats.seconds = time.perf_counter() - started
+def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: MiningParams, team: str | None,
+           stats: MiningStats) -> int:
+    """Write the run and its decoded patterns (`_mine_decoded`) in one transaction; return the run id."""
     con.execute(_TABLES)
     con.execute("begin transaction")
     try:
@@ -222,13 +192,40 @@ def mine_connection(
     except Exception:
         con.execute("rollback")
         raise
+    return run_id
+
+
+def mine_connection(
+    con: duckdb.DuckDBPyConnection,
+    domain: dict[str, Any],
+    params: MiningParams,
+    team: str | None = None,
+    threads: int | None = None,
+) -> DatabaseRun:
+    """Count the selected sequences; store the run in pattern_run and its patterns in pattern."""
+    params.check()
+    started = time.perf_counter()
+    with tuned(con, threads):
+        _select(con, domain, team)
+        n_nodes = _load(con)
+        counter = Counter(con, n_nodes, params)
+        stats = counter.run()
+        con.execute(
+            f"""
+            create or replace temp table _mine_level as
+            select c.ancestor as name, min(c.distance)::integer as level
+            from ({closure_sql('_mine_tax_edge')}) as c
+            semi join _mine_selected as s on s.symbol = c.item
+            group by c.ancestor
+            """
+        )
+        con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
+        stats.seconds = time.perf_counter() - started
+        run_id = _store(con, domain, params, team, stats)
     patterns = con.execute(
         "select pattern, length, support, items, levels from pattern where run_id = ? order by support desc, pattern",
         [run_id],
     ).df()
-    for name in ("_mine_selected", "_mine_tax_edge", "_mine_node", "_mine_seq", "_mine_edge", "_mine_anc",
-                 "_mine_level", "_mine_decoded", "_mine_result"):
-        con.execute(f"drop table if exists {name}")
     return DatabaseRun(run_id, stats, patterns)
 
 
@@ -249,23 +246,22 @@ def mine_database(path: str | Path, params: MiningParams, team: str | None = Non
 def export_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], prefix: str | Path,
                       team: str | None = None) -> Exported:
     """Write PREFIX.seq (one sequence a line, symbols separated by spaces) and PREFIX.tax (`child parent` lines)."""
-    _select(con, domain, team)
     prefix = Path(prefix)
     seq_path = prefix.with_name(prefix.name + ".seq")
     tax_path = prefix.with_name(prefix.name + ".tax")
-    lines = con.execute(
-        "select string_agg(symbol, ' ' order by seq_no) from _mine_selected group by sid order by sid"
-    ).fetchall()
+    with tuned(con):
+        _select(con, domain, team)
+        lines = con.execute(
+            "select string_agg(symbol, ' ' order by seq_no) from _mine_selected group by sid order by sid"
+        ).fetchall()
+        edges = con.execute("select child, parent from _mine_tax_edge order by child, parent").fetchall()
+        n_items = con.execute("select count(*) from _mine_selected").fetchone()[0]
     with open_text_out(seq_path) as handle:
         for (line,) in lines:
             handle.write(line + "\n")
-    edges = con.execute("select child, parent from _mine_tax_edge order by child, parent").fetchall()
     with open_text_out(tax_path) as handle:
         for child, parent in edges:
             handle.write(f"{child} {parent}\n")
-    n_items = con.execute("select count(*) from _mine_selected").fetchone()[0]
-    for name in ("_mine_selected", "_mine_tax_edge"):
-        con.execute(f"drop table if exists {name}")
     return Exported(seq_path, tax_path, len(lines), int(n_items), len(edges))
 
 

@@ -329,13 +329,6 @@ class Counter:
             """
         )
 
-    def drop_work_tables(self) -> None:
-        """Drop the engine's intermediate tables (all but `_mine_result`), e.g. from a user's database session."""
-        names = ["_mine_rank", "_mine_fanc", "_mine_win", "_mine_cur", "_mine_next", *sorted(self._allowed_tables)]
-        names += [f"_mine_f{k}" for k in range(1, self.params.max_len + 1)]
-        for name in names:
-            self.con.execute(f"drop table if exists {name}")
-
     def decoded(self, names_table: str = "_mine_node") -> str:
         """SQL giving (pattern, length, support, items) for `_mine_result`; names_table has (id, name)."""
         return f"""

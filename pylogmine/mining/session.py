@@ -26,6 +26,29 @@ def tune(con: duckdb.DuckDBPyConnection, threads: int | None = None) -> None:
 
 
 @contextmanager
+def tuned(con: duckdb.DuckDBPyConnection, threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
+    """`tune` a user's connection for one counting or export; afterwards drop its work tables and reset it."""
+    tune(con, threads)
+    try:
+        yield con
+    finally:
+        drop_work_tables(con)
+        con.execute("reset preserve_insertion_order")
+        con.execute("reset enable_progress_bar")
+        if threads is not None:
+            con.execute("reset threads")
+
+
+def drop_work_tables(con: duckdb.DuckDBPyConnection) -> None:
+    """Drop every temporary table counting made (they are all named _mine...), from a user's session."""
+    names = [r[0] for r in con.execute(
+        "select table_name from duckdb_tables() where temporary and starts_with(table_name, '_mine')"
+    ).fetchall()]
+    for name in names:
+        con.execute(f'drop table if exists temp."{name}"')
+
+
+@contextmanager
 def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
     """A private in-memory database for file mode, spilling to a temporary folder if it must."""
     spill = Path(tempfile.gettempdir()) / f"pylogmine-mine-{os.getpid()}"
