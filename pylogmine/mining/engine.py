@@ -109,10 +109,6 @@ class Counter:
     def _lit(self, value: int) -> str:
         return f"{value}::{self.key_type}"
 
-    def _item_at(self, key: str, shift: int) -> str:
-        """The item whose bits start at `shift` (0 = the last position)."""
-        return f"(({key} >> {shift}) & {self._lit(self.item_mask)})"
-
     def _low(self, key: str, n_items: int) -> str:
         """The last n items of a packed pattern (its suffix of length n)."""
         return f"({key} & {self._lit((1 << (n_items * self.bits)) - 1)})"
@@ -260,12 +256,11 @@ class Counter:
         the prefix 1..k-1 (the suffix 2..k was checked one step earlier).
         """
         carried, aggregate = self._payload()
+        # the window as (its length m, how far its last item sits from the end of the key)
         if j > 1:
-            m, shift = k - j + 1, 0
+            m, shift = k - j + 1, 0                   # the suffix j..k (j = k: the item alone)
         else:
-            m, shift = max(k - 1, 1), self.bits * (k - max(k - 1, 1))
-        if m == 1:
-            shift = (k - j) * self.bits
+            m, shift = max(k - 1, 1), self.bits       # the prefix 1..k-1 (k = 2: the first item alone)
         window_mask = (1 << (m * self.bits)) - 1
         clear = self._lit(((1 << (k * self.bits)) - 1) & ~(window_mask << shift))
         window = f"((c.key >> {shift}) & {self._lit(window_mask)})"
