@@ -18,8 +18,11 @@ How it stays small (a join of every generalisation of every window is far too la
 * Level k starts from the ground k-tuples that occur with gaps <= gamma (`lead()` columns, one union branch per gap
   vector, so no range join), and generalises one position at a time, from the last to the first. After position j
   is generalised, the suffix pj..pk is a pattern in its own right and must be frequent (apriori: every sequence that
-  supports P supports its suffixes and prefixes); after position 1 the prefix p1..p(k-1) must be frequent too. Only
-  ancestors that are frequent items are ever joined.
+  supports P supports its suffixes and prefixes); after position 1 the prefix p1..p(k-1) must be frequent too.
+  Each step is one equi-join on the packed window against a small precomputed table (`_allowed`: which frequent
+  pattern a window whose first item is still ground can become), so no row is made only to be filtered out.
+* Occurrence counts use the same steps with a count per row instead of bitmaps (gap 0, so every window's prefixes
+  and suffixes are windows too, and apriori holds for counts).
 """
 
 from __future__ import annotations
