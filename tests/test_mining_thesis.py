@@ -69,3 +69,20 @@ def test_closed_keeps_the_informative_rows(english: tuple[Path, Path]) -> None:
     assert "T h e'" not in got and "T h' e" not in got and "T h' e'" not in got
     # t' h' e' (5014) has no child with 5014: it is closed
     assert got["t' h' e'"] == 5014
+
+
+# Table 8.1: a partial English dataset D^part, one word per element, and the Freq values 8.1.3 works out from it.
+TABLE_8_1 = ["the", "the", "the", "The", "The", "The", "The", "thE", "ThE", "tHE", "ThE", "ch", "the", "the", "CH",
+             "the", "ch", "ch", "ch", "CH", "Ch", "bg", "bg", "BG"]
+
+
+def test_freq_of_section_8_1_3(tmp_path: Path) -> None:
+    seq = tmp_path / "part.seq"
+    tax = tmp_path / "case.tax"
+    seq.write_text("".join(" ".join(word) + "\n" for word in TABLE_8_1))
+    tax.write_text("".join(f"{c} {c}'\n{c.upper()} {c}'\n" for c in "thecbg"))
+    out = mine_files(seq, tax, MiningParams(1, 0, 3, occurrences=True))
+    freq = dict(zip(out.patterns["pattern"], out.patterns["support"].astype(int)))
+    assert freq["t h e"] == 6
+    assert freq["t' h e"] == 10
+    assert freq["b' g'"] == 3
