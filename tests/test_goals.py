@@ -423,7 +423,14 @@ def test_match_with_only_a_game_record_has_kick_outcomes(tmp_path: Path) -> None
                from log l left join kick_outcome k using (log_id) group by l.stem"""
         ).set_index("stem")["kicks"]
         summary = ws.sql("select * from team_summary")
+        goals = ws.sql(
+            """select l.score_l, l.score_r, count(*) filter (where k.side = 'l') as goal_l,
+                      count(*) filter (where k.side = 'r') as goal_r
+               from log l join kick_outcome k using (log_id) where k.label = 'goal' group by all"""
+        )
     assert per_log[rcg_only.name.split(".rc")[0]] > 50
+    # the excerpt's one goal (team line 296: CYRUS 0 HELIOS2018 1) is a kick labelled goal for the right side
+    assert goals.to_dict("records") == [{"score_l": 0, "score_r": 1, "goal_l": 0, "goal_r": 1}]
     assert per_log[rcl_only.name.split(".rc")[0]] == 0
     assert set(summary["log_id"]) == set(ws_log_ids_with_shows(tmp_path / "partial.duckdb"))
 
