@@ -9,14 +9,18 @@ recomputation from the raw tables.
 
 from __future__ import annotations
 
-import argparse
 import sys
-import tempfile
-import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# Run as `python benchmarks/goals.py`, Python puts benchmarks/ first on sys.path, where a script named like a standard
+# module (benchmarks/select.py) would shadow it; search the checkout instead.
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != HERE]
+
+import argparse  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
 
 import pylogmine  # noqa: E402
 
