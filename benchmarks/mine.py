@@ -40,8 +40,8 @@ def cli() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "pylogmine"]
 
 
-def run(args: list[str]) -> tuple[float, float, str]:
-    """Wall seconds, peak RSS in MB, and stderr of one CLI call (os.wait4 gives this child's own rusage)."""
+def run(args: list[str]) -> tuple[float, float, float, str]:
+    """Wall seconds, CPU seconds, peak RSS in MB, and stderr of one CLI call (os.wait4: this child's own rusage)."""
     start = time.perf_counter()
     proc = subprocess.Popen([*cli(), *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     stderr = proc.stderr.read() if proc.stderr else ""
@@ -50,12 +50,14 @@ def run(args: list[str]) -> tuple[float, float, str]:
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise SystemExit(f"pylogmine {' '.join(args)} failed:\n{stderr}")
-    return seconds, usage.ru_maxrss / 1024, stderr.strip()
+    return seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, stderr.strip()
 
 
-def best(args: list[str], repeat: int) -> tuple[float, float, str]:
+def best(args: list[str], repeat: int) -> tuple[float, float, float, str]:
+    """Fastest wall time and least CPU of `repeat` runs, the largest peak RSS, the last report."""
     results = [run(args) for _ in range(repeat)]
-    return min(r[0] for r in results), max(r[1] for r in results), results[-1][2]
+    return (min(r[0] for r in results), min(r[1] for r in results), max(r[2] for r in results),
+            results[-1][3])
 
 
 def main() -> None:
@@ -69,29 +71,31 @@ def main() -> None:
         run(["export-sequences", "--db", str(db), "--out", str(work / "real")])
         print(f"load average before: {' '.join(f'{x:.1f}' for x in os.getloadavg())} ({os.cpu_count()} cores)")
 
-        seconds, rss, report = best(
+        seconds, cpu, rss, report = best(
             ["mine", "--sequences", str(work / "real.seq"), "--taxonomy", str(work / "real.tax"),
              "--min-support", "100", "--gap", "1", "--max-len", "3", "--out", str(work / "real.tsv")],
             repeat,
         )
         verdict = "ok" if seconds <= TARGET_SECONDS and rss < TARGET_RSS_MB else "OVER TARGET"
-        print(f"real 2018 log, file mode, sigma 100 gamma 1 lambda 3: {seconds:.2f} s whole command, "
-              f"peak RSS {rss:.0f} MB [{verdict}: <= {TARGET_SECONDS:.0f} s, < {TARGET_RSS_MB} MB; DESQ-DFS 17.9 s]")
+        print(f"real 2018 log, file mode, sigma 100 gamma 1 lambda 3: {seconds:.2f} s whole command "
+              f"({cpu:.2f} s CPU), peak RSS {rss:.0f} MB "
+              f"[{verdict}: <= {TARGET_SECONDS:.0f} s, < {TARGET_RSS_MB} MB; DESQ-DFS 17.9 s]")
         print(f"  {report}")
 
-        seconds, rss, report = best(
+        seconds, cpu, rss, report = best(
             ["mine", "--sequences", str(FIXTURE / "hh.seq.gz"), "--taxonomy", str(FIXTURE / "hh.tax.gz"),
              "--min-support", "150", "--gap", "1", "--max-len", "3", "--out", str(work / "hh.tsv")],
             repeat,
         )
-        print(f"fixture hh.seq, sigma 150 gamma 1 lambda 3: {seconds:.2f} s whole command, peak RSS {rss:.0f} MB")
+        print(f"fixture hh.seq, sigma 150 gamma 1 lambda 3: {seconds:.2f} s whole command ({cpu:.2f} s CPU), "
+              f"peak RSS {rss:.0f} MB")
         print(f"  {report}")
 
-        seconds, rss, report = best(
+        seconds, cpu, rss, report = best(
             ["mine", "--db", str(db), "--min-support", "100", "--gap", "1", "--max-len", "3"], 1
         )
-        print(f"real 2018 log, database mode (symbols from agent_action, pattern table written): {seconds:.2f} s, "
-              f"peak RSS {rss:.0f} MB")
+        print(f"real 2018 log, database mode (symbols from agent_action, pattern table written): {seconds:.2f} s "
+              f"({cpu:.2f} s CPU), peak RSS {rss:.0f} MB")
         print(f"  {report}")
         print(f"load average after: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
