@@ -23,7 +23,7 @@ import pandas as pd
 
 from .. import views
 from .engine import Counter, MiningParams, MiningStats
-from .files import InputError, find_cycle, open_text_out
+from .files import InputError, find_cycle, open_text_out, write_patterns
 from .session import closure_sql, render_with, tuned
 
 if TYPE_CHECKING:
@@ -69,8 +69,7 @@ class DatabaseRun:
     patterns: pd.DataFrame
 
     def write(self, out: str | Path) -> int:
-        from .files import write_patterns
-
+        """Write `items<TAB>support` lines, as file mode does; return how many."""
         return write_patterns(zip(self.patterns["pattern"].tolist(), self.patterns["support"].tolist()), out)
 
 
