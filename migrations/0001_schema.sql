@@ -3,6 +3,11 @@
 -- index: their keys are unique by construction in the adapters, and an index on ~800k rows per match
 -- would cost more than the rest of the ingest.
 
+create type side_t as enum ('l', 'r');
+create type view_quality_t as enum ('h', 'l');
+create type sender_t as enum ('player', 'coach', 'trainer');
+create type rcg_event_t as enum ('playmode', 'team', 'msg');
+
 create table log (
     log_id varchar primary key,          -- content hash of the match's files (decompressed text)
     stem varchar not null,               -- file name without .rcg/.rcl/.jsonl and .gz
@@ -69,7 +74,7 @@ create table agent_state (
     log_id varchar not null,
     cycle integer not null,
     stopped integer not null,
-    side varchar not null,               -- 'l' or 'r'
+    side side_t not null,
     unum integer not null,
     team varchar not null,
     player_type integer not null,
@@ -82,7 +87,7 @@ create table agent_state (
     neck double not null,                -- relative to body, degrees
     point_x double,                      -- pointing target, only while pointing
     point_y double,
-    view_quality varchar not null,       -- 'h' or 'l'
+    view_quality view_quality_t not null,
     view_width double not null,          -- degrees
     focus_dist double,                   -- ULG6 only
     focus_dir double,
@@ -90,7 +95,7 @@ create table agent_state (
     effort double not null,
     recovery double not null,
     capacity double,                     -- NULL in ULG4
-    attention_side varchar,
+    attention_side side_t,
     attention_unum integer,
     count_kick integer not null,
     count_dash integer not null,
@@ -133,9 +138,9 @@ create table agent_action (
     cmd_index integer not null,          -- 0-based position of the command within its line
     cycle integer not null,
     stopped integer not null,
-    sender varchar not null,             -- 'player', 'coach' (online coach) or 'trainer'
+    sender sender_t not null,            -- 'coach' is the online coach, 'trainer' the offline one
     team varchar,                        -- NULL for the trainer
-    side varchar,                        -- 'l' / 'r' when the team is one of the match's teams
+    side side_t,                         -- NULL when the team is not one of the match's teams
     unum integer,                        -- NULL for coach and trainer
     action varchar not null,             -- command name: dash, kick, turn, turn_neck, say, ...
     p1 double,                           -- first numeric parameter
@@ -158,7 +163,7 @@ create table team_event (
     log_id varchar not null,
     line_no integer not null,            -- 1-based line in the rcg
     cycle integer not null,
-    kind varchar not null,               -- 'playmode', 'team' or 'msg'
+    kind rcg_event_t not null,
     playmode varchar,
     team_l varchar,
     team_r varchar,
