@@ -204,7 +204,7 @@ def test_failures_and_timeouts_are_reported(frame, config):
 
 
 def test_clustering_runs_all_ten_and_reports_failures(frame, config):
-    run = run_all(frame, ["p1", "p2_mirror"], config.clustering_params, 0, 2000, "Alpha", "outfield", "kick")
+    run = run_all(frame, ["p1", "p2_mirror"], config.clustering_params, 0, 1000, "Alpha", "outfield", "kick")
     assert set(run.labels) | set(run.errors) == set(ALGORITHMS)
     # Appendix B's min_samples = 512 with eps 4.5 leaves 600 scattered points as noise or fails: reported either way
     assert "GaussianMixture" in run.labels and run.n_clusters["GaussianMixture"] == 5
@@ -250,3 +250,34 @@ def test_pipeline_rejects_missing_inputs(frame, config):
     pipeline = FeaturePipeline(spec, spec.tasks[0], "S+B+FF-Perfect", config)
     with pytest.raises(ValueError, match="fast-forward"):
         pipeline.fit_transform(frame.drop(columns=["ff_label"]))
+
+
+def test_next_action_prior_becomes_prior_columns():
+    """Part II's prior as a feature: the previous symbol in the segment is the prefix, the summary's tuples give
+    P(next | prefix), and a row without a full prefix gets NaN (built on a tiny database with the views' names)."""
+    import duckdb
+
+    from pylogmine.learn.prior import attach_prior
+
+    con = duckdb.connect()
+    symbols = ["dash#A", "kick#X", "dash#A", "kick#X", "turn#B", "kick#Y", "kick#X"]
+    con.execute("create table action_symbol (log_id varchar, team varchar, side varchar, unum integer, "
+                "segment_id bigint, seq_no bigint, line_no integer, cmd_index integer, action varchar, "
+                "symbol varchar)")
+    for i, symbol in enumerate(symbols):
+        segment = 1 if i < 6 else 2  # the last kick opens a new play segment: no prefix
+        con.execute("insert into action_symbol values ('L', 'Alpha', 'l', 7, ?, ?, ?, 0, ?, ?)",
+                    [segment, i, 100 + i, symbol.split("#")[0], symbol])
+    con.execute("create table summary_run (run_id integer, team varchar, length integer)")
+    con.execute("insert into summary_run values (1, 'Alpha', 2)")
+    con.execute("create table summary_tuple (run_id integer, tuple_id integer, pattern varchar, cnt double)")
+    con.execute("insert into summary_tuple values (1, 1, 'dash#A kick#X', 2), (1, 2, 'turn#B kick#Y', 1)")
+    con.execute("create table taxonomy_closure (item varchar, ancestor varchar)")
+    con.execute("create table summary_node_leaf (node varchar, leaf varchar)")
+    kicks = pd.DataFrame({"log_id": "L", "line_no": [101, 103, 105, 106], "cmd_index": 0, "p1": [1.0, 2, 3, 4]})
+    out, info = attach_prior(con, kicks, "kick", "Alpha")
+    assert info["run_id"] == 1 and info["candidates"] == ["kick#X", "kick#Y"]
+    assert out["prior_kick#X"].tolist()[:3] == [1.0, 1.0, 0.0]
+    assert out["prior_kick#Y"].tolist()[:3] == [0.0, 0.0, 1.0]
+    assert out.iloc[3][["prior_kick#X", "prior_kick#Y"]].isna().all()
+    assert FeatureSet.parse("S+B+prior").prior

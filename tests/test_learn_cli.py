@@ -4,15 +4,16 @@ views' column names: results.json (deterministic), report.html (images embedded)
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import duckdb
 import pandas as pd
 import pytest
 
+from typer.testing import CliRunner, Result
+
 import pylogmine
+from pylogmine.cli import _register_commands, app
 from test_learn import synthetic_frame
 
 FEATURE_SETS = "S,S+B,S+B+FF-Perfect,S+B+FF-AUTO,S+B+Cluster-AUTO"
@@ -33,18 +34,23 @@ def synthetic_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def run_cli(db: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "pylogmine", "learn", "--db", str(db), "--action", "kick", "--feature-sets",
-         FEATURE_SETS, "--models", "ExtraTreesRegressor,DummyRegressor", "--out", str(out), *extra],
-        capture_output=True, text=True, timeout=600)
+def invoke(*args: str) -> Result:
+    """The command in this process (typer's runner): the same code path as the console script, without paying
+    scikit-learn's import once per call."""
+    _register_commands()
+    return CliRunner().invoke(app, ["learn", *args])
+
+
+def run_cli(db: Path, out: Path, *extra: str) -> Result:
+    return invoke("--db", str(db), "--action", "kick", "--feature-sets", FEATURE_SETS,
+                  "--models", "ExtraTreesRegressor,DummyRegressor", "--out", str(out), *extra)
 
 
 def test_learn_command_writes_results_report_and_labels(synthetic_db, tmp_path):
     first = run_cli(synthetic_db, tmp_path / "a")
-    assert first.returncode == 0, first.stderr
+    assert first.exit_code == 0, first.output
     second = run_cli(synthetic_db, tmp_path / "b")
-    assert second.returncode == 0, second.stderr
+    assert second.exit_code == 0, second.output
     a = (tmp_path / "a" / "results.json").read_text()
     assert a == (tmp_path / "b" / "results.json").read_text()  # same seed, same file
     results = json.loads(a)
@@ -69,9 +75,9 @@ def test_learn_command_writes_results_report_and_labels(synthetic_db, tmp_path):
 
 
 def test_learn_command_refuses_bad_input(synthetic_db, tmp_path):
-    bad = subprocess.run([sys.executable, "-m", "pylogmine", "learn", "--db", str(synthetic_db), "--action",
-                          "pass", "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
-    assert bad.returncode == 1 and "unknown action" in bad.stderr
-    bad = subprocess.run([sys.executable, "-m", "pylogmine", "learn", "--db", str(synthetic_db), "--feature-sets",
-                          "S+Q", "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
-    assert bad.returncode == 1 and "unknown part" in bad.stderr
+    bad = invoke("--db", str(synthetic_db), "--action", "pass", "--out", str(tmp_path))
+    assert bad.exit_code == 1 and "unknown action" in bad.output
+    bad = invoke("--db", str(synthetic_db), "--feature-sets", "S+Q", "--out", str(tmp_path))
+    assert bad.exit_code == 1 and "unknown part" in bad.output
+    bad = invoke("--db", str(tmp_path / "missing.duckdb"), "--out", str(tmp_path))
+    assert bad.exit_code == 1 and "no such database" in bad.output

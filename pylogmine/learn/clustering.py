@@ -18,6 +18,8 @@ import pandas as pd
 from sklearn import cluster, mixture
 from sklearn.neighbors import KNeighborsClassifier
 
+from .models import limited_threads
+
 ALGORITHMS = ("MiniBatchKMeans", "AffinityPropagation", "MeanShift", "Ward", "AgglomerativeClustering", "DBSCAN",
               "HDBSCAN", "OPTICS", "Birch", "GaussianMixture")
 # Algorithms whose time or memory grows with the square of the rows: fitted on a seeded sample.
@@ -68,7 +70,7 @@ class ParamClusterer:
     algorithm: str
     params: dict[str, Any] = field(default_factory=dict)
     seed: int = 0
-    max_fit_rows: int = 2000
+    max_fit_rows: int = 1000
 
     def fit(self, values: np.ndarray) -> "ParamClusterer":
         values = np.asarray(values, dtype="float64").reshape(len(values), -1)
@@ -145,7 +147,8 @@ def run_all(frame: pd.DataFrame, columns: list[str], params: dict[str, dict[str,
     noise: dict[str, int] = {}
     for algorithm in algorithms:
         try:
-            fitted = ParamClusterer(algorithm, params.get(algorithm, {}), seed, max_fit_rows).fit(values)
+            with limited_threads(1):  # OPTICS is 40x slower with spinning BLAS threads on a busy machine
+                fitted = ParamClusterer(algorithm, params.get(algorithm, {}), seed, max_fit_rows).fit(values)
         except Exception as error:  # every failure is reported, none hidden
             errors[algorithm] = f"{type(error).__name__}: {error}"
             continue

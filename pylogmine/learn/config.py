@@ -80,7 +80,7 @@ class LearnConfig:
     feature_sets: tuple[str, ...] = FIG_6_1
     clustering_params: dict[str, dict[str, Any]] = field(default_factory=lambda: dict(APPENDIX_B))
     chosen_clustering: str = "GaussianMixture"
-    max_fit_rows: int = 2000
+    max_fit_rows: int = 1000
     n_jobs: int = -1
     threads: int = 1
 
@@ -122,7 +122,7 @@ def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
         "actions": actions,
         "clustering_params": params,
         "chosen_clustering": clustering.get("chosen", "GaussianMixture"),
-        "max_fit_rows": int(clustering.get("max_fit_rows", 2000)),
+        "max_fit_rows": int(clustering.get("max_fit_rows", 1000)),
     }
     for key in ("seed", "test_size", "cv_folds", "min_rows", "goal_classifier", "cluster_classifier",
                 "sweep_time_budget"):

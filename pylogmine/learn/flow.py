@@ -196,13 +196,15 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                  teams: list[str] | None = None, feature_sets: Iterable[str] | None = None,
                  models: str | Iterable[str] = "fast", seed: int | None = None,
                  roles: tuple[str, ...] = ("outfield",), clustering: bool = True, write_clusters: bool = True,
-                 states: bool = True, time_budget: float | None = None,
+                 states: bool = True, time_budget: float | None = None, prior_run: int | None = None,
                  progress: Progress | None = None, total: Callable[[int], None] | None = None) -> LearnResult:
     """Run the whole flow on the database's dataset views and return the result (write it with `.write`).
 
     `models="all"` runs the sweep under the domain's per-fit time budget (`sweep_time_budget`) unless
-    `time_budget` is given; `fast` fits in this process with no budget.
+    `time_budget` is given; `fast` fits in this process with no budget. Feature sets with `prior` take the
+    next-action prior of summary run `prior_run` (default: each team's latest run; pylogmine.learn.prior).
     """
+    from .prior import attach_prior
     from .states import execution_states
 
     config = load_config(domain, seed=seed)
@@ -220,9 +222,23 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         if _has_log(con) else [],
     })
     loaded = []
+    wants_prior = any(FeatureSet.parse(f).prior for f in feature_sets)
+    result.meta["priors"] = []
     for spec in specs:
         frame = load_dataset(con, spec, config, teams)
-        loaded.append((spec, groups(frame, roles)))
+        action_groups = groups(frame, roles)
+        if wants_prior:
+            with_prior = []
+            for group in action_groups:
+                try:
+                    part, info = attach_prior(con, group.frame, spec.name, group.team, prior_run)
+                    group = Group(group.team, group.role, part)
+                except Exception as error:  # the prior feature sets are then skipped, with this reason
+                    info = {"team": group.team, "action": spec.name, "error": f"{type(error).__name__}: {error}"}
+                result.meta["priors"].append(info)
+                with_prior.append(group)
+            action_groups = with_prior
+        loaded.append((spec, action_groups))
     if total:
         total(sum(count_steps(s, config, len(g), feature_sets, models) for s, g in loaded))
     labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]] = {}

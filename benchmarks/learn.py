@@ -1,0 +1,155 @@
+"""Learning-flow figures (issue 7): speed of the fast flow and of the full sweep, and the real-data check.
+
+    python benchmarks/learn.py fast    # kick, fast models, Fig. 6-1's feature sets, the two full matches (4 teams)
+    python benchmarks/learn.py sweep   # kick, the >= 30-estimator sweep on S, the two full matches, timed per model
+    python benchmarks/learn.py check   # kick, full + league matches, per team best fast model: S, S+B, S+B+FF-*
+
+Databases are built once (ingest + views) under --cache (default: the system temp folder) and reused. Loading the
+dataset views (perception and beliefs computed on the fly) is timed apart from the learning itself.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# benchmarks/ holds scripts named like standard modules (select.py): keep this folder off the import path
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import duckdb
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import pylogmine  # noqa: E402
+from pylogmine.domain import load_domain  # noqa: E402
+from pylogmine.learn import evaluate_group, load_config  # noqa: E402
+from pylogmine.learn.budget import BudgetRunner  # noqa: E402
+from pylogmine.learn.data import groups, load_dataset  # noqa: E402
+from pylogmine.learn.flow import LearnResult, best_by_team, run_learning  # noqa: E402
+
+DATA = ROOT.parent / "shared" / "data" / "robocup"
+FULL = sorted((DATA / "full").glob("*.rcg.gz"))
+LEAGUE = sorted((DATA / "league").glob("*.rcg.gz"))
+
+
+def database(name: str, rcgs: list[Path], cache: Path) -> Path:
+    """Ingest the matches (rcg + rcl) and create the views, once; later runs reuse the file."""
+    path = cache / f"{name}.duckdb"
+    if path.exists():
+        return path
+    cache.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    tmp = path.with_suffix(".tmp")
+    tmp.unlink(missing_ok=True)
+    with pylogmine.open(tmp) as ws:
+        files = [p for rcg in rcgs for p in (rcg, rcg.with_name(rcg.name.replace(".rcg.gz", ".rcl.gz")))]
+        ws.ingest(files)
+        ws.build_views()
+    tmp.rename(path)
+    print(f"built {path} ({len(rcgs)} matches) in {time.perf_counter() - started:.1f} s")
+    return path
+
+
+def fast(cache: Path, feature_sets: list[str] | None) -> None:
+    db = database("full2", FULL, cache)
+    domain = load_domain()
+    with duckdb.connect(str(db)) as con:
+        started = time.perf_counter()
+        config = load_config(domain)
+        load_dataset(con, config.action("kick"), config)  # warm: the view's cost, reported apart
+        loaded = time.perf_counter() - started
+        started = time.perf_counter()
+        result = run_learning(con, domain, ["kick"], feature_sets=feature_sets, models="fast")
+        total = time.perf_counter() - started
+    fits = pd.DataFrame(result.timings)
+    print(f"kick dataset view (2 full matches): {loaded:.1f} s to load")
+    print(f"fast flow, kick, {fits['team'].nunique()} teams, {len(result.records)} records "
+          f"({len(set(fits['feature_set']))} feature sets x 3 models): {total:.1f} s in all, including the load,"
+          f" clustering (10 algorithms per team), the execution states; model fits {fits['seconds'].sum():.1f} s")
+    print(best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2").round(3))
+
+
+def sweep(cache: Path, budget: float | None) -> None:
+    db = database("full2", FULL, cache)
+    domain = load_domain()
+    config = load_config(domain)
+    spec = config.action("kick")
+    with duckdb.connect(str(db), read_only=True) as con:
+        frame = load_dataset(con, spec, config)
+    result = LearnResult(meta={})
+    started = time.perf_counter()
+    with BudgetRunner(budget if budget is not None else config.sweep_time_budget) as runner:
+        for group in groups(frame):
+            evaluate_group(group, spec, config, ["S"], "all", runner=runner, result=result)
+    total = time.perf_counter() - started
+    fits = pd.DataFrame(result.timings)
+    records = pd.DataFrame(result.records)
+    print(f"full sweep, kick on S, {records['model'].nunique()} estimators x {records['team'].nunique()} teams: "
+          f"{total:.1f} s (budget {runner.budget} s per fit)")
+    table = (records.assign(seconds=fits["seconds"].to_numpy())
+             .pivot_table(index="model", values=["r2", "seconds"], aggfunc={"r2": "median", "seconds": "sum"})
+             .sort_values("r2", ascending=False))
+    with pd.option_context("display.max_rows", 200):
+        print(table.round(3))
+    bad = records[records["status"] != "ok"]
+    for row in bad.itertuples():
+        print(f"  {row.team} {row.model}: {row.status}: {row.error}")
+
+
+def check(cache: Path) -> None:
+    """The issue's check: per team, best fast model, S+B+FF-Perfect clearly above S+B, S+B not below S."""
+    db = database("full_league", FULL + LEAGUE, cache)
+    domain = load_domain()
+    config = load_config(domain)
+    spec = config.action("kick")
+    sets = ["S", "S+B", "S+B+FF-Perfect", "S+B+FF-AUTO"]
+    with duckdb.connect(str(db), read_only=True) as con:
+        started = time.perf_counter()
+        frame = load_dataset(con, spec, config)
+        print(f"kick dataset, {len(FULL + LEAGUE)} matches: {len(frame)} kicks in {time.perf_counter() - started:.1f} s")
+    result = LearnResult(meta={})
+    started = time.perf_counter()
+    for group in groups(frame):
+        evaluate_group(group, spec, config, sets, "fast", result=result)
+        print(f"  {group.team}: {len(group.frame)} kicks, {time.perf_counter() - started:.0f} s", flush=True)
+    best = best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")[sets]
+    best["n"] = [len(g.frame) for g in groups(frame)]
+    best["B gain"] = best["S+B"] - best["S"]
+    best["FF-Perfect gain"] = best["S+B+FF-Perfect"] - best["S+B"]
+    best["FF-AUTO gain"] = best["S+B+FF-AUTO"] - best["S+B"]
+    print("kick R^2 on the 25 % test split, best of HistGradientBoosting / ExtraTrees / RandomForest per team:")
+    with pd.option_context("display.width", 200):
+        print(best.round(3).to_string())
+    print(f"FF-Perfect clearly above S+B (>= +0.03) for {(best['FF-Perfect gain'] >= 0.03).sum()} of {len(best)} "
+          f"teams; S+B not below S beyond noise (>= -0.03) for {(best['B gain'] >= -0.03).sum()} of {len(best)}")
+    out = cache / "check_results.json"
+    out.write_text(json.dumps(result.to_json(), indent=1, sort_keys=True))
+    print(f"records: {out}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("what", choices=["fast", "sweep", "check"])
+    parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "pylogmine-bench")
+    parser.add_argument("--feature-sets", help="fast: comma-separated (default: the domain's Fig. 6-1 list)")
+    parser.add_argument("--budget", type=float, help="sweep: seconds per fit (default: the domain's)")
+    args = parser.parse_args()
+    if args.what == "fast":
+        fast(args.cache, args.feature_sets.split(",") if args.feature_sets else None)
+    elif args.what == "sweep":
+        sweep(args.cache, args.budget)
+    else:
+        check(args.cache)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""The learning flow on a real full match (conftest's full_match_db): the issue's checks, single-match version.
+
+Per team, with the random forest (the best of the three fast models on these logs): the perfect fast-forward
+label lifts kick R^2 clearly above S+B, and the beliefs do not lower it beyond noise. benchmarks/learn.py runs the
+same check on all the full and league matches with all three fast models.
+"""
+
+from __future__ import annotations
+
+import duckdb
+import pytest
+
+from pylogmine.domain import load_domain
+from pylogmine.learn import evaluate_group, load_config
+from pylogmine.learn.data import groups, load_dataset
+
+MODEL = "RandomForestRegressor"
+
+
+@pytest.fixture(scope="module")
+def kick_groups(full_match_db):
+    config = load_config(load_domain())
+    with duckdb.connect(str(full_match_db), read_only=True) as con:
+        frame = load_dataset(con, config.action("kick"), config)
+    return config, groups(frame)
+
+
+def test_kick_dataset_is_one_outfield_dataset_per_team(kick_groups):
+    config, found = kick_groups
+    assert [g.team for g in found] == ["HELIOS_base", "HeliosB"]
+    for group in found:
+        assert len(group.frame) > 500 and not group.frame["is_goalie"].any()
+        assert group.frame["ff_label"].notna().all()
+        assert {"dribble", "pass", "lost"} <= set(group.frame["ff_label"])
+
+
+def test_fast_forward_labels_lift_kick_and_beliefs_do_not_hurt(kick_groups):
+    config, found = kick_groups
+    spec = config.action("kick")
+    for group in found:
+        result = evaluate_group(group, spec, config, ["S", "S+B", "S+B+FF-Perfect"], [MODEL])
+        r2 = {r["feature_set"]: r["r2"] for r in result.records if r["status"] == "ok"}
+        assert len(r2) == 3, result.records
+        assert 0.05 < r2["S"] < 0.6, (group.team, r2)
+        assert r2["S+B"] >= r2["S"] - 0.03, (group.team, r2)
+        assert r2["S+B+FF-Perfect"] >= r2["S+B"] + 0.04, (group.team, r2)
