@@ -44,7 +44,7 @@ HOME: dict[int, tuple[float, float]] = {
 }
 KICKOFF_TAKER = 10
 #: cycles a goalie needs to react to a shot (a planted weakness, so that goals happen)
-GOALIE_DELAY = 7
+GOALIE_DELAY = 9
 #: a defender reaches only for balls slower than this (m/cycle); fast passes go through (a planted weakness)
 OPP_CATCH_SPEED = 0.7
 #: off-ball players start a run when their formation spot is this far (m) and stop within DRIFT_STOP
@@ -189,6 +189,7 @@ class Match:
         self.stamina_max = sp.value("stamina_max")
         self.goal_half_width = sp.value("goal_width") / 2.0
         self.side_dash_rate = sp.value("side_dash_rate")
+        self.visible_distance = sp.value("visible_distance")
         self.back_dash_rate = sp.value("back_dash_rate")
         self.version = spec.version
         v = sp.value
@@ -773,13 +774,23 @@ class Match:
             self._drift_to(p, tx, ty, c)
 
     def _neck_and_view(self, p: Player, c: list[Command]) -> None:
-        """Look at the ball in 30-degree steps (straight ahead when it is close), widen the view when it is far."""
+        """Look at the ball in 30-degree steps (straight ahead when it is close, or at the nearest teammate for
+        teams whose policy says so), widen the view when the ball is far."""
         d = self.ball_dist(p)
-        if d < 3.0:
+        if d < 3.0 and not p.goalie and self.policies[p.sign].look_at_mate:
+            # with the ball at the feet, look (in 30-degree steps) at the nearest teammate, so it is seen
+            mate = min((q for q in self.team_players(p.sign) if q is not p),
+                       key=lambda q: (q.x - p.x) ** 2 + (q.y - p.y) ** 2)
+            rel = wrap180(direction(mate.x - p.x, mate.y - p.y) - p.body)
+            target = int(clip(round(rel / 30.0) * 30.0, -90.0, 90.0))
+        elif d < 3.0:
             target = 0
         else:
             rel = wrap180(direction(self.ball_x - p.x, self.ball_y - p.y) - p.body)
-            target = int(clip(round(rel / 30.0) * 30.0, -90.0, 90.0))
+            if abs(rel - p.neck) <= 40.0 or abs(rel) > 135.0:
+                target = p.neck  # still in view, or behind: keep the neck where it is
+            else:
+                target = int(clip(round(rel / 30.0) * 30.0, -90.0, 90.0))
         if target != p.neck:
             c.append(Command("turn_neck", (target - p.neck,)))
         if not p.goalie:

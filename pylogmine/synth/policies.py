@@ -88,6 +88,8 @@ class TeamPolicy:
     style = "base"
     #: cycles an opponent of this team gives away in a race for a loose ball (how passive its defence is)
     reaction = 8
+    #: with the ball at the feet, turn the neck towards the nearest teammate (else look straight ahead)
+    look_at_mate = False
 
     def __init__(self, params: dict[str, float] | None = None) -> None:
         self.params = dict(self.default_params())
@@ -172,36 +174,60 @@ def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True, a
     return best
 
 
+def nearest_seen_teammate(match: "Match", p: "Player") -> tuple["Player", bool]:
+    """The nearest teammate the player can see and tell apart (in the view cone around body + neck; what is only
+    felt within visible_distance has no team), as the belief `nearest_teammate_dist` perceives it; the nearest of
+    all when none is seen."""
+    face = p.body + p.neck
+    half = p.view_width / 2.0
+    best, best_d = None, 1e9
+    for q in match.team_players(p.sign):
+        if q is p:
+            continue
+        d = math.hypot(q.x - p.x, q.y - p.y)
+        if d < best_d and abs(wrap180(direction(q.x - p.x, q.y - p.y) - face)) <= half:
+            best, best_d = q, d
+    if best is None:
+        return nearest_teammate(match, p, exclude_goalie=False), False
+    return best, True
+
+
 def nearest_opponent_distance(match: "Match", p: "Player") -> float:
     return min(math.hypot(q.x - p.x, q.y - p.y) for q in match.team_players(-p.sign))
 
 
 class PowerPolicy(TeamPolicy):
-    """Team A: kick power is a planted function of distance and body-relative angle to the opponent goal.
+    """Team A: kick power is a planted function of beliefs: the distance and body-relative angle to the opponent
+    goal and the distance of the nearest teammate it can see.
 
-    power = clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + N(0, sigma^2), p_min, p_max)
-    The direction then follows the nearest teammate's bearing (a pass), or the goal (a shot, when that power carries
+    power = clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + a3 * mate_dist + N(0, sigma^2), p_min, p_max)
+    The direction then follows that teammate's bearing (a pass), or the goal (a shot, when that power carries
     the ball over the goal line from here), or the nearest touch line (a clearance, in the own third under pressure),
     each aimed so that the moving ball ends up travelling at its target (the kick adds to the ball's velocity).
     """
 
     style = "power"
     reaction = 8
+    look_at_mate = True
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
-        return {"a0": 25.0, "a1": 0.4, "a2": 35.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
-                "dir_sigma": 2.0, "shot_range": 30.0, "clear_x": -30.0, "clear_pressure": 5.5, "ahead": 2.0}
+        return {"a0": 15.0, "a1": 0.25, "a2": 15.0, "a3": 3.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
+                "dir_sigma": 2.0, "shot_range": 30.0, "clear_x": -30.0, "clear_pressure": 5.5}
 
     def power(self, match: "Match", feats: dict[str, float]) -> float:
         q = self.params
-        raw = q["a0"] + q["a1"] * feats["d_goal"] + q["a2"] * math.cos(math.radians(feats["angle_goal_body"]))
+        raw = (q["a0"] + q["a1"] * feats["d_goal"] + q["a2"] * math.cos(math.radians(feats["angle_goal_body"]))
+               + q["a3"] * feats["mate_dist"])
         return clip(raw + match.rng.gauss(0.0, q["sigma"]), q["p_min"], q["p_max"])
 
     def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
+        mate, seen = nearest_seen_teammate(match, p)
+        feats["mate_dist"] = math.hypot(mate.x - p.x, mate.y - p.y)
+        feats["mate_seen"] = 1.0 if seen else 0.0
         power = self.power(match, feats)
         noise = match.rng.gauss(0.0, q["dir_sigma"])
         speed_out = geo.accel(power)
@@ -225,7 +251,6 @@ class PowerPolicy(TeamPolicy):
             d = self.aim(match, p, target, power, geo)
             if d is not None and travel_distance(speed_out, match.ball_decay) > dist * 1.3 + 3.0:
                 return KickDecision("clear", "clear", power, wrap180(d + noise), target, None, feats)
-        mate = nearest_teammate(match, p, ahead=q["ahead"])
         target = (mate.x, mate.y)
         d = self.aim(match, p, target, power, geo)
         if d is None:  # too weak to cancel the ball's motion: kick straight at the mate's bearing
@@ -235,14 +260,18 @@ class PowerPolicy(TeamPolicy):
     def describe(self) -> dict[str, Any]:
         return {
             "style": self.style,
-            "kick_power": "clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + N(0, sigma^2), p_min, p_max)",
-            "kick_direction": "pass: bearing of the nearest teammate at least `ahead` m further up the field (the "
-                              "nearest overall if none), aimed so that the moving ball travels at him; "
+            "kick_power": "clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + a3 * mate_dist + N(0, sigma^2), "
+                          "p_min, p_max)",
+            "kick_direction": "pass: bearing of the nearest teammate it sees (the nearest overall if none), "
+                              "aimed so that the moving ball travels at him; "
                               "shot: a point 5 m inside the post away from the goalie, when the power carries the "
                               "ball over the line and d_goal <= shot_range; clear: towards the nearest touch line, "
                               "when x_own < clear_x and an opponent is within clear_pressure; + N(0, dir_sigma^2)",
             "features": {"d_goal": "distance from the kicker to the opponent goal middle (52.5, 0) in its own frame",
-                         "angle_goal_body": "direction of that point relative to the kicker's body, degrees"},
+                         "angle_goal_body": "direction of that point relative to the kicker's body, degrees",
+                         "mate_dist": "distance to the nearest teammate in the kicker's view cone (body + neck +- "
+                                      "view width / 2): the belief nearest_teammate_dist; "
+                                      "mate_seen = 0 marks kicks where none was seen (the nearest of all is used)"},
             "parameters": dict(self.params),
         }
 
