@@ -46,7 +46,7 @@ KICKOFF_TAKER = 10
 #: cycles a goalie needs to react to a shot (a planted weakness, so that goals happen)
 GOALIE_DELAY = 9
 #: a defender reaches only for balls slower than this (m/cycle); fast passes go through (a planted weakness)
-OPP_CATCH_SPEED = 0.7
+OPP_CATCH_SPEED = 0.8
 #: off-ball players start a run when their formation spot is this far (m) and stop within DRIFT_STOP
 DRIFT_START = 7.0
 DRIFT_STOP = 1.0
