@@ -114,7 +114,6 @@ sensed as (
         and k.stopped = p.stopped
         and k.side = p.object_side
         and k.unum = p.object_unum
-        and p.object_kind = 'teammate'
     group by p.log_id, p.cycle, p.stopped, p.observer_side, p.observer_unum
 ),
 

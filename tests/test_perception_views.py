@@ -1,0 +1,161 @@
+"""The perception, belief and dataset views: they parse, they are created, the CLI prints them, the duckdb CLI reads
+them from the saved file, and agent_view's slots agree with perception."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import duckdb
+import pytest
+import sqlglot
+
+from pylogmine import views
+from pylogmine.cli.render import FEATURE_VIEWS, to_dialect
+from pylogmine.domain import load_domain
+
+MINE = [
+    "perception", "agent_view", "belief_context", "belief", "action_target", "decision_state",
+    "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset",
+]
+
+
+@pytest.mark.parametrize("name", MINE)
+def test_view_parses_in_every_dialect_and_follows_the_conventions(name: str) -> None:
+    rendered = views.render(name, load_domain())
+    views.check(rendered)
+    first = rendered.sql.splitlines()[0]
+    assert first.startswith(f"-- {name}: one row per ")
+    assert "select * from final" in rendered.sql and "->" not in rendered.sql.replace("-->", "")
+    assert sqlglot.parse_one(rendered.sql, read="duckdb") is not None
+    for dialect in ("spark", "trino"):
+        assert to_dialect(rendered.sql, dialect).strip()
+    assert "ROUND_EVEN" not in to_dialect(rendered.sql, "spark").upper()
+
+
+def test_views_exist_in_the_ingested_database(full_match_db: Path) -> None:
+    with duckdb.connect(str(full_match_db), read_only=True) as con:
+        have = {r[0] for r in con.execute("select view_name from duckdb_views() where not internal").fetchall()}
+        stored = {r[0] for r in con.execute("select name from rendered_view").fetchall()}
+    assert set(MINE) <= have and set(MINE) <= stored
+
+
+def test_render_command_prints_the_sql() -> None:
+    run = subprocess.run(
+        [sys.executable, "-m", "pylogmine", "render", "perception"], capture_output=True, text=True, check=True
+    )
+    assert run.stdout.startswith("-- perception: one row per observer")
+    assert "round_even(" in run.stdout
+    spark = subprocess.run(
+        [sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
+        capture_output=True, text=True, check=True,
+    )
+    assert "p2_mirror" in spark.stdout and "SELECT" in spark.stdout
+    bad = subprocess.run([sys.executable, "-m", "pylogmine", "render", "no_such_view"], capture_output=True, text=True)
+    assert bad.returncode == 1 and "no view named" in bad.stderr
+
+
+def test_duckdb_cli_queries_the_views_on_the_saved_file(full_match_db: Path, tmp_path: Path) -> None:
+    """The CLI on PyPI is DuckDB 1.5: the stored view SQL must bind there too."""
+    cli = shutil.which("duckdb")
+    if cli is None:
+        pytest.fail("the duckdb CLI (PyPI duckdb-cli) is not installed")
+    copy = tmp_path / "cli.duckdb"
+    shutil.copy(full_match_db, copy)
+    query = (
+        "select count(*) as n, count(p2_mirror) as m, max(ord_tm1_dist) <= 125 as ok, "
+        "count(*) filter (where b_offense_to_right = (side = 'l')) as o from kick_dataset where cycle < 1500;"
+    )
+    run = subprocess.run([cli, "-readonly", "-csv", str(copy), "-c", query], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    header, values = run.stdout.strip().splitlines()[-2:]
+    assert header == "n,m,ok,o"
+    n, m, ok, o = values.split(",")
+    assert int(n) > 100 and int(m) == int(n) and ok == "true" and int(o) == int(n)
+    run = subprocess.run(
+        [cli, "-readonly", "-csv", str(copy), "-c",
+         "select count(*) from perception where cycle = 178 and stopped = 0;"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip().splitlines()[-1] == str(22 * 24)
+
+
+def test_one_agent_view_row_per_player_and_show(features_con: duckdb.DuckDBPyConnection) -> None:
+    players, rows, keys = features_con.execute(
+        "select (select count(*) from agent_state), count(*), count(distinct (log_id, cycle, stopped, side, unum)) "
+        "from agent_view"
+    ).fetchone()
+    assert rows == keys == players
+
+
+def test_distance_order_is_increasing_and_complete(features_con: duckdb.DuckDBPyConnection) -> None:
+    bad = features_con.execute(
+        """
+        select
+            count(*) filter (where ord_tm1_dist > ord_tm2_dist or ord_tm2_dist > ord_tm3_dist),
+            count(*) filter (where ord_op1_dist > ord_op2_dist or ord_op10_dist > ord_op11_dist),
+            count(*) filter (where (ord_tm1_dist is null) <> (s_tm_count = 0)),
+            count(*) filter (where (ord_op3_dist is null) <> (s_op_count < 3)),
+            count(*) filter (where s_tm_count > 10 or s_op_count > 11),
+            max(s_tm_count), max(s_op_count)
+        from agent_view
+        """
+    ).fetchone()
+    assert bad[:5] == (0, 0, 0, 0, 0)
+    assert bad[5] == 10 and bad[6] == 11
+
+
+def test_slots_match_perception(features_con: duckdb.DuckDBPyConnection) -> None:
+    """s_op<n>_* is perceived opponent n, NULL when not perceived; ord_tm1_* is the nearest perceived teammate."""
+    mismatches = features_con.execute(
+        """
+        with p as (
+            select * from perception where object_kind = 'opponent' and object_unum = 5 and cycle between 1000 and 1400
+        ),
+        near as (
+            select log_id, cycle, stopped, observer_side, observer_unum,
+                   min(distance) as d, arg_min(object_unum, distance) as u
+            from perception
+            where object_kind = 'teammate' and visible and p_team_known > 0 and cycle between 1000 and 1400
+            group by all
+        )
+        select
+            count(*) filter (where p.visible and abs(a.s_op5_dist - p.distance) > 1e-12),
+            count(*) filter (where p.visible and abs(a.s_op5_dir_sin - sin(radians(p.direction))) > 1e-12),
+            count(*) filter (where not p.visible and a.s_op5_dist is not null),
+            count(*) filter (where p.visible),
+            count(*) filter (where n.d is not null and (a.ord_tm1_dist <> n.d or a.ord_tm1_unum <> n.u)),
+            count(*) filter (where n.d is null and a.ord_tm1_dist is not null)
+        from agent_view as a
+        inner join p on p.log_id = a.log_id and p.cycle = a.cycle and p.stopped = a.stopped
+            and p.observer_side = a.side and p.observer_unum = a.unum
+        left join near as n on n.log_id = a.log_id and n.cycle = a.cycle and n.stopped = a.stopped
+            and n.observer_side = a.side and n.observer_unum = a.unum
+        """
+    ).fetchone()
+    assert mismatches[0] == mismatches[1] == mismatches[2] == 0
+    assert mismatches[3] > 1000
+    assert mismatches[4] == mismatches[5] == 0
+
+
+def test_own_slot_is_always_empty_and_angles_are_cyclic(features_con: duckdb.DuckDBPyConnection) -> None:
+    bad = features_con.execute(
+        """
+        select
+            count(*) filter (where unum = 3 and s_tm3_dist is not null),
+            count(*) filter (where abs(s_body_sin * s_body_sin + s_body_cos * s_body_cos - 1) > 1e-9),
+            count(*) filter (where s_body < -180 or s_body >= 180 or s_face < -180 or s_face >= 180),
+            count(*) filter (where s_ball_visible and abs(sin(radians(s_ball_dir)) - s_ball_dir_sin) > 1e-12),
+            count(*) filter (where not s_ball_visible and s_ball_dist is not null)
+        from agent_view
+        """
+    ).fetchone()
+    assert bad == (0, 0, 0, 0, 0)
+
+
+def test_feature_chain_names_are_views() -> None:
+    assert set(FEATURE_VIEWS) <= set(views.catalog())
