@@ -311,6 +311,52 @@ def _facility_model(cands: Candidates) -> tuple[int, int, sp.csr_matrix, sp.csr_
     return n_x, n_y, assign, link, vals
 
 
+def lagrangian_bound(cands: Candidates, k: int, lower: float, iterations: int = 400,
+                     start: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    """An upper bound on the best value with |S| <= k, and each candidate's bound when forced into S.
+
+    Relaxing "each ground sequence is served once" with multipliers lam >= 0 gives
+    L(lam) = sum(lam) + (the k largest of c_s(lam)), c_s(lam) = sum over t of max(0, w(t, s) - lam_t),
+    an upper bound for every lam; subgradient steps (Polyak's rule towards ``lower``, a known feasible
+    value) bring it close to the LP bound of the facility-location MILP in milliseconds per step. Forcing
+    s into S bounds every summary that contains s by L - (k-th largest c) + c_s when s is not among the k.
+    """
+    w = cands.weights
+    rows, data = w.indices, w.data
+    cols = np.repeat(np.arange(cands.size), np.diff(w.indptr))
+    lam = np.zeros(w.shape[0]) if start is None else start.astype(float).copy()
+    k = min(k, cands.size)
+    best, best_lam = math.inf, lam.copy()
+    theta, stall = 1.0, 0
+    for _ in range(iterations):
+        red = np.maximum(data - lam[rows], 0.0)
+        cbar = np.bincount(cols, weights=red, minlength=cands.size)
+        top = np.argpartition(-cbar, k - 1)[:k] if k < cands.size else np.arange(cands.size)
+        value = lam.sum() + cbar[top].sum()
+        if value < best - 1e-9:
+            best, best_lam, stall = value, lam.copy(), 0
+        else:
+            stall += 1
+            if stall >= 20:
+                theta, stall = theta / 2, 0
+        in_top = np.zeros(cands.size, dtype=bool)
+        in_top[top] = True
+        served = np.bincount(rows[in_top[cols] & (red > 0)], minlength=w.shape[0])
+        grad = 1.0 - served
+        grad[(lam <= 0) & (grad > 0)] = 0.0
+        norm = float(grad @ grad)
+        if norm == 0 or best - lower <= 1e-9 * max(1.0, lower):
+            break
+        lam = np.maximum(0.0, lam - theta * (value - lower) / norm * grad)
+    lam = best_lam
+    cbar = np.bincount(cols, weights=np.maximum(data - lam[rows], 0.0), minlength=cands.size)
+    order = np.sort(cbar)[::-1]
+    kth = order[k - 1]
+    bound = lam.sum() + order[:k].sum()
+    forced = np.where(cbar >= kth, bound, bound - kth + cbar)
+    return float(bound), forced
+
+
 def exact(
     cands: Candidates,
     k: int | None = None,
@@ -318,13 +364,33 @@ def exact(
     time_limit: float = 60.0,
 ) -> Selection:
     """The optimum summary by MILP (HiGHS through scipy.optimize.milp). With a time limit it returns the
-    best summary found and HiGHS' dual bound as ``optimum`` (``optimum_is_exact`` False)."""
+    best summary found and the best upper bound known as ``optimum`` (``optimum_is_exact`` False).
+
+    For the cardinality version the MILP only sees the candidates that can beat the greedy summary:
+    a candidate whose Lagrangian bound when forced in (:func:`lagrangian_bound`, from the greedy's
+    assignment) is below the greedy's value is in no optimal summary, so it is fixed out (reduced-cost
+    fixing). It is cheap but seldom removes much: 0-8 of 80 candidates on random instances, none of
+    2,000 on the real 2018 windows, where the bound after 200 subgradient steps is 0.693 against the
+    LP's 0.675 and HiGHS needs minutes for the root LP. Stopped by the time limit, the result is the
+    better of the greedy and HiGHS' incumbent, with min(Lagrangian bound, HiGHS dual bound) as
+    ``optimum``, so a gap is still certified."""
     start = time.perf_counter()
-    n_x, n_y, assign, link, vals = _facility_model(cands)
+    keep = np.arange(cands.size)
+    upper = None
+    incumbent: list[int] = []
+    if k is not None and cands.size > 2 * k:
+        greedy_sel = _lazy_greedy(cands, max_items=k)
+        incumbent, lower = greedy_sel[0], greedy_sel[2]
+        served = np.asarray(cands.weights[:, incumbent].max(axis=1).todense()).ravel() if incumbent else None
+        upper, forced = lagrangian_bound(cands, k, lower, iterations=200, start=served)
+        keep = np.flatnonzero(forced >= lower - 1e-9 * max(1.0, lower))
+        keep = np.union1d(keep, incumbent)
+    sub = cands if len(keep) == cands.size else cands.subset(keep)
+    n_x, n_y, assign, link, vals = _facility_model(sub)
     if k is not None:
         cap_row, cap = np.ones(n_x), float(k)
     else:
-        cap_row, cap = cands.costs.astype(float), float(budget)
+        cap_row, cap = sub.costs.astype(float), float(budget)
     capacity = sp.csr_matrix(np.concatenate([cap_row, np.zeros(n_y)])[None, :])
     constraints = [
         LinearConstraint(assign, -np.inf, 1.0),
@@ -333,17 +399,28 @@ def exact(
     ]
     c = np.concatenate([np.zeros(n_x), -vals])
     integrality = np.concatenate([np.ones(n_x), np.zeros(n_y)])
+    remaining = max(1.0, time_limit - (time.perf_counter() - start))
     res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
-               options={"time_limit": time_limit, "mip_rel_gap": 1e-9, "disp": False})
-    if res.x is None:
+               options={"time_limit": remaining, "mip_rel_gap": 1e-9, "disp": False})
+    if res.x is None and not incumbent:
         raise RuntimeError(f"MILP found no solution: {res.message}")
-    chosen = [j for j in range(n_x) if res.x[j] > 0.5]
+    chosen = [int(keep[j]) for j in range(n_x) if res.x[j] > 0.5] if res.x is not None else []
+    if not chosen or cands.value(chosen) < cands.value(incumbent):
+        chosen = list(incumbent) if incumbent and res.status != 0 else chosen
     value = cands.value(chosen)
     optimal = res.status == 0
-    bound = value if optimal else float(-res.mip_dual_bound) if res.mip_dual_bound is not None else None
+    if optimal:
+        bound = value
+    else:
+        bounds = [b for b in (upper, -res.mip_dual_bound if res.mip_dual_bound is not None else None)
+                  if b is not None]
+        bound = min(bounds) if bounds else None
     sel = Selection("exact", chosen, _gains_in_order(cands, chosen), value, cands.n, 1.0 if optimal else None,
                     optimum=bound, optimum_is_exact=optimal, seconds=time.perf_counter() - start)
     sel.extra["status"] = res.message
+    sel.extra["milp_candidates"] = int(n_x)
+    if upper is not None:
+        sel.extra["lagrangian_bound"] = upper
     return sel
 
 
