@@ -8,7 +8,7 @@ Prints, for windows of --length consecutive symbols of one team:
 1. top-K (K = 50) from 100,000 candidate patterns by lazy greedy: time (target <= 5 s) and accuracy;
 2. knapsack (cost 1 + specific items, budget 100) by the modified greedy;
 3. the MILP optimum on the 2,000 most frequent candidates, and greedy's measured gap to it;
-4. Minimal Accuracy Summary on the same 2,000: greedy cover vs the exact MILP size;
+4. Minimal Accuracy Summary on the 300 most frequent: greedy cover vs the exact MILP size;
 5. integrated counting + selection against counting every pattern first: patterns counted, pairs, same result.
 """
 
@@ -122,14 +122,15 @@ def main() -> None:
     bound = opt.optimum if opt.optimum is not None else opt.value
     line("greedy / optimum (gap)", f"{g_small.value / bound:.6f} ({1 - g_small.value / bound:.2e})")
 
-    target = round(0.9 * g_small.accuracy, 2)
-    print(f"4. Minimal Accuracy Summary on the same candidates, psi >= {target}")
-    cov = select.cover(small, target)
+    few = cands.subset(range(min(300, cands.size)))
+    target = round(0.9 * select.greedy(few, args.k).accuracy, 2)
+    print(f"4. Minimal Accuracy Summary on the 300 most frequent candidates, psi >= {target}")
+    cov = select.cover(few, target)
     line("greedy cover: tuples / accuracy / Wolsey factor", f"{len(cov.chosen)} / {cov.accuracy:.4f} / "
          f"{cov.guarantee:.3f}")
-    ocov = select.exact_cover(small, target, time_limit=args.time_limit)
+    ocov = select.exact_cover(few, target, time_limit=args.time_limit)
     line("exact cover (MILP): tuples / time", f"{len(ocov.chosen)} / {ocov.seconds:.1f} s"
-         + ("" if ocov.optimum_is_exact else " (not proven optimal)"))
+         + ("" if ocov.optimum_is_exact else f" (stopped; at least {ocov.optimum:.0f})"))
 
     print(f"5. integrated counting + selection vs counting all patterns first (K = {args.k}, all patterns)")
     t = time.perf_counter()

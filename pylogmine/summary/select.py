@@ -425,7 +425,8 @@ def exact(
 
 
 def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0) -> Selection:
-    """The smallest summary with accuracy >= min_accuracy, by MILP (for small instances)."""
+    """The smallest summary with accuracy >= min_accuracy, by MILP (for small instances). Stopped by the
+    time limit, ``chosen`` is the best summary known and ``optimum`` HiGHS' lower bound on the size."""
     start = time.perf_counter()
     n_x, n_y, assign, link, vals = _facility_model(cands)
     served = sp.csr_matrix(np.concatenate([np.zeros(n_x), vals])[None, :])
@@ -439,13 +440,19 @@ def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0
     integrality = np.concatenate([np.ones(n_x), np.zeros(n_y)])
     res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
                options={"time_limit": time_limit, "disp": False})
+    lower = getattr(res, "mip_dual_bound", None)
     if res.x is None:
-        raise RuntimeError(f"no summary reaches accuracy {min_accuracy}: {res.message}")
-    chosen = [j for j in range(n_x) if res.x[j] > 0.5]
+        greedy_sel = cover(cands, min_accuracy)
+        if res.status == 2 or not greedy_sel.extra["reached"]:
+            raise RuntimeError(f"no summary reaches accuracy {min_accuracy}: {res.message}")
+        chosen = greedy_sel.chosen  # stopped before an incumbent: the greedy cover is the best known
+    else:
+        chosen = [j for j in range(n_x) if res.x[j] > 0.5]
     value = cands.value(chosen)
+    optimal = res.status == 0
+    size = float(len(chosen)) if optimal else (float(math.ceil(lower - 1e-6)) if lower is not None else None)
     sel = Selection("exact_cover", chosen, _gains_in_order(cands, chosen), value, cands.n,
-                    optimum=float(len(chosen)), optimum_is_exact=res.status == 0,
-                    seconds=time.perf_counter() - start)
+                    optimum=size, optimum_is_exact=optimal, seconds=time.perf_counter() - start)
     sel.extra["status"] = res.message
     sel.extra["target"] = min_accuracy
     return sel
