@@ -6,7 +6,7 @@ import json
 from dataclasses import asdict, dataclass
 from datetime import datetime, timedelta
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from . import engine
 from .engine import Match, MatchSpec
@@ -124,11 +124,16 @@ def league_fixtures(n_matches: int, n_teams: int) -> list[tuple[int, int]]:
 
 
 def generate_league(out_dir: str | Path, n_matches: int = 2, seed: int = 0, n_teams: int = 2, cycles: int = 6000,
-                    gz: bool = False, versions: Sequence[int] = (6, 5)) -> list[MatchFiles]:
-    """A small league: n_matches between the first n_teams of TEAM_POOL, alternating ULG versions and sides."""
+                    gz: bool = False, versions: Sequence[int] = (6, 5),
+                    on_match: Callable[[int, MatchFiles], None] | None = None) -> list[MatchFiles]:
+    """A small league: n_matches between the first n_teams of TEAM_POOL, alternating ULG versions and sides.
+
+    `on_match(i, files)` is called after each match (progress bars)."""
     files = []
     for i, (a, b) in enumerate(league_fixtures(n_matches, n_teams)):
         (ta, sa), (tb, sb) = TEAM_POOL[a], TEAM_POOL[b]
         files.append(generate_match(out_dir, seed * 1000 + i, ta, tb, sa, sb, cycles=cycles,
                                     version=versions[i % len(versions)], gz=gz, start_time=_start_time(seed, i)))
+        if on_match is not None:
+            on_match(i, files[-1])
     return files

@@ -1,0 +1,255 @@
+"""The whole pipeline on a synthetic league whose truth is known: what `pylogmine demo` runs.
+
+A newcomer with no logs of their own sees every stage work, and sees it recover what the generator planted:
+fast-forward labels against the planted intents, the planted kick-power function learned with and without beliefs,
+and the dribbling team's planted macro in its top-K summary. The same function backs tests/test_demo.py.
+"""
+
+from __future__ import annotations
+
+import collections
+import html
+import json
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from .league import MatchFiles, generate_league
+
+#: (stage, done, total) -> None; total is None while a stage cannot say how long it is
+Progress = Callable[[str, int, "int | None"], None]
+
+STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
+
+
+@dataclass
+class DemoResult:
+    """What the demo produced, with the headline figures it prints and the report shows."""
+
+    out: Path
+    db: Path
+    report: Path
+    matches: list[MatchFiles]
+    rows: dict[str, int] = field(default_factory=dict)
+    views: int = 0
+    labels: dict[str, dict[str, int]] = field(default_factory=dict)  # team -> label -> kicks
+    agreement: dict[str, tuple[int, int]] = field(default_factory=dict)  # team -> (agreeing kicks, kicks)
+    confusion: dict[str, dict[str, int]] = field(default_factory=dict)  # intent -> label -> kicks
+    patterns: int = 0
+    summaries: dict[str, list[tuple[str, int]]] = field(default_factory=dict)  # team -> [(pattern, freq)]
+    macros: dict[str, list[str]] = field(default_factory=dict)  # team -> planted macro pattern
+    macro_rank: dict[str, int | None] = field(default_factory=dict)  # team -> 1-based rank in its summary
+    learning: list[dict[str, Any]] = field(default_factory=list)  # team, feature_set, model, r2_p1, n_train, n_test
+    policies: dict[str, dict[str, Any]] = field(default_factory=dict)  # team -> truth's policy description
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def agreement_rate(self) -> float:
+        agree = sum(a for a, _ in self.agreement.values())
+        total = sum(n for _, n in self.agreement.values())
+        return agree / total if total else float("nan")
+
+    def p1_r2(self, team: str, feature_set: str) -> float | None:
+        """The best model's kick-power R^2 for a team and feature set."""
+        vals = [r["r2_p1"] for r in self.learning if r["team"] == team and r["feature_set"] == feature_set]
+        return max(vals) if vals else None
+
+
+def _macro_pattern(symbols: list[str]) -> str:
+    """The macro as the sequence views write symbols: angles in [0, 360) (turn#-30 is turn#330)."""
+    out = []
+    for sym in symbols:
+        name, *params = sym.split("#")
+        fixed = [name]
+        for i, v in enumerate(params):
+            if name in ("kick", "dash") and i == 1 or name == "turn":
+                fixed.append(str(int(v) % 360))
+            else:
+                fixed.append(v)
+        out.append("#".join(fixed))
+    return " ".join(out)
+
+
+def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 6000, n_teams: int = 2,
+             window: int = 3, k: int = 10,
+             progress: Progress | None = None, learn_models: tuple[str, ...] = ("HistGradientBoostingRegressor",),
+             feature_sets: tuple[str, ...] = ("S", "S+B")) -> DemoResult:
+    """Generate a league into OUT/logs, load it into OUT/demo.duckdb, run every stage, write OUT/report.html.
+
+    The database is rebuilt from scratch each time (the demo is meant to be rerun); nothing outside OUT is touched.
+    """
+    import pylogmine
+
+    def report(stage: str, done: int, total: int | None) -> None:
+        if progress is not None:
+            progress(stage, done, total)
+
+    out = Path(out)
+    logs = out / "logs"
+    db = out / "demo.duckdb"
+    if logs.exists():
+        shutil.rmtree(logs)
+    for stale in (db, db.with_name(db.name + ".wal")):
+        if stale.exists():
+            stale.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    result = DemoResult(out=out, db=db, report=out / "report.html", matches=[])
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        result.seconds[stage] = result.seconds.get(stage, 0.0) + now - clock
+        clock = now
+
+    # 1. a league in the real formats, with its truth
+    report("generate", 0, matches)
+    result.matches = generate_league(logs, matches, seed=seed, n_teams=n_teams, cycles=cycles,
+                                     on_match=lambda i, _m: report("generate", i + 1, matches))
+    lap("generate")
+    truths = [json.loads(m.truth.read_text()) for m in result.matches]
+    for t in truths:
+        for team in t["teams"].values():
+            result.policies.setdefault(team["name"], team["policy"])
+            for macro in team["macros"]:
+                result.macros[team["name"]] = [_macro_pattern(macro["symbols"])]
+
+    with pylogmine.open(db) as ws:
+        # 2. strict ingest (no lenient mode): the generated logs must load like real ones
+        report("ingest", 0, matches)
+        for i, m in enumerate(result.matches):
+            for r in ws.ingest([m.rcg, m.rcl]):
+                for table, n in r.rows.items():
+                    result.rows[table] = result.rows.get(table, 0) + n
+            report("ingest", i + 1, matches)
+        lap("ingest")
+        # 3. every view of the domain
+        report("views", 0, None)
+        result.views = len(ws.build_views())
+        report("views", 1, 1)
+        lap("views")
+        # 4. fast-forward labels against the planted intents
+        report("goals", 0, 1)
+        frame = ws.sql("select l.stem, o.cycle, o.side, o.unum, o.team, o.label "
+                       "from kick_outcome as o join log as l using (log_id)")
+        labels = {(r.stem, int(r.cycle), r.side, int(r.unum)): r.label for r in frame.itertuples()}
+        counts: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+        for r in frame.itertuples():
+            counts[r.team][r.label] += 1
+        result.labels = {t: dict(c) for t, c in counts.items()}
+        agree: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])
+        confusion: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+        for t in truths:
+            for kick in t["kicks"]:
+                label = labels.get((t["stem"], kick["cycle"], kick["side"], kick["unum"]), "missing")
+                agree[kick["team"]][1] += 1
+                agree[kick["team"]][0] += label in t["intent_labels"][kick["intent"]]
+                confusion[kick["intent"]][label] += 1
+        result.agreement = {team: (a, n) for team, (a, n) in agree.items()}
+        result.confusion = {i: dict(c) for i, c in confusion.items()}
+        report("goals", 1, 1)
+        lap("goals")
+        # 5. generalised sequence counts over every player's action symbols
+        report("mine", 0, None)
+        result.patterns = len(ws.mine(min_support=max(20, 25 * matches), gap=1, max_len=window))
+        report("mine", 1, 1)
+        lap("mine")
+        # 6. top-K summaries of each team's action windows
+        teams = sorted({m.team_l for m in result.matches} | {m.team_r for m in result.matches})
+        report("summarize", 0, len(teams))
+        for i, team in enumerate(teams):
+            summary = ws.summarize(team, window, k=k)
+            rows = [(str(p), int(f)) for p, f in zip(summary["pattern"], summary["freq"])]
+            result.summaries[team] = rows
+            for macro in result.macros.get(team, []):
+                ranks = [j + 1 for j, (p, _f) in enumerate(rows) if p == macro]
+                result.macro_rank[team] = ranks[0] if ranks else None
+            report("summarize", i + 1, len(teams))
+        lap("summarize")
+        # 7. the kick's parameters, learned per team with and without beliefs
+        steps = {"done": 0, "total": None}
+
+        def learn_total(n: int) -> None:
+            steps["total"] = n
+            report("learn", 0, n)
+
+        def learn_step(n: int, _what: str) -> None:
+            steps["done"] += n
+            report("learn", steps["done"], steps["total"])
+
+        learned = ws.learn(("kick",), feature_sets=list(feature_sets), models=list(learn_models),
+                           clustering=False, states=False, progress=learn_step, total=learn_total)
+        for rec in learned.records:
+            if rec.get("r2_per_target"):
+                result.learning.append({"team": rec["team"], "feature_set": rec["feature_set"],
+                                        "model": rec["model"], "r2_p1": float(rec["r2_per_target"][0]),
+                                        "n_train": rec.get("n_train"), "n_test": rec.get("n_test")})
+        learned.write(out / "learn")
+        lap("learn")
+    # 8. the report
+    report("report", 0, 1)
+    try:
+        from ..report import write_report
+
+        write_report(learned, out / "learn")
+    except Exception as error:  # the learning report is extra; the demo's own report says what failed
+        result.seconds["learn_report_error"] = 0.0
+        result.policies["_learn_report_error"] = {"error": repr(error)}
+    result.report.write_text(render_report(result), encoding="utf-8")
+    report("report", 1, 1)
+    lap("report")
+    return result
+
+
+def _table(head: list[str], rows: list[list[Any]]) -> str:
+    cells = "".join(f"<th>{html.escape(str(h))}</th>" for h in head)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><tr>{cells}</tr>{body}</table>"
+
+
+def render_report(r: DemoResult) -> str:
+    """A self-contained HTML page: the league, and each stage's result next to what was planted."""
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>pylogmine demo</title><style>"
+        "body{font-family:system-ui,sans-serif;max-width:70em;margin:2em auto;padding:0 1em;color:#222}"
+        "table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #ccc;padding:.25em .6em;"
+        "text-align:left}th{background:#f3f3f3}.hit{background:#e3f6e3;font-weight:bold}code{background:#f5f5f5}"
+        "</style></head><body><h1>pylogmine demo: a synthetic league with planted truth</h1>",
+        f"<p>Database: <code>{html.escape(str(r.db))}</code> (open it with <code>duckdb {html.escape(str(r.db))}"
+        f"</code>). Learning report: <a href='learn/report.html'>learn/report.html</a>.</p>",
+        "<h2>Matches</h2>",
+        _table(["match", "rcg", "score", "kicks in truth"],
+               [[m.stem, m.rcg.name, f"{m.score_l}-{m.score_r}", m.kicks] for m in r.matches]),
+        "<h2>Fast-forward labels vs planted intent</h2>",
+        f"<p>{r.agreement_rate:.1%} of kicks get a label that realises their intent "
+        "(pass &rarr; pass, dribble &rarr; dribble, shot &rarr; shot or goal, clear &rarr; out).</p>",
+        _table(["team", "agreeing", "kicks", "rate"],
+               [[t, a, n, f"{a / n:.1%}"] for t, (a, n) in sorted(r.agreement.items())]),
+    ]
+    labels = sorted({lab for c in r.confusion.values() for lab in c})
+    parts.append(_table(["intent \\ label", *labels],
+                        [[i, *[c.get(lab, 0) for lab in labels]] for i, c in sorted(r.confusion.items())]))
+    parts.append("<h2>Kick power (P1): R<sup>2</sup> on the held-out 25%</h2>")
+    parts.append(_table(["team", "feature set", "model", "R2 (P1)", "train", "test"],
+                        [[x["team"], x["feature_set"], x["model"], f"{x['r2_p1']:.3f}", x["n_train"], x["n_test"]]
+                         for x in r.learning]))
+    parts.append("<h2>Top-K summaries of each team's action windows</h2>")
+    for team, rows in sorted(r.summaries.items()):
+        macro = r.macros.get(team, [])
+        note = (f" The planted macro <code>{html.escape(macro[0])}</code> is number {r.macro_rank.get(team)}."
+                if macro else "")
+        parts.append(f"<h3>{html.escape(team)}</h3><p>{len(rows)} patterns.{note}</p><table><tr><th>#</th>"
+                     "<th>pattern</th><th>Freq</th></tr>")
+        for j, (p, f) in enumerate(rows, 1):
+            cls = " class='hit'" if p in macro else ""
+            parts.append(f"<tr{cls}><td>{j}</td><td>{html.escape(p)}</td><td>{f}</td></tr>")
+        parts.append("</table>")
+    parts.append("<h2>The planted policies (from truth.json)</h2>")
+    for team, pol in sorted(r.policies.items()):
+        parts.append(f"<h3>{html.escape(team)}</h3><pre>{html.escape(json.dumps(pol, indent=1))}</pre>")
+    parts.append("<h2>Time per stage</h2>")
+    parts.append(_table(["stage", "seconds"], [[s, f"{v:.1f}"] for s, v in r.seconds.items()]))
+    parts.append("</body></html>")
+    return "\n".join(parts)
