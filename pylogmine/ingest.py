@@ -18,7 +18,11 @@ from .adapters.rcl import RclInfo, check_rcl, insert_rcl, parse_rcl, teams_from_
 from .adapters.source import LogFormatError, file_kind, match_stem, read_source
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
-_STAGING = ["_rcg_line", "_rcg_env", "_rcg_event", "_rcg_player_type", "_rcl_line", "_rcl_deep"]
+_STAGING = ["_rcg_line", "_rcg_show_key", "_rcg_env", "_rcg_event", "_rcg_player_type", "_rcl_line", "_rcl_deep"]
+
+
+class IngestError(ValueError):
+    """A request that would load one match twice or contradict what is loaded."""
 
 
 @dataclass
@@ -73,7 +77,7 @@ def _drop_staging(con: duckdb.DuckDBPyConnection) -> None:
 def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Path], replace: bool = False,
                  lenient: bool = False) -> IngestResult:
     """Load one match (an rcg, an rcl, or both) in one transaction."""
-    sources = {kind: read_source(path) for kind, path in sorted(files.items())}
+    sources = {kind: read_source(path, lenient) for kind, path in sorted(files.items())}
     log_id = hashlib.blake2b("|".join(f"{k}:{s.digest}" for k, s in sorted(sources.items())).encode(),
                              digest_size=8).hexdigest()
     result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()],
@@ -83,15 +87,23 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
             result.status = "already loaded"
             return result
         result.status = "replaced"
+    # the same match loaded before from other files (say its rcl alone): one match, one log row
+    others = [row[0] for row in con.execute(
+        "select log_id from log where stem = ? and log_id <> ? order by log_id", [stem, log_id]).fetchall()]
+    if others and not replace:
+        raise IngestError(f"match {stem} is already loaded as log {', '.join(others)} from other files; "
+                          "use --replace to load it from these")
     rcg = rcl = None
     try:
         rcg = parse_rcg(con, sources["rcg"], lenient) if "rcg" in sources else None
         rcl = parse_rcl(con, sources["rcl"], lenient) if "rcl" in sources else None
         con.execute("begin transaction")
         try:
-            if result.status == "replaced":
+            for old in ([log_id] if result.status == "replaced" else []) + others:
                 for table in TABLES:
-                    con.execute(f"delete from {table} where log_id = ?", [log_id])
+                    con.execute(f"delete from {table} where log_id = ?", [old])
+            if others:
+                result.status = "replaced"
             team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
             if rcg is not None:
                 insert_rcg(con, log_id, rcg.version, team_l, team_r)
@@ -107,7 +119,8 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
         _drop_staging(con)
     for kind, info in (("rcg", rcg), ("rcl", rcl)):
         if info is not None:
-            result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in info.skipped)
+            skipped = [*sources[kind].skipped, *info.skipped]
+            result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
     for table in TABLES:
         result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
     return result

@@ -78,6 +78,9 @@ def render_all(domain: dict[str, Any], names: Iterable[str] | None = None) -> li
     """Render the named views (default: all) and those they depend on, in creation order."""
     files = catalog()
     wanted = list(files) if names is None else list(names)
+    unknown = sorted(set(wanted) - set(files))
+    if unknown:
+        raise KeyError(f"no view named {', '.join(unknown)}; known: {', '.join(sorted(files))}")
     rendered: dict[str, RenderedView] = {}
     pending = list(wanted)
     while pending:

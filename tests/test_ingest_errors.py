@@ -178,3 +178,63 @@ def test_lenient_skips_and_reports(tmp_path: Path, rcg_lines: list[str]) -> None
     out = subprocess.run([sys.executable, "-m", "pylogmine", "ingest", str(path), "--db", str(tmp_path / "l.duckdb"),
                           "--lenient"], capture_output=True, text=True)
     assert out.returncode == 0 and "skipped 2 bad lines" in out.stderr
+
+
+def test_lenient_keeps_the_stoppage_numbering(tmp_path: Path, rcg_lines: list[str]) -> None:
+    # cycle 101 of this match is a stoppage shown 51 times; spoil its second show
+    lines = list(rcg_lines)
+    second = [i for i, line in enumerate(lines) if line.startswith("(show 101 ")][1]
+    lines[second] = "(show 101 ((b) broken"
+    with pylogmine.open() as ws:
+        ws.ingest([SMALL.with_suffix(".rcg.gz")])
+        clean = dict(ws.con.execute("select stopped, x from agent_state where cycle = 101 and side = 'l' and unum = 2").fetchall())
+    with pylogmine.open() as ws:
+        (result,) = ws.ingest([_write(tmp_path / "m.rcg", lines)], lenient=True)
+        spoilt = dict(ws.con.execute("select stopped, x from agent_state where cycle = 101 and side = 'l' and unum = 2").fetchall())
+    assert [line for _, line, _ in result.skipped_lines] == [second + 1]
+    assert len(clean) == 51 and set(spoilt) == set(clean) - {1}
+    assert all(spoilt[k] == clean[k] for k in spoilt)
+
+
+def test_lenient_loads_a_truncated_gzip_up_to_the_cut(tmp_path: Path) -> None:
+    data = SMALL.with_suffix(".rcg.gz").read_bytes()
+    path = tmp_path / "cut.rcg.gz"
+    path.write_bytes(data[: len(data) // 2])
+    complete = _complete_lines_before_cut(data) - 1
+    with pylogmine.open() as ws:
+        (result,) = ws.ingest([path], lenient=True)
+        shows = ws.con.execute("select count(*) from env_state").fetchone()[0]
+    assert [(line, reason.split(":")[0]) for _, line, reason in result.skipped_lines] == [
+        (complete + 1, "truncated gzip file")]
+    assert 0 < shows < 343
+
+
+def test_one_match_from_other_files_is_not_loaded_twice(tmp_path: Path) -> None:
+    from pylogmine.ingest import IngestError
+
+    rcg, rcl = SMALL.with_suffix(".rcg.gz"), SMALL.with_suffix(".rcl.gz")
+    with pylogmine.open(tmp_path / "m.duckdb") as ws:
+        ws.ingest([rcl])
+        with pytest.raises(IngestError, match="already loaded as log"):
+            ws.ingest([rcg, rcl])
+        (result,) = ws.ingest([rcg, rcl], replace=True)
+        rows = ws.con.execute("select count(*), bool_and(rcg_file is not null), (select count(*) from agent_action) "
+                              "from log").fetchone()
+    assert result.status == "replaced"
+    assert rows == (1, True, 14455)
+
+
+def test_cli_refuses_a_newer_or_foreign_database_cleanly(tmp_path: Path) -> None:
+    newer = tmp_path / "newer.duckdb"
+    with pylogmine.open(newer) as ws:
+        ws.con.execute("insert into schema_version (version, name, sqlglot_version) values (99, 'future', 'x')")
+    foreign = tmp_path / "foreign.duckdb"
+    foreign.write_text("not a database\n")
+    for db, message in ((newer, "newer than this pylogmine"), (foreign, str(foreign.name))):
+        out = subprocess.run([sys.executable, "-m", "pylogmine", "info", "--db", str(db)], capture_output=True, text=True)
+        assert out.returncode == 1 and message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_unknown_view_name_is_an_error() -> None:
+    with pylogmine.open() as ws, pytest.raises(KeyError, match="no view named kick_outcom"):
+        ws.build_views(["kick_outcom"])

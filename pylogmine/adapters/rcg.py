@@ -100,6 +100,18 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         {"show": show_line_re(version), "param": PARAM_LINE},
     ).fetchall()
     report_bad_lines(source, bad, lenient, skipped)
+    # number the shows before any bad one is dropped (lenient mode), so (cycle, stopped) still matches the rcl
+    con.execute(
+        """
+        create or replace temp table _rcg_show_key as
+        select line_no, cycle,
+               (row_number() over (partition by cycle order by line_no) - 1)::integer as stopped,
+               (row_number() over (order by line_no) - 1)::integer as show_no
+        from (select line_no, try_cast(split_part(line, ' ', 2) as integer) as cycle
+              from _rcg_line where starts_with(line, '(show '))
+        where cycle is not null
+        """
+    )
     if bad:
         con.execute("delete from _rcg_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
 
@@ -261,12 +273,11 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
             select s.*, coalesce(t.score_l, 0) as score_l, coalesce(t.score_r, 0) as score_r
             from with_playmode as s asof left join team as t on s.line_no >= t.line_no
         )
-        select cycle,
-               (row_number() over (partition by cycle order by line_no) - 1)::integer as stopped,
-               (row_number() over (order by line_no) - 1)::integer as show_no,
-               line_no::integer as line_no, playmode, ball_x, ball_y, ball_vx, ball_vy,
-               score_l::integer as score_l, score_r::integer as score_r
-        from with_score
+        select s.cycle, k.stopped, k.show_no,
+               s.line_no::integer as line_no, s.playmode, s.ball_x, s.ball_y, s.ball_vx, s.ball_vy,
+               s.score_l::integer as score_l, s.score_r::integer as score_r
+        from with_score as s
+        inner join _rcg_show_key as k using (line_no)
         """
     )
 

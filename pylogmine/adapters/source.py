@@ -28,6 +28,16 @@ class SourceText:
     path: Path
     text: str
     digest: str
+    skipped: tuple[tuple[int, str], ...] = ()   # lenient mode: the cut-off end of a truncated gzip file
+
+
+class TruncatedGzip(LogFormatError):
+    """The gzip stream stops early; `complete` holds the decompressed text up to the last whole line."""
+
+    def __init__(self, path: Path, complete: bytes) -> None:
+        lines = complete.count(b"\n")
+        super().__init__(path, lines + 1, f"truncated gzip file: the stream ends after {lines} complete lines")
+        self.complete = complete
 
 
 def _gunzip(path: Path, data: bytes) -> bytes:
@@ -37,21 +47,29 @@ def _gunzip(path: Path, data: bytes) -> bytes:
     except zlib.error as error:
         raise LogFormatError(path, None, f"corrupt gzip data ({error})") from error
     if not inflater.eof:
-        complete = out.count(b"\n")
-        raise LogFormatError(path, complete + 1, f"truncated gzip file: the stream ends after {complete} complete lines")
+        raise TruncatedGzip(path, out[: out.rfind(b"\n") + 1])
     if inflater.unused_data.startswith(b"\x1f\x8b"):  # concatenated members, as `cat a.gz b.gz` makes
         out += _gunzip(path, inflater.unused_data)
     return out
 
 
-def read_source(path: Path) -> SourceText:
-    """Decompress (if gzip) and decode a log file; refuse empty files and non-UTF-8 bytes."""
+def read_source(path: Path, lenient: bool = False) -> SourceText:
+    """Decompress (if gzip) and decode a log file; refuse empty files and non-UTF-8 bytes.
+
+    Lenient mode loads a truncated gzip file up to its last complete line and reports the cut.
+    """
     try:
         data = path.read_bytes()
     except OSError as error:
         raise LogFormatError(path, None, f"cannot read file ({error.strerror})") from error
+    skipped: tuple[tuple[int, str], ...] = ()
     if data[:2] == b"\x1f\x8b":
-        data = _gunzip(path, data)
+        try:
+            data = _gunzip(path, data)
+        except TruncatedGzip as cut:
+            if not lenient:
+                raise
+            data, skipped = cut.complete, ((cut.line, cut.reason),)
     if not data.strip():
         raise LogFormatError(path, None, "empty file")
     try:
@@ -62,7 +80,7 @@ def read_source(path: Path) -> SourceText:
     if "\x00" in text:
         line = text.count("\n", 0, text.index("\x00")) + 1
         raise LogFormatError(path, line, "binary data (NUL byte) in a text log")
-    return SourceText(path, text, hashlib.blake2b(data, digest_size=16).hexdigest())
+    return SourceText(path, text, hashlib.blake2b(data, digest_size=16).hexdigest(), skipped)
 
 
 def match_stem(path: Path) -> str:

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .app import app, console, fail
+from .app import app, console, fail, open_workspace
 
 
 @app.command("export-jsonl")
@@ -18,12 +18,9 @@ def export_jsonl(
     plain: bool = typer.Option(False, "--plain", help="write .jsonl instead of .jsonl.gz"),
 ) -> None:
     """Write each match as one JSON object per line (TimeStamp, RecordType, fields)."""
-    import pylogmine
     from ..adapters.jsonl import export_jsonl as export
 
-    if not db.exists():
-        raise fail(f"{db}: no such database")
-    with pylogmine.open(db) as ws:
+    with open_workspace(db) as ws:
         logs = ws.con.execute("select log_id, stem from log order by stem").fetchall()
         if match:
             logs = [(i, s) for i, s in logs if i in match or s in match]

@@ -9,7 +9,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .app import app, console, err_console, fail
+from .app import app, console, err_console, fail, open_workspace
 
 DB_OPTION = typer.Option(..., "--db", help="DuckDB database file (created if missing)")
 
@@ -22,14 +22,14 @@ def ingest(
     lenient: bool = typer.Option(False, "--lenient", help="skip malformed lines (and report them) instead of failing"),
 ) -> None:
     """Load match logs, one transaction per match."""
-    import pylogmine
     from ..adapters.source import LogFormatError
+    from ..ingest import IngestError
 
-    try:
-        with pylogmine.open(db) as ws:
+    with open_workspace(db, must_exist=False) as ws:
+        try:
             results = ws.ingest(files, replace=replace, lenient=lenient)
-    except LogFormatError as error:
-        raise fail(str(error))
+        except (LogFormatError, IngestError) as error:
+            raise fail(str(error))
     for r in results:
         missing = f" (no {' and no '.join(r.missing)})" if r.missing else ""
         rows = ", ".join(f"{t} {n:,}" for t, n in r.rows.items() if t != "log")
@@ -43,12 +43,9 @@ def ingest(
 @app.command()
 def info(db: Path = typer.Option(..., "--db", help="DuckDB database file")) -> None:
     """List the matches in a database: teams, score, cycles, rows per table."""
-    import pylogmine
     from ..ingest import TABLES
 
-    if not db.exists():
-        raise fail(f"{db}: no such database")
-    with pylogmine.open(db) as ws:
+    with open_workspace(db) as ws:
         counts = ", ".join(
             f"format('{{:,}}', (select count(*) from {t} where log_id = l.log_id))" for t in TABLES if t != "log"
         )
@@ -90,11 +87,7 @@ def sql(
     """Run a SQL query on a database and print the result."""
     import duckdb
 
-    import pylogmine
-
-    if not db.exists():
-        raise fail(f"{db}: no such database")
-    with pylogmine.open(db) as ws:
+    with open_workspace(db) as ws:
         try:
             frame = ws.sql(query)
         except duckdb.Error as error:

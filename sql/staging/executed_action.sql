@@ -2,7 +2,8 @@
 -- A command logged at (cycle, stopped) is decided on the last show at or before it and executed in the
 -- step into the next show, whose counter for that command rises. When a counter rises by n, the first
 -- n commands of that kind logged in the interval are the executed ones. `executed` is NULL for
--- commands without a counter (init, ear, clang, ...) and for matches without a game record.
+-- commands without a counter (init, ear, clang, ...), for matches without a game record, and for
+-- commands logged after the last show (the match ended before they could run).
 with
 
 agent_action as (select * from {{ ref('agent_action') }}),
