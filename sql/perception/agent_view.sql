@@ -187,8 +187,6 @@ final as (
         o.s_player_type,
         o.s_view_quality,
         o.s_view_width,
-        sin(radians(o.s_view_width)) as s_view_width_sin,
-        cos(radians(o.s_view_width)) as s_view_width_cos,
         o.s_stamina,
         o.s_effort,
         o.s_recovery,
