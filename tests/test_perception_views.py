@@ -159,3 +159,25 @@ def test_own_slot_is_always_empty_and_angles_are_cyclic(features_con: duckdb.Duc
 
 def test_feature_chain_names_are_views() -> None:
     assert set(FEATURE_VIEWS) <= set(views.catalog())
+
+
+def test_features_command_stores_the_chain_in_a_schema(full_match_db: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "features.duckdb"  # the catalog is then also named features: names must be qualified
+    shutil.copy(full_match_db, copy)
+    run = subprocess.run(
+        [sys.executable, "-m", "pylogmine", "features", "--db", str(copy), "--view", "belief"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "belief" in run.stdout and "total" in run.stdout
+    with duckdb.connect(str(copy), read_only=True) as con:
+        tables = dict(con.execute(
+            "select table_name, estimated_size from duckdb_tables() where schema_name = 'features'"
+        ).fetchall())
+        assert set(tables) == {"perception", "belief_context", "belief"}
+        assert con.execute("select count(*) from features.features.belief").fetchone()[0] == 6569 * 22
+        same = con.execute(
+            "select count(*) from (select * from features.features.belief where cycle = 300 except "
+            "select * from features.main.belief where cycle = 300)"
+        ).fetchone()[0]
+        assert same == 0

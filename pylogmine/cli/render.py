@@ -87,13 +87,15 @@ def materialize(
     the views themselves are untouched.
     """
     done: list[Materialised] = []
-    if into_schema is not None:
-        con.execute(f'create schema if not exists "{into_schema}"')
+    catalog = con.execute("select current_database()").fetchone()[0]
+    target = f'"{catalog}"."{into_schema}"' if into_schema is not None else None
+    if target is not None:
+        con.execute(f"create schema if not exists {target}")
     for name in names:
         start = time.perf_counter()
-        con.execute(f'create or replace temp table "{name}" as select * from main."{name}"')
-        if into_schema is not None:
-            con.execute(f'create or replace table "{into_schema}"."{name}" as select * from temp."{name}"')
+        con.execute(f'create or replace temp table "{name}" as select * from "{catalog}".main."{name}"')
+        if target is not None:
+            con.execute(f'create or replace table {target}."{name}" as select * from temp."{name}"')
         seconds = time.perf_counter() - start
         rows = con.execute(f'select count(*) from temp."{name}"').fetchone()[0]
         columns = len(con.execute(f'select * from temp."{name}" limit 0').description)
