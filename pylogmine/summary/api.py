@@ -13,7 +13,7 @@ from typing import Any
 import duckdb
 import pandas as pd
 
-from . import select, store
+from . import integrated, select, store
 
 METHODS = ("greedy", "knapsack", "exact")
 
@@ -121,12 +121,24 @@ def summarize_run(
     gap: bool = False,
     time_limit: float = 60.0,
 ) -> SummaryResult:
-    """Choose a summary of a run's dataset, store it in summary_tuple / summary_run, and measure it in SQL."""
-    cands = store.candidates(con, run_id, limit=candidates, min_freq=min_freq, cost=cost)
-    sel = choose(cands, k=k, method=method, min_accuracy=min_accuracy, budget=budget,
-                 enumeration=enumeration, gap=gap, time_limit=time_limit)
-    sel.extra["candidates"] = cands.size
-    frame = sel.frame(cands)
+    """Choose a summary of a run's dataset, store it in summary_tuple / summary_run, and measure it in SQL.
+
+    Plain top-K greedy over every pattern (no candidate limit, no gap, unit cost, one element length)
+    goes through integrated counting: the same summary, without counting the patterns it cannot choose."""
+    one_length = con.execute(
+        "select count(distinct length) from summary_ground_count where run_id = ?", [run_id]).fetchall()[0][0] == 1
+    if (method == "greedy" and k is not None and min_accuracy is None and budget is None and candidates is None
+            and not gap and cost == "unit" and one_length):
+        sel, patterns, freqs, stats = integrated.integrated_greedy(con, run_id, k, min_freq=min_freq)
+        sel.extra["candidates"] = f"all generalised patterns; {stats.patterns_counted} counted"
+        frame = pd.DataFrame({"rank": range(1, len(patterns) + 1), "pattern": patterns, "freq": freqs,
+                              "gain": [g / sel.n for g in sel.gains], "cost": 1.0})
+    else:
+        cands = store.candidates(con, run_id, limit=candidates, min_freq=min_freq, cost=cost)
+        sel = choose(cands, k=k, method=method, min_accuracy=min_accuracy, budget=budget,
+                     enumeration=enumeration, gap=gap, time_limit=time_limit)
+        sel.extra["candidates"] = cands.size
+        frame = sel.frame(cands)
     store.put_summary(con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
     measured = store.measures(con, run_id)
     con.execute(
