@@ -78,8 +78,8 @@ def fast(cache: Path, feature_sets: list[str] | None) -> None:
     print(best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2").round(3))
 
 
-def sweep(cache: Path, budget: float | None) -> None:
-    db = database("full2", FULL, cache)
+def sweep(cache: Path, budget: float | None, matches: int) -> None:
+    db = database("full2", FULL, cache) if matches >= 2 else database("full1", FULL[:1], cache)
     domain = load_domain()
     config = load_config(domain)
     spec = config.action("kick")
@@ -93,7 +93,8 @@ def sweep(cache: Path, budget: float | None) -> None:
     total = time.perf_counter() - started
     fits = pd.DataFrame(result.timings)
     records = pd.DataFrame(result.records)
-    print(f"full sweep, kick on S, {records['model'].nunique()} estimators x {records['team'].nunique()} teams: "
+    print(f"full sweep, kick on S, {matches} full match(es), {records['model'].nunique()} estimators x "
+          f"{records['team'].nunique()} teams: "
           f"{total:.1f} s (budget {runner.budget} s per fit)")
     table = (records.assign(seconds=fits["seconds"].to_numpy())
              .pivot_table(index="model", values=["r2", "seconds"], aggfunc={"r2": "median", "seconds": "sum"})
@@ -142,11 +143,12 @@ def main() -> None:
     parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "pylogmine-bench")
     parser.add_argument("--feature-sets", help="fast: comma-separated (default: the domain's Fig. 6-1 list)")
     parser.add_argument("--budget", type=float, help="sweep: seconds per fit (default: the domain's)")
+    parser.add_argument("--matches", type=int, default=2, choices=[1, 2], help="sweep: one or both full matches")
     args = parser.parse_args()
     if args.what == "fast":
         fast(args.cache, args.feature_sets.split(",") if args.feature_sets else None)
     elif args.what == "sweep":
-        sweep(args.cache, args.budget)
+        sweep(args.cache, args.budget, args.matches)
     else:
         check(args.cache)
 

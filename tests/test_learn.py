@@ -241,8 +241,9 @@ def test_same_seed_same_records(frame, config):
     b = evaluate_group(Group("Alpha", "outfield", frame), spec, config, sets, "fast")
     assert json.dumps(a.to_json(), sort_keys=True) == json.dumps(b.to_json(), sort_keys=True)
     other = evaluate_group(Group("Alpha", "outfield", frame), spec, load_config(load_domain(), seed=1, n_jobs=1),
-                           sets, "fast")
-    assert json.dumps(other.to_json(), sort_keys=True) != json.dumps(a.to_json(), sort_keys=True)
+                           sets[:1], ["ExtraTreesRegressor"])
+    assert other.records[0]["r2"] != next(r["r2"] for r in a.records if r["model"] == "ExtraTreesRegressor")
+    assert other.records[0]["n_test"] == a.records[0]["n_test"]  # same sizes, other rows
 
 
 def test_pipeline_rejects_missing_inputs(frame, config):
