@@ -20,6 +20,7 @@ from . import api, store
 
 def prepare_run(ws: Workspace, team: str, length: int, log_id: str | None = None) -> int:
     """Create the summary views in the workspace, register a run and fill its D from the team's windows."""
+    ws.con.execute("set enable_progress_bar = false")  # the command's stdout is JSON
     views.create_views(ws.con, ws.domain, store.summary_view_names())
     run_id = store.new_run(ws.con, None, source="db", log_id=log_id, team=team, length=length)
     ws.con.execute(
