@@ -88,18 +88,24 @@ def materialize(
     """
     done: list[Materialised] = []
     catalog = con.execute("select current_database()").fetchone()[0]
-    target = f'"{catalog}"."{into_schema}"' if into_schema is not None else None
-    if target is not None:
-        con.execute(f"create schema if not exists {target}")
-    for name in names:
-        start = time.perf_counter()
-        con.execute(f'create or replace temp table "{name}" as select * from "{catalog}".main."{name}"')
+    # Row order carries no meaning in these tables; not preserving it lets DuckDB write them in parallel.
+    preserve = con.execute("select current_setting('preserve_insertion_order')").fetchone()[0]
+    con.execute("set preserve_insertion_order = false")
+    try:
+        target = f'"{catalog}"."{into_schema}"' if into_schema is not None else None
         if target is not None:
-            con.execute(f'create or replace table {target}."{name}" as select * from temp."{name}"')
-        seconds = time.perf_counter() - start
-        rows = con.execute(f'select count(*) from temp."{name}"').fetchone()[0]
-        columns = len(con.execute(f'select * from temp."{name}" limit 0').description)
-        done.append(Materialised(name, rows, columns, seconds))
+            con.execute(f"create schema if not exists {target}")
+        for name in names:
+            start = time.perf_counter()
+            con.execute(f'create or replace temp table "{name}" as select * from "{catalog}".main."{name}"')
+            if target is not None:
+                con.execute(f'create or replace table {target}."{name}" as select * from temp."{name}"')
+            seconds = time.perf_counter() - start
+            rows = con.execute(f'select count(*) from temp."{name}"').fetchone()[0]
+            columns = len(con.execute(f'select * from temp."{name}" limit 0').description)
+            done.append(Materialised(name, rows, columns, seconds))
+    finally:
+        con.execute(f"set preserve_insertion_order = {'true' if preserve else 'false'}")
     return done
 
 

@@ -75,7 +75,8 @@ own_state as (
     from own
 ),
 
-sensed as (
+-- ball and goals, and the perceived players: two narrow reads of perception (each is scanned, not materialised)
+sensed_objects as (
     select
         log_id,
         cycle,
@@ -84,13 +85,28 @@ sensed as (
         observer_unum,
         object_kind,
         object_id,
-        object_unum,
         {%- for f in feats %}
         {{ f.column }} as f_{{ f.name }},
         {%- endfor %}
         visible,
-        ({{ domain.compiled.perceived }}) as perceived,
     from perception
+    where object_kind in ('ball', 'goal')
+),
+
+sensed_agents as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        observer_side,
+        observer_unum,
+        object_kind,
+        object_unum,
+        {%- for f in feats %}
+        {{ f.column }} as f_{{ f.name }},
+        {%- endfor %}
+    from perception
+    where object_kind in ('teammate', 'opponent') and ({{ domain.compiled.perceived }})
 ),
 
 -- the ball and the goals: one row each per observer and show; features NULL when not visible
@@ -110,8 +126,7 @@ objects_seen as (
         first(case when visible then f_dist end) filter (where object_id = '{{ id }}') as s_{{ goal }}_dist,
         first(case when visible then f_dir end) filter (where object_id = '{{ id }}') as s_{{ goal }}_dir,
         {%- endfor %}
-    from sensed
-    where object_kind in ('ball', 'goal')
+    from sensed_objects
     group by log_id, cycle, stopped, observer_side, observer_unum
 ),
 
@@ -132,8 +147,7 @@ slots as (
             {%- endfor %}
         )) filter (where object_kind = '{{ kind }}')) as {{ tag }}_list,
         {%- endfor %}
-    from sensed
-    where object_kind in ('teammate', 'opponent') and perceived
+    from sensed_agents
     group by log_id, cycle, stopped, observer_side, observer_unum
 ),
 
