@@ -113,6 +113,10 @@ def test_pattern_counts_and_weights_equal_the_definitions(instance):
         assert freq == ref.frequency(pattern, d, tax)
         assert n_leaves == len(ref.leaves(pattern, tax))
     cands = store.candidates(con, run)
+    view = {(p, q): w for p, q, w in con.execute(
+        "select pattern, seq, weight from summary_candidate_weight where run_id = ? and weight > 0", [run]).fetchall()}
+    matrix = cands.weights.tocoo()
+    assert view == {(cands.patterns[c], cands.ground[r]): w for r, c, w in zip(matrix.row, matrix.col, matrix.data)}
     sel = select.greedy(cands, 3)
     store.put_summary(con, run, [(cands.patterns[j], int(cands.freq[j])) for j in sel.chosen])
     assert store.measures(con, run)["accuracy"] == pytest.approx(sel.accuracy, abs=1e-9)

@@ -228,10 +228,11 @@ def candidates(
     """Candidate tuples (s, Freq(s, D)) for a run: every generalisation of D's elements with
     Freq >= min_freq, the ``limit`` most frequent (ties by pattern), with their weight matrix."""
     limit_sql = "" if limit is None else f"limit {int(limit)}"
-    # one pass over the generalisations: weights first, the candidates are their most frequent patterns
+    # one pass over the generalisations (materialised once), then Freq per pattern, then the weights of
+    # the picked patterns only: the same numbers as the summary_candidate_weight view, without its window
     con.execute(
-        "create or replace temp table candidate_weight as "
-        "select pattern, seq, pattern_freq, n_leaves, weight from summary_candidate_weight where run_id = ?",
+        "create or replace temp table candidate_gen as "
+        "select seq, freq, pattern, n_leaves from summary_generalisation where run_id = ?",
         [run_id],
     )
     con.execute(
@@ -239,15 +240,20 @@ def candidates(
         create or replace temp table candidate_pick as
         select row_number() over (order by freq desc, pattern) - 1 as col, pattern, freq, n_leaves
         from (
-            select pattern, any_value(pattern_freq) as freq, any_value(n_leaves) as n_leaves
-            from candidate_weight
+            select pattern, sum(freq) as freq, any_value(n_leaves) as n_leaves
+            from candidate_gen
             group by pattern
-            having any_value(pattern_freq) >= ?
+            having sum(freq) >= ?
             order by freq desc, pattern
             {limit_sql}
         )
         """,
         [min_freq],
+    )
+    con.execute(
+        "create or replace temp table candidate_weight as "
+        "select g.seq, p.col, psi_1_correct(g.freq, p.freq / p.n_leaves) as weight "
+        "from candidate_gen as g inner join candidate_pick as p using (pattern)"
     )
     picked = con.execute("select pattern, freq, n_leaves from candidate_pick order by col").fetchnumpy()
     ground = con.execute(
@@ -257,16 +263,15 @@ def candidates(
     con.register("ground_order", pd.DataFrame({"seq": ground["seq"], "row": np.arange(len(ground["seq"]))}))
     triples = con.execute(
         """
-        select g.row, p.col, w.weight
+        select g.row, w.col, w.weight
         from candidate_weight as w
-        inner join candidate_pick as p using (pattern)
         inner join ground_order as g using (seq)
         where w.weight > 0
         """
     ).fetchnumpy()
     con.unregister("ground_order")
-    con.execute("drop table candidate_pick")
-    con.execute("drop table candidate_weight")
+    for name in ("candidate_weight", "candidate_pick", "candidate_gen"):
+        con.execute(f"drop table {name}")
     shape = (len(ground["seq"]), len(picked["pattern"]))
     weights = sp.csc_matrix(
         (triples["weight"].astype(float), (triples["row"].astype(np.int64), triples["col"].astype(np.int64))),
