@@ -181,3 +181,36 @@ def test_features_command_stores_the_chain_in_a_schema(full_match_db: Path, tmp_
             "select * from features.main.belief where cycle = 300)"
         ).fetchone()[0]
         assert same == 0
+
+
+def test_a_team_that_never_connected_and_an_old_protocol(shared_data: Path, tmp_path: Path) -> None:
+    """The HIT-SZ log: protocol 14 on the left, the right team parked with STATE 0. The right players neither sense
+    nor are sensed; the left team's team identity fades between 40 and 60 m (protocol <= 17)."""
+    import pylogmine
+
+    stem = shared_data / "robocup" / "real" / "20200428141309-HELIOS_base_2-vs-null"
+    with pylogmine.open(tmp_path / "null.duckdb") as ws:
+        ws.ingest([stem.with_suffix(".rcg.gz"), stem.with_suffix(".rcl.gz")])
+        ws.build_views(["perception", "agent_view", "belief", "kick_dataset"])
+        shows, per_show, sides, kinds = ws.con.execute(
+            """
+            select count(distinct (cycle, stopped)), count(*) / count(distinct (cycle, stopped)),
+                   list(distinct observer_side), list(distinct object_kind order by object_kind)
+            from perception
+            """
+        ).fetchone()
+        assert shows == 343 and per_show == 11 * (1 + 10 + 2)
+        assert sides == ["l"] and kinds == ["ball", "goal", "teammate"]
+        fade = ws.con.execute(
+            """
+            select min(p_team_known), max(p_team_known), count(*)
+            from perception
+            where object_kind = 'teammate' and in_cone and distance between 45 and 55
+            """
+        ).fetchone()
+        assert fade[2] > 0 and 0.25 <= fade[0] <= fade[1] <= 0.75
+        rows, opponents, teammates = ws.con.execute(
+            "select count(*), count(ord_op1_dist), count(ord_tm1_dist) from agent_view"
+        ).fetchone()
+        assert rows == 343 * 11 and opponents == 0 and teammates > 0
+        assert ws.con.execute("select count(*) from kick_dataset").fetchone()[0] > 0

@@ -1,4 +1,4 @@
--- belief_context: one row per player per show: the columns belief predicates of the domain file may use (own state, ball, nearest agents, offside reference, landmarks), all in the player's own frame.
+-- belief_context: one row per connected player per show: the columns belief predicates of the domain file may use (own state, ball, nearest agents, offside reference, landmarks), all in the player's own frame.
 {#- The column names are listed in pylogmine.domain.BELIEF_COLUMNS (plus the landmark columns); a test checks this
     view has each, so a predicate that validates also runs. #}
 with
@@ -44,6 +44,7 @@ own as (
     inner join env_state as e using (log_id, cycle, stopped)
     inner join match_params as m using (log_id)
     left join player_type as t on t.log_id = a.log_id and t.id = a.player_type
+    where a.is_alive
 ),
 
 -- every player's distance to its nearest opponent at each show: how closely it is marked
@@ -61,6 +62,7 @@ marking as (
         and b.cycle = a.cycle
         and b.stopped = a.stopped
         and b.side <> a.side
+    where a.is_alive and b.is_alive
     group by a.log_id, a.cycle, a.stopped, a.side, a.unum
 ),
 
@@ -73,6 +75,7 @@ offside as (
         case side when 'l' then 'r' else 'l' end as side,
         list_sort(list(case side when 'r' then x else -x end), 'DESC')[2] as second_last_opponent_x,
     from agent_state
+    where is_alive
     group by log_id, cycle, stopped, side
 ),
 
@@ -85,6 +88,7 @@ ball_owner as (
         arg_min(a.side, power(e.ball_x - a.x, 2) + power(e.ball_y - a.y, 2)) as nearest_side,
     from agent_state as a
     inner join env_state as e using (log_id, cycle, stopped)
+    where a.is_alive
     group by a.log_id, a.cycle, a.stopped
 ),
 

@@ -1,4 +1,4 @@
--- agent_view: one row per player per show: S_t of thesis Table 3.2, own state in its own frame and the perceived ball, goals, teammates and opponents flattened into fixed columns.
+-- agent_view: one row per connected player per show: S_t of thesis Table 3.2, own state in its own frame and the perceived ball, goals, teammates and opponents flattened into fixed columns.
 {#- Slots come in two orders (domain agent_view.orders): "unum" (s_tm<n>_*, s_op<n>_*: slot n is uniform number n)
     and "distance" (ord_tm<k>_*, ord_op<k>_*: the k-th nearest perceived agent, the thesis' reordering of 4.2).
     A slot whose agent is not perceived (domain agent_view.perceived) is NULL. Every angle also comes as _sin/_cos
@@ -38,6 +38,7 @@ own as (
         e.playmode,
     from agent_state as a
     inner join env_state as e using (log_id, cycle, stopped)
+    where a.is_alive
 ),
 
 own_state as (

@@ -1,4 +1,4 @@
--- perception: one row per observer (side, unum) per show (cycle, stopped) per other object (the ball, every other player, both goals): what the observer could sense, in its own frame.
+-- perception: one row per observer (a connected player: side, unum) per show (cycle, stopped) per other object (the ball, every other player, both goals): what the observer could sense, in its own frame.
 {#- Frame: the observer's team attacks +x. For a right-side observer every position and velocity is negated (a
     rotation by 180 degrees), so distances and directions relative to the face are the same as in the global frame.
     Rules from ROBOCUP.md "The visual sensor"; limits from [perception] of the domain file. #}
@@ -25,6 +25,7 @@ observers as (
         coalesce(case a.side when 'l' then l.protocol_l else l.protocol_r end, {{ p.default_protocol }}) as protocol,
     from agent_state as a
     inner join log as l using (log_id)
+    where a.is_alive  -- a player that never connected (STATE 0, parked off the pitch) senses and is sensed by no one
 ),
 
 fade as (
@@ -90,6 +91,7 @@ players as (
         vy as gvy,
         {{ p.quantize_step }} as quantize_step,
     from agent_state
+    where is_alive
 ),
 
 goals as (
