@@ -1,4 +1,5 @@
-"""Fast-forward goal labels (sql/goals, issue 4): checked on every full match against the log itself.
+"""Fast-forward goal labels (sql/goals, issue 4): checked on every full match, and one league match with an own goal,
+a goal scored by a tackle and a failed (punched) goalie catch, against the log itself.
 
 The expected values come from the raw tables or from the raw lines (cycle numbers looked up with zcat/grep and
 quoted next to each case), never from the goal views, so a wrong look-ahead fails here.
@@ -22,22 +23,32 @@ from conftest import FULL_MATCH, ROBOCUP
 GOAL_VIEWS = ["touch_attempt", "ball_touch", "touch_lookahead", "kick_outcome", "tackle_outcome", "team_summary"]
 FULL_DIR = ROBOCUP / "full"
 FIRST_STEM = FULL_MATCH.name
+# 21 goal_r playmode lines: 19 kicks, the left goalie's own goal (kick at 1276) and a tackle (right 8 at 3446); the left
+# goalie's catch at 5211 fails its random draw (state 0x39, catch counter up: a punch); its kick-off kick is logged at
+# 0,123 and shows in the first show of the rcg, (1, 0).
+LEAGUE_STEM = "20261213185556-WrightEagle_0-vs-HELIOS_base_21"
+LEAGUE_DIR = ROBOCUP / "league"
 
 
 def _stems(folder: Path) -> list[str]:
     return sorted({p.name.split(".rc")[0] for p in folder.glob("*.rc[gl]*")})
 
 
+#: every match the module checks: the full matches and the league match above
+MATCHES = {**{stem: FULL_DIR for stem in _stems(FULL_DIR)}, LEAGUE_STEM: LEAGUE_DIR}
+STEMS = sorted(MATCHES)
+
+
 @pytest.fixture(scope="module")
 def goals_db(full_match_db: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """full_match_db copied, with every other full match ingested and the goal views (re)built on it."""
+    """full_match_db copied, with every other full match and the league match ingested and the goal views (re)built."""
     path = tmp_path_factory.mktemp("goals") / "full_matches.duckdb"
     shutil.copy(full_match_db, path)
     with pylogmine.open(path) as ws:
         loaded = set(ws.sql("select stem from log")["stem"])
-        for stem in _stems(FULL_DIR):
+        for stem, folder in MATCHES.items():
             if stem not in loaded:
-                ws.ingest(sorted(FULL_DIR.glob(stem + ".rc*")))
+                ws.ingest(sorted(folder.glob(stem + ".rc*")))
         ws.build_views(GOAL_VIEWS)
     return path
 
@@ -77,12 +88,16 @@ class RawMatch:
             [log_id],
         ).df().sort_values(["side", "unum", "show_no"])
         grouped = a.groupby(["side", "unum"])
-        rise = {c: grouped[c].diff() > 0 for c in ("count_kick", "count_tackle", "count_catch")}
+        # the rcg's first show (cycle 1) carries the commands of the stopped cycle 0: its counters rise from 0
+        first = grouped.cumcount() == 0
+        rise = {c: grouped[c].diff().where(~first, a[c]) > 0 for c in ("count_kick", "count_tackle", "count_catch")}
         state = a["state"].astype("int64")
         tackle_hit = ((state & 0x1000) != 0) & ((state & 0x2000) == 0)
+        catch_fault = (state & 0x20) != 0  # a failed random draw: the goalie punches the ball, a touch but no catch
         a["kind"] = np.select(
-            [rise["count_kick"], rise["count_tackle"] & tackle_hit, rise["count_catch"]],
-            ["kick", "tackle", "catch"], default="")
+            [rise["count_kick"], rise["count_tackle"] & tackle_hit, rise["count_catch"] & catch_fault,
+             rise["count_catch"]],
+            ["kick", "tackle", "punch", "catch"], default="")
         self.tackle_attempts = int(rise["count_tackle"].sum())
         self.touches = a[a["kind"] != ""].sort_values(["show_no", "side", "unum"]).reset_index(drop=True)
         self.stop_shows = shows.loc[shows["stop"], "show_no"].to_numpy()
@@ -108,7 +123,7 @@ class RawMatch:
         show_nos = self.touches["show_no"].to_numpy()
         events = []
         for t in self.touches.itertuples():
-            if t.kind == "catch":
+            if t.kind in ("catch", "punch"):
                 continue
             j = np.searchsorted(show_nos, t.show_no, side="right")
             k = np.searchsorted(self.stop_shows, t.show_no, side="left")
@@ -133,7 +148,7 @@ class RawMatch:
             if t.kind == "tackle":
                 exec_mode = self.shows.loc[t.show_no, "playmode"]
                 fouled = (exec_mode in (f"foul_charge_{t.side}", f"foul_push_{t.side}")
-                          and exec_mode != self.shows.loc[t.show_no - 1, "playmode"])
+                          and exec_mode != self.shows.loc[max(t.show_no - 1, 0), "playmode"])
                 if not fouled and (
                         (event[0] == "touch" and event[1] == t.side)
                         or (event[0] == "stoppage" and self.restart_side(event[1]) == t.side)):
@@ -150,7 +165,7 @@ class RawMatch:
                 mine["passes_completed"] += 1
             elif event[0] == "touch" and not own_next:
                 mine["kicks_lost"] += 1
-                moved = np.hypot(*(ball.loc[event[3] - 1] - ball.loc[t.show_no - 1]))
+                moved = np.hypot(*(ball.loc[event[3] - 1] - ball.loc[max(t.show_no - 1, 0)]))
                 mine["passes_failed"] += int(moved >= self.min_pass)
             elif event[0] == "stoppage":
                 mode = event[1]
@@ -182,39 +197,113 @@ class RawMatch:
 
 @pytest.fixture(scope="module")
 def raw(con: duckdb.DuckDBPyConnection) -> dict[str, RawMatch]:
-    return {stem: RawMatch(con, _log_id(con, stem)) for stem in _stems(FULL_DIR)}
+    return {stem: RawMatch(con, _log_id(con, stem)) for stem in STEMS}
 
 
 # -- the checks -------------------------------------------------------------------------------------------------------
 
 def test_every_full_match_is_loaded(con: duckdb.DuckDBPyConnection) -> None:
-    assert sorted(con.execute("select stem from log").df()["stem"]) == _stems(FULL_DIR)
+    assert sorted(con.execute("select stem from log").df()["stem"]) == STEMS
 
 
 def test_goal_labels_equal_the_goals_of_the_log(con: duckdb.DuckDBPyConnection) -> None:
-    """Per match and side: kicks labelled goal == goal_<side> playmode lines of the rcg == the final score."""
-    for stem in _stems(FULL_DIR):
+    """Per match and side: kicks and tackles labelled goal by that side plus own_goal by the other side == goal_<side>
+    playmode lines of the rcg == the final score; and each goal line is explained by exactly one touch label (the
+    stoppage the labelled touch looked ahead to is that line's cycle)."""
+    for stem in STEMS:
         log_id = _log_id(con, stem)
-        labelled = dict(con.execute(
-            "select side, count(*) from kick_outcome where log_id = ? and label = 'goal' group by side", [log_id]
-        ).fetchall())
-        lines = dict(con.execute(
-            "select right(playmode, 1), count(*) from team_event where log_id = ? and kind = 'playmode' "
-            "and playmode in ('goal_l', 'goal_r') group by 1", [log_id]
-        ).fetchall())
+        labels = con.execute(
+            """select label, side, exec_cycle + stop_cycles as goal_cycle from kick_outcome
+               where log_id = ? and label in ('goal', 'own_goal')
+               union all
+               select label, side, exec_cycle + stop_cycles from tackle_outcome
+               where log_id = ? and label in ('goal', 'own_goal')""", [log_id, log_id]).df()
+        labels["scorer"] = np.where(labels["label"] == "goal", labels["side"],
+                                    np.where(labels["side"] == "l", "r", "l"))
+        lines = con.execute(
+            "select right(playmode, 1) as scorer, cycle from team_event where log_id = ? and kind = 'playmode' "
+            "and playmode in ('goal_l', 'goal_r') order by all", [log_id]).df()
         score_l, score_r = con.execute("select score_l, score_r from log where log_id = ?", [log_id]).fetchone()
         name_score = stem.split("-", 1)[1]  # TEAML_SCOREL-vs-TEAMR_SCORER
         left, right = name_score.split("-vs-")
         assert (score_l, score_r) == (int(left.rsplit("_", 1)[1]), int(right.rsplit("_", 1)[1]))
-        assert labelled.get("l", 0) == lines.get("l", 0) == score_l, stem
-        assert labelled.get("r", 0) == lines.get("r", 0) == score_r, stem
+        for side, score in (("l", score_l), ("r", score_r)):
+            assert (labels["scorer"] == side).sum() == (lines["scorer"] == side).sum() == score, (stem, side)
+        explained = sorted(zip(labels["scorer"], labels["goal_cycle"].astype(int)))
+        assert explained == sorted(zip(lines["scorer"], lines["cycle"].astype(int))), stem
+
+
+def test_own_goal_and_tackle_goal_of_the_league_match(con: duckdb.DuckDBPyConnection) -> None:
+    """Hand-checked in the raw lines of the league match (zcat ... | grep -P '^(1276|1287|3446|3449),'):
+      own goal: 1276,0 Recv WrightEagle_1: (kick 36.2683 -134.728); no kick, tackle or catch until 1287,0 (referee
+                goal_r_3) and the rcg line (playmode 1287 goal_r).
+      tackle:   3446,0 Recv HELIOS_base_8: (tackle 27), then 3449,0 (referee goal_r_11), (playmode 3449 goal_r)."""
+    log_id = _log_id(con, LEAGUE_STEM)
+    kick = con.execute(
+        "select label, is_goalie, exec_cycle, stop_playmode, stop_cycles from kick_outcome "
+        "where log_id = ? and cycle = 1276 and stopped = 0 and side = 'l' and unum = 1", [log_id]).fetchall()
+    assert kick == [("own_goal", True, 1277, "goal_r", 10)]
+    tackle = con.execute(
+        "select label, missed, exec_cycle, stop_playmode, stop_cycles from tackle_outcome "
+        "where log_id = ? and cycle = 3446 and stopped = 0 and side = 'r' and unum = 8", [log_id]).fetchall()
+    assert tackle == [("goal", False, 3447, "goal_r", 2)]
+    summary = con.execute("select side, goals from team_summary where log_id = ? order by side", [log_id]).fetchall()
+    assert summary == [("l", 0), ("r", 21)]
+
+
+def test_every_executed_kick_has_one_kick_outcome(con: duckdb.DuckDBPyConnection) -> None:
+    """executed_action's executed kicks (the rcl commands whose counter rose) and kick_outcome are the same set, keyed
+    alike (command cycle, stopped; execution show), on every match: also the kick-off kick of the league match, logged
+    at 0,123 (0,123 Recv WrightEagle_11: (kick 31.6863 -31.1569)) and shown in the rcg's first show (1, 0)."""
+    key = "log_id, cycle, stopped, side, unum, exec_cycle, exec_stopped"
+    for stem in STEMS:
+        log_id = _log_id(con, stem)
+        executed = con.execute(
+            f"select {key} from executed_action where log_id = ? and action = 'kick' and executed order by all",
+            [log_id]).fetchall()
+        outcomes = con.execute(f"select {key} from kick_outcome where log_id = ? order by all", [log_id]).fetchall()
+        assert len(executed) > 1000
+        assert outcomes == executed, stem
+    row = con.execute(
+        "select exec_cycle, exec_stopped, label from kick_outcome where log_id = ? and cycle = 0 and stopped = 123 "
+        "and side = 'l' and unum = 11", [_log_id(con, LEAGUE_STEM)]).fetchall()
+    assert row == [(1, 0, "dribble")]  # 1,0 Recv WrightEagle_11: (kick 88.4371 -36.5473): its own next kick
+
+
+def test_a_failed_goalie_catch_is_a_punch_not_a_catch(con: duckdb.DuckDBPyConnection) -> None:
+    """rcssserver Player::goalieCatch raises the catch counter also when the random draw fails, and then sets
+    CATCH_FAULT and punches the ball. 5211,0 Recv WrightEagle_1: (catch -39.5); show 5212 has (l 1) in state 0x39 with
+    the catch counter up: a punch (a touch, not a catch). 4569,0 Recv WrightEagle_1: (catch 13.5) with the ball out of
+    reach: CATCH_FAULT (0x39 in show 4570) and the counter unchanged: a missed catch. 4574,0 (catch 6.5) is held
+    (referee goalie_catch_ball_l)."""
+    log_id = _log_id(con, LEAGUE_STEM)
+    attempts = con.execute(
+        """select exec_cycle, kind, missed from touch_attempt
+           where log_id = ? and side = 'l' and unum = 1 and kind in ('catch', 'punch') and exec_cycle between 4500 and 5300
+           order by all""", [log_id]).fetchall()
+    assert attempts == [(4570, "catch", True), (4575, "catch", False), (5212, "punch", False)]
+    touched = con.execute(
+        "select kind from ball_touch where log_id = ? and exec_cycle = 5212 and side = 'l' and unum = 1",
+        [log_id]).fetchall()
+    assert touched == [("punch",)]
+    # every catch-counter rise is a catch or a punch, split by CATCH_FAULT
+    for stem in STEMS:
+        rises = con.execute(
+            """select count(*) filter (where is_catch_fault), count(*) filter (where not is_catch_fault)
+               from (select *, count_catch - coalesce(lag(count_catch) over w, 0) as rise from agent_state
+                     where log_id = ? window w as (partition by side, unum order by cycle, stopped))
+               where rise > 0""", [_log_id(con, stem)]).fetchone()
+        kinds = con.execute(
+            "select count(*) filter (where kind = 'punch'), count(*) filter (where kind = 'catch') from ball_touch "
+            "where log_id = ?", [_log_id(con, stem)]).fetchone()
+        assert kinds == rises, stem
 
 
 def test_labels_partition_the_executed_kicks(con: duckdb.DuckDBPyConnection, raw: dict[str, RawMatch]) -> None:
     """One row per kick-counter rise, exactly one non-NULL label each, from the domain file's list."""
     domain = load_domain()
     allowed = {r["label"] for r in domain["goals"]["kick"]} | {domain["goals"]["kick_fallback"]}
-    for stem in _stems(FULL_DIR):
+    for stem in STEMS:
         log_id = _log_id(con, stem)
         kicks = raw[stem].touches.query("kind == 'kick'")
         out = con.execute("select * from kick_outcome where log_id = ?", [log_id]).df()
@@ -314,7 +403,7 @@ def test_hand_checked_foul_tackle(con: duckdb.DuckDBPyConnection) -> None:
 def test_tackle_outcome_has_every_tackle_once(con: duckdb.DuckDBPyConnection, raw: dict[str, RawMatch]) -> None:
     domain = load_domain()
     allowed = {r["label"] for r in domain["goals"]["tackle"]} | {domain["goals"]["tackle_fallback"]}
-    for stem in _stems(FULL_DIR):
+    for stem in STEMS:
         log_id = _log_id(con, stem)
         out = con.execute("select * from tackle_outcome where log_id = ?", [log_id]).df()
         assert len(out) == raw[stem].tackle_attempts > 0
@@ -327,7 +416,7 @@ def test_tackle_outcome_has_every_tackle_once(con: duckdb.DuckDBPyConnection, ra
 def test_team_summary_matches_an_independent_count(con: duckdb.DuckDBPyConnection,
                                                    raw: dict[str, RawMatch]) -> None:
     """team_summary against a pandas walk over agent_state / env_state (not the views' SQL)."""
-    for stem in _stems(FULL_DIR):
+    for stem in STEMS:
         log_id = _log_id(con, stem)
         expected = raw[stem].summary()
         got = con.execute("select * from team_summary where log_id = ?", [log_id]).df().set_index("side")

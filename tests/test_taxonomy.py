@@ -102,7 +102,9 @@ def test_segments_executed_and_missing_parameters() -> None:
             ("turn", 0.0, None, True, 1, 1),
             ("turn", 30.0, None, False, 2, 1),   # not executed: left out
             ("kick", 50.0, None, None, 3, 2),    # a kick without direction has no symbol
-            ("turn", 60.0, None, None, 5, 3),    # after the referee line 4: next segment
+            ("turn", 60.0, None, True, 5, 3),    # after the referee line 4: next segment
+            ("turn", 45.0, None, None, 10, 9),   # execution unknown (after the last show) in a match whose other
+                                                 # commands have it: left out (NULL is executed only without an rcg)
             ("say", 1.0, None, True, 6, 3),      # not a body command
             ("turn", 90.0, None, True, 8, 9),    # after referee line 7
             ("turn", 120.0, None, True, 9, 9),

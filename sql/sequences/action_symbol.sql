@@ -1,7 +1,9 @@
 -- action_symbol: one row per executed body command (and turn_neck) of a player, in log order within its play segment, with its symbol and every parameter's label at every level of its scale.
 -- The commands, their parameters and the levels are the domain file's [symbols] and [taxonomy.scales] (thesis 7.1: kick#70#30 is a kick at power 70 to 30 degrees).
 -- A play segment ends at every referee line of the rcl (each playmode change writes one), so no sequence runs across a stoppage; a log without referee lines uses the rcg's playmode changes.
--- Commands the server did not execute are left out; when the match has no rcg (executed is NULL) every logged command is kept.
+-- Commands the server did not execute are left out, and so are commands whose execution the rcg cannot show (executed
+-- is NULL in a match with an rcg: those logged after its last show, with no next show to carry them). Only a match
+-- without a game record (no rcg, no shows: executed is NULL for every command) keeps every logged command.
 -- A command that lacks a parameter without a default has no symbol and is left out.
 {%- set s = domain.symbols_sql %}
 {%- macro value_of(slot) -%}
@@ -24,6 +26,14 @@ executed_action as (select * from {{ ref('executed_action') }}),
 referee_event as (select * from {{ ref('referee_event') }}),
 team_event as (select * from {{ ref('team_event') }}),
 
+command_logged as (
+    select
+        *,
+        count(executed) over (partition by log_id) as known_executions,
+    from executed_action
+    where action in ({{ s.actions | map(attribute='literal') | join(', ') }})
+),
+
 command as (
     select
         log_id,
@@ -42,9 +52,8 @@ command as (
             when {{ a.literal }} then {{ a.params | length }}
             {%- endfor %}
         end as n_params,
-    from executed_action
-    where action in ({{ s.actions | map(attribute='literal') | join(', ') }})
-        and coalesce(executed, true)
+    from command_logged
+    where executed or (executed is null and known_executions = 0)  -- NULL counts as executed only without an rcg
 ),
 
 -- commands, referee lines and rcg playmode changes in one stream per log; a command's segment is the number of
