@@ -130,7 +130,8 @@ def main() -> None:
          f"{cov.guarantee:.3f}")
     ocov = select.exact_cover(few, target, time_limit=args.time_limit)
     line("exact cover (MILP): tuples / time", f"{len(ocov.chosen)} / {ocov.seconds:.1f} s"
-         + ("" if ocov.optimum_is_exact else f" (stopped; at least {ocov.optimum:.0f})"))
+         + ("" if ocov.optimum_is_exact else " (stopped by the time limit; lower bound "
+                 + ("unknown" if ocov.optimum is None else f"{ocov.optimum:.0f}") + ")"))
 
     print(f"5. integrated counting + selection vs counting all patterns first (K = {args.k}, all patterns)")
     t = time.perf_counter()

@@ -412,8 +412,8 @@ def exact(
     if optimal:
         bound = value
     else:
-        bounds = [b for b in (upper, -res.mip_dual_bound if res.mip_dual_bound is not None else None)
-                  if b is not None]
+        dual = getattr(res, "mip_dual_bound", None)
+        bounds = [b for b in (upper, None if dual is None else -dual) if b is not None and np.isfinite(b)]
         bound = min(bounds) if bounds else None
     sel = Selection("exact", chosen, _gains_in_order(cands, chosen), value, cands.n, 1.0 if optimal else None,
                     optimum=bound, optimum_is_exact=optimal, seconds=time.perf_counter() - start)
@@ -441,6 +441,7 @@ def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0
     res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
                options={"time_limit": time_limit, "disp": False})
     lower = getattr(res, "mip_dual_bound", None)
+    lower = None if lower is None or not np.isfinite(lower) else lower
     if res.x is None:
         greedy_sel = cover(cands, min_accuracy)
         if res.status == 2 or not greedy_sel.extra["reached"]:
