@@ -55,9 +55,11 @@ def main() -> None:
                 cpu = time.process_time() - cpu
                 print(f"\nrun {run + 1}: {total:.2f} s wall, {cpu:.2f} s cpu")
                 for m in done:
-                    print(f"  {m.name:20s} {m.seconds:6.2f} s  {m.rows:>10,} rows  {m.columns:>4} columns")
-                best = total if best is None else min(best, total)
-    print(f"\nbest total to materialise {len(FEATURE_VIEWS)} views: {best:.2f} s (target <= 10 s)")
+                    print(f"  {m.name:20s} {m.seconds:6.2f} s wall {m.cpu_seconds:6.2f} s cpu"
+                          f"  {m.rows:>10,} rows  {m.columns:>4} columns")
+                best = (total, cpu) if best is None else min(best, (total, cpu))
+    print(f"\nbest total to materialise {len(FEATURE_VIEWS)} views: {best[0]:.2f} s wall, {best[1]:.2f} s cpu "
+          f"(target <= 10 s wall; the wall time grows with the machine's load, the cpu time much less)")
 
 
 if __name__ == "__main__":

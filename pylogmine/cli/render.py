@@ -73,6 +73,8 @@ class Materialised:
     rows: int
     columns: int
     seconds: float
+    #: process CPU seconds (all DuckDB threads): comparable across runs when other work shares the machine
+    cpu_seconds: float
 
 
 def materialize(
@@ -96,14 +98,14 @@ def materialize(
         if target is not None:
             con.execute(f"create schema if not exists {target}")
         for name in names:
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             con.execute(f'create or replace temp table "{name}" as select * from "{catalog}".main."{name}"')
             if target is not None:
                 con.execute(f'create or replace table {target}."{name}" as select * from temp."{name}"')
-            seconds = time.perf_counter() - start
+            seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
             rows = con.execute(f'select count(*) from temp."{name}"').fetchone()[0]
             columns = len(con.execute(f'select * from temp."{name}" limit 0').description)
-            done.append(Materialised(name, rows, columns, seconds))
+            done.append(Materialised(name, rows, columns, seconds, cpu))
     finally:
         con.execute(f"set preserve_insertion_order = {'true' if preserve else 'false'}")
     return done

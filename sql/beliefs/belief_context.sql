@@ -94,30 +94,39 @@ ball_owner as (
 
 sensed as (
     select
+        log_id,
+        cycle,
+        stopped,
+        observer_side as side,
+        observer_unum as unum,
+        bool_or(visible) filter (where object_kind = 'ball') as ball_visible,
+        min(distance) filter (where object_kind = 'opponent') as nearest_opponent_dist,
+        min(distance) filter (where object_kind = 'teammate') as nearest_teammate_dist,
+    from perception
+    where object_kind in ('ball', 'teammate', 'opponent')
+    group by log_id, cycle, stopped, observer_side, observer_unum
+),
+
+-- the perceived teammates with how closely each is marked: the candidates for a pass
+pass_options as (
+    select
         p.log_id,
         p.cycle,
         p.stopped,
         p.observer_side as side,
         p.observer_unum as unum,
-        bool_or(p.visible) filter (where p.object_kind = 'ball') as ball_visible,
-        min(p.distance) filter (where p.object_kind = 'opponent') as nearest_opponent_dist,
-        min(p.distance) filter (where p.object_kind = 'teammate') as nearest_teammate_dist,
-        min(p.distance) filter (where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }}))
-            as nearest_perceived_teammate_dist,
-        arg_min(k.marking_dist, p.distance) filter (
-            where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }})
-        ) as nearest_perceived_teammate_marking_dist,
-        count(*) filter (
-            where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }})
-            and k.marking_dist >= {{ domain.landmarks.open_for_pass_distance }}
-        ) as perceived_open_teammates,
+        min(p.distance) as nearest_perceived_teammate_dist,
+        arg_min(k.marking_dist, p.distance) as nearest_perceived_teammate_marking_dist,
+        count(*) filter (where k.marking_dist >= {{ domain.landmarks.open_for_pass_distance }})
+            as perceived_open_teammates,
     from perception as p
-    left join marking as k
+    inner join marking as k
         on k.log_id = p.log_id
         and k.cycle = p.cycle
         and k.stopped = p.stopped
         and k.side = p.object_side
         and k.unum = p.object_unum
+    where p.object_kind = 'teammate' and ({{ domain.compiled.perceived }})
     group by p.log_id, p.cycle, p.stopped, p.observer_side, p.observer_unum
 ),
 
@@ -146,9 +155,9 @@ final as (
         s.ball_visible,
         s.nearest_opponent_dist,
         s.nearest_teammate_dist,
-        s.nearest_perceived_teammate_dist,
-        s.nearest_perceived_teammate_marking_dist,
-        s.perceived_open_teammates,
+        t.nearest_perceived_teammate_dist,
+        t.nearest_perceived_teammate_marking_dist,
+        coalesce(t.perceived_open_teammates, 0) as perceived_open_teammates,
         f.second_last_opponent_x,
         b.nearest_side = o.side as nearest_to_ball_is_own_team,
         o.goal_width,
@@ -157,6 +166,7 @@ final as (
         {%- endfor %}
     from own as o
     left join sensed as s using (log_id, cycle, stopped, side, unum)
+    left join pass_options as t using (log_id, cycle, stopped, side, unum)
     left join offside as f using (log_id, cycle, stopped, side)
     left join ball_owner as b using (log_id, cycle, stopped)
 )
