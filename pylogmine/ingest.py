@@ -94,6 +94,8 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
         raise IngestError(f"match {stem} is already loaded as log {', '.join(others)} from other files; "
                           "use --replace to load it from these")
     rcg = rcl = None
+    # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
+    con.execute("set preserve_insertion_order = false")
     try:
         rcg = parse_rcg(con, sources["rcg"], lenient) if "rcg" in sources else None
         rcl = parse_rcl(con, sources["rcl"], lenient) if "rcl" in sources else None
@@ -117,6 +119,7 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
             raise
     finally:
         _drop_staging(con)
+        con.execute("reset preserve_insertion_order")
     for kind, info in (("rcg", rcg), ("rcl", rcl)):
         if info is not None:
             skipped = [*sources[kind].skipped, *info.skipped]

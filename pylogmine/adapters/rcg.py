@@ -107,7 +107,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         select line_no, cycle,
                (row_number() over (partition by cycle order by line_no) - 1)::integer as stopped,
                (row_number() over (order by line_no) - 1)::integer as show_no
-        from (select line_no, try_cast(split_part(line, ' ', 2) as integer) as cycle
+        from (select line_no, try_cast(split_part(left(line, 24), ' ', 2) as integer) as cycle
               from _rcg_line where starts_with(line, '(show '))
         where cycle is not null
         """

@@ -142,23 +142,36 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
         insert into agent_action by name
         with
         recv as (
-            select line_no, regexp_extract(line, '^(\d+),(\d+)\tRecv (.+?): (.*)$', ['cycle', 'stopped', 'name', 'cmds']) as f
+            select line_no,
+                   split_part(line, ',', 1)::integer as cycle,
+                   split_part(split_part(line, chr(9), 1), ',', 2)::integer as stopped,
+                   split_part(split_part(line, ': ', 1), 'Recv ', 2) as name,
+                   substr(line, strpos(line, ': ') + 2) as cmds
             from _rcl_line
             where not contains(line, chr(9) || '(referee ')
         ),
         cut as (
-            select r.line_no, r.f.cycle::integer as cycle, r.f.stopped::integer as stopped, r.f.name as name,
-                   coalesce(d.commands, regexp_extract_all(r.f.cmds, $cmd)) as commands
+            -- most lines are (a x)(b y)(done): one '(' per command and no quotes, so a plain split cuts them;
+            -- quoted text and nesting take the pattern, and nesting deeper than it the Python scanner
+            select r.line_no, r.cycle, r.stopped, r.name,
+                   case
+                       when d.commands is not null then list_transform(d.commands, lambda c: c[2:-2])
+                       when not contains(r.cmds, '"')
+                           and len(r.cmds) - len(replace(r.cmds, '(', '')) = len(string_split(r.cmds, ')('))
+                           then list_transform(string_split(r.cmds, ')('), lambda p: trim(p, '()'))
+                       else list_transform(regexp_extract_all(r.cmds, $cmd), lambda c: c[2:-2])
+                   end as commands
             from recv as r left join _rcl_deep as d using (line_no)
         ),
         commands as (
-            select line_no, cycle, stopped, name, unnest(commands) as raw, generate_subscripts(commands, 1) - 1 as cmd_index
+            select line_no, cycle, stopped, name, unnest(commands) as inner_command,
+                   generate_subscripts(commands, 1) - 1 as cmd_index
             from cut
         ),
         parts as (
             select *,
-                   rtrim(split_part(raw[2:], ' ', 1), ')') as action,
-                   trim(raw[len(action) + 2:-2]) as inner_text,
+                   split_part(inner_command, ' ', 1) as action,
+                   trim(substr(inner_command, len(action) + 2)) as inner_text,
                    string_split(inner_text, ' ') as t,
                    case when name = 'Coach' then 'trainer'
                         when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
@@ -176,7 +189,7 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
                        then inner_text[2:-2]
                    else nullif(array_to_string(t[(case when p1 is null then 0 when p2 is null then 1 else 2 end) + 1:], ' '), '')
                end as arg,
-               raw
+               '(' || inner_command || ')' as raw
         from parts
         """,
         params,
