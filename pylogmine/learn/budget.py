@@ -58,7 +58,9 @@ def _serve(conn: Any) -> None:
         if job is None:
             return
         try:
-            conn.send(fit_and_predict(*job))
+            name, n_targets, seed, _n_jobs, *arrays = job
+            # a daemon worker cannot start joblib's processes: fit single-process instead of warning every time
+            conn.send(fit_and_predict(name, n_targets, seed, 1, *arrays))
         except Exception:  # pragma: no cover - the pipe itself broke
             conn.send(FitOutcome("failed", error=traceback.format_exc(limit=1)))
 
