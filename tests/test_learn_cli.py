@@ -81,3 +81,27 @@ def test_learn_command_refuses_bad_input(synthetic_db, tmp_path):
     assert bad.exit_code == 1 and "unknown part" in bad.output
     bad = invoke("--db", str(tmp_path / "missing.duckdb"), "--out", str(tmp_path))
     assert bad.exit_code == 1 and "no such database" in bad.output
+
+
+def test_dataset_sampling_and_team_filter_are_seeded_sql(synthetic_db):
+    """dash and turn keep up to N rows per team (thesis ch. 6: 6,000), chosen by a seeded hash in SQL."""
+    from dataclasses import replace
+
+    from pylogmine.domain import load_domain
+    from pylogmine.learn import load_config
+    from pylogmine.learn.data import load_dataset
+
+    config = load_config(load_domain())
+    spec = replace(config.action("kick"), sample=50)
+    with duckdb.connect(str(synthetic_db), read_only=True) as con:
+        a = load_dataset(con, spec, config)
+        b = load_dataset(con, spec, config)
+        other = load_dataset(con, spec, load_config(load_domain(), seed=5))
+        beta = load_dataset(con, spec, config, teams=["Beta"])
+    sizes = a.groupby(["team", "is_goalie"]).size().to_dict()
+    assert sizes == {("Alpha", False): 50, ("Alpha", True): 3, ("Beta", False): 50}
+    keys = ["log_id", "cycle", "stopped", "side", "unum"]
+    assert a[keys].equals(b[keys]) and not a[keys].equals(other[keys])
+    assert set(beta["team"]) == {"Beta"} and beta[keys].reset_index(drop=True).equals(
+        a[a["team"] == "Beta"][keys].reset_index(drop=True))
+    assert a["ff_label"].notna().all()
