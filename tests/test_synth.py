@@ -258,8 +258,8 @@ def test_planted_power_function_is_in_the_commands(league) -> None:
                 if k["side"] != side or k["unum"] == 1:
                     continue
                 f = k["features"]
-                raw = (q["a0"] + q["a1"] * f["d_goal"] + q["a2"] * math.cos(math.radians(f["angle_goal_body"]))
-                       + q["a3"] * f["mate_dist"])
+                raw = (q["a0"] + q["a1"] * f["d_goal"] + q["a4"] * max(0.0, q["near_goal"] - f["d_goal"])
+                       + q["a2"] * math.cos(math.radians(f["angle_goal_body"])) + q["a3"] * f["mate_dist"])
                 if q["p_min"] + 5 < raw < q["p_max"] - 5:
                     resid.append(k["power"] - raw)
     assert len(resid) > 100

@@ -30,7 +30,7 @@ from .geometry import (
     wrap180,
 )
 from .params import PlayerType, ServerParams
-from .policies import INTENT_LABELS, GoaliePolicy, KickDecision, KickGeometry, TeamPolicy, goal_features
+from .policies import GoaliePolicy, KickDecision, KickGeometry, TeamPolicy, nearest_teammate
 
 # command counters, in the order of the show's (c ...) block
 KICK, DASH, TURN, CATCH, MOVE, TURN_NECK, CHANGE_VIEW, SAY, TACKLE, POINTTO, ATTENTIONTO, CHANGE_FOCUS = range(12)
@@ -44,18 +44,15 @@ HOME: dict[int, tuple[float, float]] = {
 }
 KICKOFF_TAKER = 10
 #: cycles a goalie needs to react to a shot (a planted weakness, so that goals happen)
-GOALIE_DELAY = 9
+GOALIE_DELAY = 5
 #: a defender reaches only for balls slower than this (m/cycle); fast passes go through (a planted weakness)
 OPP_CATCH_SPEED = 0.8
-#: off-ball players start a run when their formation spot is this far (m) and stop within DRIFT_STOP
-DRIFT_START = 7.0
+#: off-ball players stop running within DRIFT_STOP m of their spot (they start at their policy's drift_start)
 DRIFT_STOP = 1.0
 #: how close (m) the defender nearest the ball closes down, between ball and own goal, without tackling
 PRESS_DISTANCE = 7.0
 #: stamina below which off-ball players stop running unless far out of position
 TIRED = 3500.0
-#: size (m) of the ball zones the formation follows
-ZONE = 15.0
 RESTART_MODES = ("kick_off", "kick_in", "corner_kick", "goal_kick")
 
 
@@ -215,6 +212,7 @@ class Match:
         self.last_kick: KickRecord | None = None
         self.dribbler: Player | None = None
         self.shot_active = False
+        self.clear_active = False  # a clearance is meant to go out: the clearing side does not chase it
         self.shot_cycle = -100
         self.taker: Player | None = None
         self.taker_wait = 0
@@ -408,6 +406,7 @@ class Match:
         self.last_touch = None
         self.dribbler = None
         self.shot_active = False
+        self.clear_active = False
 
     def _half_time(self, t: int) -> None:
         """Half time: referee lines, players move back (no shows while before_kick_off), kick-off for the right."""
@@ -450,6 +449,7 @@ class Match:
             self.taker_wait = self.rng.randint(6, 22) if not mode.startswith("kick_off") else self.rng.randint(3, 25)
             self.dribbler = None
             self.shot_active = False
+            self.clear_active = False
         else:
             self.taker = None
 
@@ -519,6 +519,7 @@ class Match:
         p.cooldown = 0 if k.intent == "dribble" else 10
         self.dribbler = p if k.intent == "dribble" else None
         self.shot_active = k.intent == "shot"
+        self.clear_active = k.intent == "clear"
         self.shot_cycle = t
         if k.kind == "dribble":
             p.macro = "turn"
@@ -648,7 +649,7 @@ class Match:
                 if not (ox < -PENALTY_AREA_X and abs(oy) < PENALTY_AREA_HALF_WIDTH):
                     continue
             if p.sign == poss_sign:
-                if self.shot_active:
+                if self.shot_active or self.clear_active:
                     continue
                 if self.dribbler is not None and p is not self.dribbler:
                     continue
@@ -711,12 +712,12 @@ class Match:
         c.append(Command("dash", (int(power),) if dash_dir == 0.0 else (int(power), int(dash_dir))))
 
     def _drift_to(self, p: Player, tx: float, ty: float, c: list[Command]) -> None:
-        """Off-ball movement in bursts: start running when the target is more than DRIFT_START m away, turn to it,
+        """Off-ball movement in bursts: start running when the target is more than drift_start m away, turn to it,
         run at full power (steering by the dash direction within 30 degrees), stop within DRIFT_STOP m and stand (no
         command) until the target moves away again; tired players rest."""
         dist = math.hypot(tx - p.x, ty - p.y)
         if not p.moving:
-            if dist <= DRIFT_START:
+            if dist <= self.policies[p.sign].drift_start:
                 return
             p.moving = True
         if dist <= DRIFT_STOP:
@@ -743,9 +744,10 @@ class Match:
         hx, hy = HOME[p.unum]
         bx, by = self.ball_x * p.sign, self.ball_y * p.sign
         if not p.goalie:  # the formation shifts in zones, not with every metre the ball moves
-            bx, by = round(bx / ZONE) * ZONE, round(by / ZONE) * ZONE
+            zone = self.policies[p.sign].zone
+            bx, by = round(bx / zone) * zone, round(by / zone) * zone
         if p.goalie:
-            return p.sign * -50.5, p.sign * clip(by * 0.12, -3.5, 3.5)
+            return p.sign * -50.5, p.sign * clip(round(by / 12.0) * 1.5, -3.0, 3.0)
         line = 0 if p.unum <= 5 else 1 if p.unum <= 9 else 2
         if attacking:
             x = (clip(bx - 22.0, -40.0, 18.0), clip(bx - 5.0, -30.0, 36.0), clip(bx + 11.0, -12.0, 43.0))[line]
@@ -768,8 +770,9 @@ class Match:
                 self._drift_to(p, self.ball_x + dx / n * PRESS_DISTANCE, self.ball_y + dy / n * PRESS_DISTANCE, c)
                 return
         tx, ty = self._formation_target(p, attacking)
-        if p.goalie:
-            self._go_to(p, tx, ty, c, tolerance=0.8)
+        if p.goalie:  # the goalie steps across only when the ball has moved him well out of line
+            if math.hypot(tx - p.x, ty - p.y) > 2.0:
+                self._go_to(p, tx, ty, c, tolerance=0.5, fast=True)
         else:
             self._drift_to(p, tx, ty, c)
 
@@ -778,16 +781,15 @@ class Match:
         teams whose policy says so), widen the view when the ball is far."""
         d = self.ball_dist(p)
         if d < 3.0 and not p.goalie and self.policies[p.sign].look_at_mate:
-            # with the ball at the feet, look (in 30-degree steps) at the nearest teammate, so it is seen
-            mate = min((q for q in self.team_players(p.sign) if q is not p),
-                       key=lambda q: (q.x - p.x) ** 2 + (q.y - p.y) ** 2)
+            # with the ball at the feet, look (in 30-degree steps) at the nearest teammate further up the field
+            mate = nearest_teammate(self, p, ahead=2.0)
             rel = wrap180(direction(mate.x - p.x, mate.y - p.y) - p.body)
             target = int(clip(round(rel / 30.0) * 30.0, -90.0, 90.0))
         elif d < 3.0:
             target = 0
         else:
             rel = wrap180(direction(self.ball_x - p.x, self.ball_y - p.y) - p.body)
-            if abs(rel - p.neck) <= 40.0 or abs(rel) > 135.0:
+            if abs(rel - p.neck) <= self.policies[p.sign].neck_slack or abs(rel) > 135.0:
                 target = p.neck  # still in view, or behind: keep the neck where it is
             else:
                 target = int(clip(round(rel / 30.0) * 30.0, -90.0, 90.0))
@@ -893,6 +895,8 @@ class Match:
         if abs(bx) <= FIELD_HALF_LENGTH and abs(by) <= FIELD_HALF_WIDTH:
             if self.shot_active and self.ball_speed() < 0.3:
                 self.shot_active = False
+            if self.clear_active and self.ball_speed() < 0.5:
+                self.clear_active = False
             return
         px, py = self._prev_ball
         last_sign = self.last_touch.sign if self.last_touch is not None else 1.0
@@ -912,6 +916,7 @@ class Match:
                                  else "own_goal")
                 self.dribbler = None
                 self.shot_active = False
+                self.clear_active = False
                 return
             attack_sign = 1.0 if bx > 0 else -1.0  # the side attacking that goal line
             if last_sign == attack_sign:

@@ -92,7 +92,9 @@ def generate_match(out_dir: str | Path, seed: int, team_l: str = "Power_A", team
         "teams": {
             side: {"name": name, "side": side, "policy": pol.describe(), "macros": pol.macros(),
                    "defence": {"reaction_cycles": pol.reaction, "catch_speed": engine.OPP_CATCH_SPEED,
-                               "press_distance": engine.PRESS_DISTANCE, "goalie_delay": engine.GOALIE_DELAY}}
+                               "press_distance": engine.PRESS_DISTANCE, "goalie_delay": engine.GOALIE_DELAY},
+                   "off_ball": {"zone": pol.zone, "drift_start": pol.drift_start, "drift_stop": engine.DRIFT_STOP,
+                                "neck_slack": pol.neck_slack}}
             for side, name, pol in (("l", team_l, spec.policy_l), ("r", team_r, spec.policy_r))
         },
         "intent_labels": {k: list(v) for k, v in INTENT_LABELS.items()},

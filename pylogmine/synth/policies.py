@@ -90,6 +90,12 @@ class TeamPolicy:
     reaction = 8
     #: with the ball at the feet, turn the neck towards the nearest teammate (else look straight ahead)
     look_at_mate = False
+    #: off-ball: the formation follows the ball in zones of this size (m), and a player starts running to his
+    #: spot only when it is more than drift_start m away
+    zone = 15.0
+    drift_start = 7.0
+    #: the neck follows the ball only once it is this many degrees off the current neck direction
+    neck_slack = 55.0
 
     def __init__(self, params: dict[str, float] | None = None) -> None:
         self.params = dict(self.default_params())
@@ -200,10 +206,11 @@ class PowerPolicy(TeamPolicy):
     """Team A: kick power is a planted function of beliefs: the distance and body-relative angle to the opponent
     goal and the distance of the nearest teammate it can see.
 
-    power = clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + a3 * mate_dist + N(0, sigma^2), p_min, p_max)
-    The direction then follows that teammate's bearing (a pass), or the goal (a shot, when that power carries
-    the ball over the goal line from here), or the nearest touch line (a clearance, in the own third under pressure),
-    each aimed so that the moving ball ends up travelling at its target (the kick adds to the ball's velocity).
+    power = clip(a0 + a1 * d_goal + a4 * max(0, near_goal - d_goal) + a2 * cos(angle_goal_body) + a3 * mate_dist
+                 + N(0, sigma^2), p_min, p_max)
+    for every kick (harder near the goal). The direction follows that teammate's bearing (a pass), the
+    goal (a shot), or the nearest touch line (a clearance, in the own third under pressure), each aimed so that the
+    moving ball ends up travelling at its target (the kick adds to the ball's velocity).
     """
 
     style = "power"
@@ -212,13 +219,13 @@ class PowerPolicy(TeamPolicy):
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
-        return {"a0": 15.0, "a1": 0.25, "a2": 15.0, "a3": 3.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
-                "dir_sigma": 2.0, "shot_range": 30.0, "clear_x": -30.0, "clear_pressure": 5.5}
+        return {"a0": 15.0, "a1": 0.25, "a4": 3.0, "near_goal": 30.0, "a2": 15.0, "a3": 3.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
+                "dir_sigma": 2.0, "shot_range": 25.0, "clear_x": -25.0, "clear_pressure": 8.0}
 
     def power(self, match: "Match", feats: dict[str, float]) -> float:
         q = self.params
-        raw = (q["a0"] + q["a1"] * feats["d_goal"] + q["a2"] * math.cos(math.radians(feats["angle_goal_body"]))
-               + q["a3"] * feats["mate_dist"])
+        raw = (q["a0"] + q["a1"] * feats["d_goal"] + q["a4"] * max(0.0, q["near_goal"] - feats["d_goal"])
+               + q["a2"] * math.cos(math.radians(feats["angle_goal_body"])) + q["a3"] * feats["mate_dist"])
         return clip(raw + match.rng.gauss(0.0, q["sigma"]), q["p_min"], q["p_max"])
 
     def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
@@ -231,17 +238,16 @@ class PowerPolicy(TeamPolicy):
         power = self.power(match, feats)
         noise = match.rng.gauss(0.0, q["dir_sigma"])
         speed_out = geo.accel(power)
-        # a shot when this power gets the ball over the goal line and the goal is near
+        # within shot_range, a shot at the far side of the goal when this power carries the ball over the line
         if not restart and feats["d_goal"] <= q["shot_range"]:
             target = self.shot_target(match, p)
             d = self.aim(match, p, target, power, geo)
-            dist = math.hypot(target[0] - match.ball_x, target[1] - match.ball_y)
-            if d is not None:
-                tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
-                n = math.hypot(tx, ty) or 1.0
-                sol = solve_kick(match.ball_vx, match.ball_vy, tx / n, ty / n, speed_out)
-                if sol is not None and travel_distance(min(sol[1], match.ball_speed_max), match.ball_decay) > dist * 1.05 + 1.0:
-                    return KickDecision("shot", "shot", power, wrap180(d + noise), target, None, feats)
+            tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
+            dist = math.hypot(tx, ty) or 1.0
+            sol = solve_kick(match.ball_vx, match.ball_vy, tx / dist, ty / dist, speed_out)
+            if (d is not None and sol is not None
+                    and travel_distance(min(sol[1], match.ball_speed_max), match.ball_decay) > dist * 1.05 + 1.0):
+                return KickDecision("shot", "shot", power, wrap180(d + noise), target, None, feats)
         # a clearance into touch when pressed deep in the own half
         if (not restart and feats["x_own"] < q["clear_x"]
                 and nearest_opponent_distance(match, p) < q["clear_pressure"]):
@@ -260,12 +266,13 @@ class PowerPolicy(TeamPolicy):
     def describe(self) -> dict[str, Any]:
         return {
             "style": self.style,
-            "kick_power": "clip(a0 + a1 * d_goal + a2 * cos(angle_goal_body) + a3 * mate_dist + N(0, sigma^2), "
-                          "p_min, p_max)",
+            "kick_power": "clip(a0 + a1 * d_goal + a4 * max(0, near_goal - d_goal) + a2 * cos(angle_goal_body) "
+                          "+ a3 * mate_dist + N(0, sigma^2), p_min, p_max), for every kick",
             "kick_direction": "pass: bearing of the nearest teammate it sees (the nearest overall if none), "
                               "aimed so that the moving ball travels at him; "
-                              "shot: a point 5 m inside the post away from the goalie, when the power carries the "
-                              "ball over the line and d_goal <= shot_range; clear: towards the nearest touch line, "
+                              "shot: a point 5 m inside the post away from the goalie, when d_goal <= shot_range "
+                              "and the power carries the ball over the line; clear: towards the nearest touch line "
+                              "(when the power carries the ball there), "
                               "when x_own < clear_x and an opponent is within clear_pressure; + N(0, dir_sigma^2)",
             "features": {"d_goal": "distance from the kicker to the opponent goal middle (52.5, 0) in its own frame",
                          "angle_goal_body": "direction of that point relative to the kicker's body, degrees",
@@ -288,19 +295,22 @@ class DribblePolicy(TeamPolicy):
 
     style = "dribble"
     reaction = 12
+    zone = 25.0  # a team that keeps its shape and lets the dribbler work
+    drift_start = 12.0
+    neck_slack = 85.0
 
     @classmethod
     def default_params(cls) -> dict[str, float]:
-        return {"power_low": 20.0, "power_sigma": 1.5, "dir_sigma": 4.0, "turn_moment": 30.0, "turn_sigma": 2.5,
-                "dash_power": 100.0, "space_ahead": 3.0, "shot_range": 27.0,
-                "arrival": 0.6, "dribble_max_x": 38.0, "max_ball_speed": 1.1, "max_goal_angle": 20.0,
-                "keep_goal_angle": 75.0, "max_reps": 12}
+        return {"power_low": 10.0, "power_sigma": 1.5, "dir_sigma": 4.0, "turn_moment": 20.0, "turn_sigma": 1.5,
+                "dash_power": 100.0, "space_ahead": 2.0, "shot_range": 27.0,
+                "arrival": 0.6, "dribble_max_x": 42.0, "max_ball_speed": 1.2, "max_goal_angle": 20.0,
+                "keep_goal_angle": 75.0, "max_reps": 12, "shot_sigma": 4.0}
 
     def macros(self) -> list[dict[str, Any]]:
         q = self.params
         return [{
             "name": "dribble",
-            "symbols": [f"kick#{int(round(q['power_low'] / 10) * 10)}#0", f"turn#{int(round(q['turn_moment'] / 30) * 30)}",
+            "symbols": [f"kick#{int(round(q['power_low'] / 10) * 10)}#0", f"turn#{int(math.floor(q['turn_moment'] / 30 + 0.5) * 30)}",
                         f"dash#{int(q['dash_power'])}#0"],
             "description": "kick low -> turn -> dash (repeated; further dashes until the ball is kickable again)",
         }]
@@ -318,7 +328,7 @@ class DribblePolicy(TeamPolicy):
             along = dx * hx + dy * hy
             if 0.0 < along < self.params["space_ahead"] + 2.0 and abs(dx * hy - dy * hx) < along * 0.8 + 1.0:
                 return False
-            if math.hypot(dx, dy) < 3.0:
+            if math.hypot(dx, dy) < 2.5:
                 return False
         return True
 
@@ -326,7 +336,7 @@ class DribblePolicy(TeamPolicy):
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
-        shot = self.full_power_shot(match, p, geo, feats, restart, 2.0)
+        shot = self.full_power_shot(match, p, geo, feats, restart, q["shot_sigma"])
         if shot is not None:
             return shot
         if not restart and feats["x_own"] < q["dribble_max_x"] and self.space_ahead(match, p, goal_ward=True):
@@ -352,8 +362,8 @@ class DribblePolicy(TeamPolicy):
 
     def macro_kick(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
                    dry: bool = False) -> KickDecision | None:
-        """The macro's low kick: the ball sent where the body will point after the macro's turn, or None when that
-        needs a kick direction outside +-14 degrees (the macro's `kick#20#0`) or a ball faster than max_ball_speed."""
+        """The macro's low kick, towards where the body will point after the macro's turn (always within +-14
+        degrees, so its symbol stays `kick#20#0`), or None when the ball would leave faster than max_ball_speed."""
         q = self.params
         if dry:  # would the mean kick be possible? (no random draws, so a check leaves the match unchanged)
             power, moment, noise = q["power_low"], q["turn_moment"], 0.0
@@ -363,15 +373,14 @@ class DribblePolicy(TeamPolicy):
             moment = self.turn_moment(match)
             noise = match.rng.gauss(0.0, q["dir_sigma"])
         turn_effect = moment / (1.0 + p.ptype.inertia_moment * p.speed() * p.ptype.player_decay)
-        heading = p.body + clip(turn_effect + noise, -14.0, 14.0)
-        hx, hy = unit(heading)
-        sol = solve_kick(match.ball_vx, match.ball_vy, hx, hy, geo.accel(power))
-        if sol is None or sol[1] > q["max_ball_speed"]:
+        d = clip(turn_effect + noise, -14.0, 14.0)
+        ax, ay = unit(p.body + d)
+        accel = geo.accel(power)
+        vx, vy = match.ball_vx + accel * ax, match.ball_vy + accel * ay
+        if math.hypot(vx, vy) > q["max_ball_speed"]:
             return None
-        d = wrap180(sol[0] - p.body)
-        if abs(d) >= 14.5:
-            return None
-        d = clip(d, -14.0, 14.0)
+        n = math.hypot(vx, vy) or 1.0
+        hx, hy = vx / n, vy / n
         dec = KickDecision("dribble", "dribble", power, d, (p.x + hx * 6.0, p.y + hy * 6.0), p.unum, feats)
         dec.features = dict(feats, planned_turn=moment)
         return dec
@@ -394,28 +403,28 @@ class DribblePolicy(TeamPolicy):
 
     def turn_moment(self, match: "Match") -> float:
         q = self.params
-        return clip(q["turn_moment"] + match.rng.gauss(0.0, q["turn_sigma"]), q["turn_moment"] - 14.0,
-                    q["turn_moment"] + 14.0)
+        return clip(q["turn_moment"] + match.rng.gauss(0.0, q["turn_sigma"]), q["turn_moment"] - 4.0,
+                    q["turn_moment"] + 4.0)
 
     def describe(self) -> dict[str, Any]:
         return {
             "style": self.style,
-            "dribble_when": "x_own < dribble_max_x, no opponent within 3 m nor in the cone space_ahead + 2 m deep "
+            "dribble_when": "x_own < dribble_max_x, no opponent within 2.5 m nor in the cone space_ahead + 2 m deep "
                             "towards the goal; a moving ball is first trapped (a kick cancelling its velocity, "
                             "intent dribble), the player turns with it until |angle_goal_body| <= max_goal_angle, "
                             "then repeats the macro up to max_reps times while |angle_goal_body| <= "
                             "keep_goal_angle (trapping again when the macro's kick is not possible)",
             "dribble_kick": "power = clip(power_low + N(0, power_sigma^2), power_low +- 4.4); "
-                            "direction: the ball is sent at body + clip(turn_moment / (1 + inertia_moment * speed * "
-                            "player_decay) + N(0, dir_sigma^2), -14, 14) (towards where the body will point after "
-                            "the turn), the kick aimed to cancel the ball's own motion; no dribble if that needs a "
-                            "kick direction beyond +-14 or a ball faster than max_ball_speed",
-            "dribble_turn": "moment = clip(turn_moment + N(0, turn_sigma^2), turn_moment +- 14), the cycle after "
+                            "direction = clip(turn_moment / (1 + inertia_moment * speed * player_decay) "
+                            "+ N(0, dir_sigma^2), -14, 14): towards where the body will point after the turn; no "
+                            "dribble kick when the ball would leave faster than max_ball_speed",
+            "dribble_turn": "moment = clip(turn_moment + N(0, turn_sigma^2), turn_moment +- 4), the cycle after "
                             "the kick",
             "dribble_dash": "dash dash_power, direction = bearing of the ball's interception point clipped to +-14",
             "pass": "to the most advanced teammate 5-32 m away with an open lane (no opponent within 2.5 m); power "
                     "so that the ball arrives at `arrival` m/cycle",
-            "shot": "power 100 at a point 5 m inside the post away from the goalie when d_goal <= shot_range",
+            "shot": "power 100 at a point 5 m inside the post away from the goalie when d_goal <= shot_range, "
+                    "direction + N(0, shot_sigma^2)",
             "parameters": dict(self.params),
         }
 
@@ -509,6 +518,22 @@ class GoaliePolicy(TeamPolicy):
     """Every team's goalie: stops a fast ball when it can, then passes to the nearest defender; deflects otherwise."""
 
     style = "goalie"
+    #: an opponent closer than this (m) makes the goalie clear the ball over his own goal line
+    clear_pressure = 12.0
+
+    def over_goal_line(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
+                       kind: str) -> KickDecision | None:
+        """A full-power kick whose straight path crosses the own goal line 11 m from the middle, well wide of the
+        post on the ball's side: out for a corner, never an own goal."""
+        gx = -FIELD_HALF_LENGTH * p.sign
+        yc = math.copysign(11.0, match.ball_y if abs(match.ball_y) > 1e-6 else 1.0)
+        dx, dy = gx - match.ball_x, yc - match.ball_y
+        n = math.hypot(dx, dy) or 1.0
+        target = (gx + dx / n * 3.0, yc + dy / n * 3.0)
+        d = self.aim(match, p, target, 100.0, geo)
+        if d is None:
+            return None
+        return KickDecision("clear", kind, 100.0, d, target, None, feats)
 
     def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
         geo = match.kick_geometry(p)
@@ -519,11 +544,15 @@ class GoaliePolicy(TeamPolicy):
             if speed < 1.5 and stop <= 100.0:  # a trap: cancel the ball's velocity; the goalie touches it next
                 d = wrap180(direction(-match.ball_vx, -match.ball_vy) - p.body)
                 return KickDecision("dribble", "trap", stop, d, (match.ball_x, match.ball_y), p.unum, feats)
-            # too fast to stop: push it wide over the own goal line (a corner for the attackers)
-            target = (p.x - p.sign * 6.0, math.copysign(20.0, p.y if p.y != 0 else 1.0))
-            d = self.aim(match, p, target, 100.0, geo)
-            if d is not None:
-                return KickDecision("clear", "deflect", 100.0, d, target, None, feats)
+            # too fast to stop: push it wide of the post over the own goal line (a corner for the attackers)
+            dec = self.over_goal_line(match, p, geo, feats, "deflect")
+            if dec is not None:
+                return dec
+        if not restart and nearest_opponent_distance(match, p) < self.clear_pressure:
+            # pressed with the ball at the feet: concede a corner rather than risk a pass
+            dec = self.over_goal_line(match, p, geo, feats, "corner_clear")
+            if dec is not None:
+                return dec
         mate = None
         best = 1e9
         for q in match.team_players(p.sign):
@@ -543,9 +572,10 @@ class GoaliePolicy(TeamPolicy):
     def describe(self) -> dict[str, Any]:
         return {"style": self.style,
                 "kick": "trap a ball of 0.6-1.5 m/cycle when power <= 100 stops it (intent dribble), else deflect "
-                        "it wide (clear); otherwise pass to the nearest teammate outside the penalty area, arriving at "
-                        "0.9 m/cycle",
-                "parameters": {}}
+                        "it over the own goal line 11 m wide of the middle (clear); with the ball at the feet and an "
+                        "opponent within clear_pressure m, clear it the same way (a corner); otherwise pass to the "
+                        "nearest teammate outside the penalty area, arriving at 0.9 m/cycle",
+                "parameters": {"clear_pressure": self.clear_pressure}}
 
 
 POLICIES: dict[str, type[TeamPolicy]] = {
