@@ -91,14 +91,6 @@ class Workspace:
 
         return run_learning(self.con, self.domain, actions, **options)
 
-    # -- learning (Part I) -------------------------------------------------------------------------
-    def learn(self, actions: Iterable[str] = ("kick",), **options: Any) -> Any:
-        """Run the learning flow on this database's dataset views (pylogmine.learn.run_learning); returns a
-        LearnResult (`.records`, `.frame()`, `.write(dir)`); pylogmine.report.write_report makes the HTML."""
-        from .learn.flow import run_learning
-
-        return run_learning(self.con, self.domain, actions, **options)
-
     def close(self) -> None:
         self.con.close()
 
