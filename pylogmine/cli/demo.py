@@ -62,6 +62,8 @@ def demo(
         rank = result.macro_rank.get(team)
         where = f"number [bold]{rank}[/] of the top {len(result.summaries.get(team, []))}" if rank else "not in the top K"
         console.print(f"{team}'s planted macro {macro[0]} is {where} of its summary.", highlight=False)
+    for note in result.notes:
+        err_console.print(f"[yellow]note:[/] {note}", highlight=False)
     console.print(f"\nWrote [bold]{result.db}[/] and [bold]{result.report}[/] "
                   f"(learning details in {out / 'learn' / 'report.html'}).", highlight=False)
     console.print("\n[bold]Try next[/]", highlight=False)

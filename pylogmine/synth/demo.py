@@ -44,6 +44,7 @@ class DemoResult:
     learning: list[dict[str, Any]] = field(default_factory=list)  # team, feature_set, model, r2_p1, n_train, n_test
     policies: dict[str, dict[str, Any]] = field(default_factory=dict)  # team -> truth's policy description
     seconds: dict[str, float] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)  # stages that ran but could not finish everything
 
     @property
     def agreement_rate(self) -> float:
@@ -195,8 +196,7 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
 
         write_report(learned, out / "learn")
     except Exception as error:  # the learning report is extra; the demo's own report says what failed
-        result.seconds["learn_report_error"] = 0.0
-        result.policies["_learn_report_error"] = {"error": repr(error)}
+        result.notes.append(f"the learning report could not be written: {error!r}")
     result.report.write_text(render_report(result), encoding="utf-8")
     report("report", 1, 1)
     lap("report")
@@ -249,6 +249,8 @@ def render_report(r: DemoResult) -> str:
     parts.append("<h2>The planted policies (from truth.json)</h2>")
     for team, pol in sorted(r.policies.items()):
         parts.append(f"<h3>{html.escape(team)}</h3><pre>{html.escape(json.dumps(pol, indent=1))}</pre>")
+    for note in r.notes:
+        parts.append(f"<p><b>Note:</b> {html.escape(note)}</p>")
     parts.append("<h2>Time per stage</h2>")
     parts.append(_table(["stage", "seconds"], [[s, f"{v:.1f}"] for s, v in r.seconds.items()]))
     parts.append("</body></html>")
