@@ -31,34 +31,6 @@ if TYPE_CHECKING:
 
 SEQUENCE_VIEWS = ["action_symbol", "taxonomy_edge", "taxonomy_closure"]
 
-_TABLES = """
-create table if not exists pattern_run (
-    run_id integer primary key,
-    created_at timestamp not null,
-    team varchar,                      -- NULL: every team
-    min_support bigint not null,
-    gap integer not null,
-    max_len integer not null,
-    occurrences boolean not null,
-    closed boolean not null,
-    n_sequences bigint not null,
-    n_items bigint not null,
-    n_nodes bigint not null,
-    n_patterns bigint not null,
-    seconds double not null,
-    domain varchar
-);
-create table if not exists pattern (
-    run_id integer not null,
-    pattern varchar not null,          -- items separated by single spaces
-    items varchar[] not null,
-    length integer not null,
-    support bigint not null,           -- sequences (or, with occurrences, windows) the pattern equals or generalises
-    levels integer[] not null,         -- per item: fewest coarsening steps from a logged symbol
-    primary key (run_id, pattern)
-);
-"""
-
 
 @dataclass
 class DatabaseRun:
@@ -161,7 +133,6 @@ def _load(con: duckdb.DuckDBPyConnection) -> int:
 def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: MiningParams, team: str | None,
            stats: MiningStats) -> int:
     """Write the run and its decoded patterns (`_mine_decoded`) in one transaction; return the run id."""
-    con.execute(_TABLES)
     con.execute("begin transaction")
     try:
         run_id = con.execute("select coalesce(max(run_id), 0) + 1 from pattern_run").fetchone()[0]
