@@ -176,8 +176,9 @@ def test_greedy_keeps_its_guarantee_against_the_milp(seed):
 
 def test_typical_greedy_ratio_is_reported():
     """Runs after the parametrised cases: the ratio greedy / optimum they measured (printed with -s)."""
-    if not RATIOS:
-        pytest.skip("run with the greedy cases")
+    if not RATIOS:  # run alone: measure a few instances here
+        for seed in range(5):
+            test_greedy_keeps_its_guarantee_against_the_milp(seed)
     print(f"greedy / MILP optimum over {len(RATIOS)} random instances: min {min(RATIOS):.4f}, "
           f"mean {np.mean(RATIOS):.4f}")
     assert min(RATIOS) >= 1 - 1 / math.e

@@ -12,6 +12,7 @@ plants is meant to be recovered.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -82,7 +83,7 @@ def goal_features(match: "Match", p: "Player") -> dict[str, float]:
     return {"d_goal": d, "angle_goal_body": rel, "x_own": ox, "y_own": oy}
 
 
-class TeamPolicy:
+class TeamPolicy(ABC):
     """Base class: shared helpers for aiming kicks; subclasses plant the decision rule."""
 
     style = "base"
@@ -107,11 +108,13 @@ class TeamPolicy:
     def default_params(cls) -> dict[str, float]:
         return {}
 
+    @abstractmethod
     def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
-        raise NotImplementedError
+        """What the player on the ball does: every team has its own planted policy."""
 
+    @abstractmethod
     def describe(self) -> dict[str, Any]:
-        raise NotImplementedError
+        """The policy as truth.json states it (formulas as text, parameters)."""
 
     def macros(self) -> list[dict[str, Any]]:
         """Planted command macros (symbol sequences) of this team; empty for teams without one."""
