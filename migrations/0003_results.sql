@@ -61,3 +61,18 @@ create table summary_tuple (
     gain double,
     primary key (run_id, tuple_id)
 );
+
+-- param_cluster: one row per dataset row per clustering algorithm (pylogmine learn), keyed like the datasets.
+create table param_cluster (
+    log_id varchar,
+    cycle integer,
+    stopped integer,
+    side varchar,
+    unum integer,
+    action varchar,
+    team varchar,
+    role varchar,
+    algorithm varchar,
+    label integer,
+    seed integer
+);

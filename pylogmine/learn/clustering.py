@@ -158,30 +158,12 @@ def run_all(frame: pd.DataFrame, columns: list[str], params: dict[str, dict[str,
     return ClusteringRun(team, role, action, columns, values, labels, errors, counts, noise)
 
 
-PARAM_CLUSTER_DDL = """
-create table if not exists param_cluster (
-    log_id varchar,
-    cycle integer,
-    stopped integer,
-    side varchar,
-    unum integer,
-    action varchar,
-    team varchar,
-    role varchar,
-    algorithm varchar,
-    label integer,
-    seed integer
-)
-"""
-
-
 def write_labels(con: duckdb.DuckDBPyConnection, keys: pd.DataFrame, run: ClusteringRun, seed: int) -> int:
     """Replace this (action, team, role)'s labels in `param_cluster`; return the rows written.
 
     One row per dataset row per algorithm, keyed like the dataset views (log_id, cycle, stopped, side, unum), so
     `select ... from kick_dataset join param_cluster using (log_id, cycle, stopped, side, unum)` works in SQL.
     """
-    con.execute(PARAM_CLUSTER_DDL)
     frames = []
     for algorithm, labels in run.labels.items():
         part = keys[["log_id", "cycle", "stopped", "side", "unum"]].copy()
