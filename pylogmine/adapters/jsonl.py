@@ -38,7 +38,7 @@ def _columns(con: duckdb.DuckDBPyConnection, table: str) -> list[tuple[str, str]
     rows = con.execute(
         """
         select column_name, data_type from duckdb_columns()
-        where table_name = ? and schema_name = 'main' and not (column_name like 'is\\_%' escape '\\' and ? = 'agent_state')
+        where table_name = ? and schema_name = 'main' and database_name = current_database() and not (column_name like 'is\\_%' escape '\\' and ? = 'agent_state')
         order by column_index
         """,
         [table, table],
