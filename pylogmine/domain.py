@@ -322,6 +322,9 @@ def _compile(domain: dict[str, Any], path: Path) -> Compiled:
             for bound in ("min", "max"):
                 if not isinstance(param.get(bound), (int, float)):
                     raise DomainError(f"{pwhere}: {bound} must be a number")
+            default = param.get("default")
+            if default is not None and (not isinstance(default, (int, float)) or isinstance(default, bool)):
+                raise DomainError(f"{pwhere}: default must be a number, got {default!r}")
             if param.get("column") == "arg" and not isinstance(param.get("flag"), list):
                 raise DomainError(f"{pwhere}: a parameter read from arg needs flag = [values meaning 1]")
             for flag in param.get("flag", []):
@@ -346,8 +349,16 @@ def _check_numbers(domain: Mapping[str, Any], path: Path) -> None:
             continue
         if not isinstance(value, (int, float)):
             raise DomainError(f"{path}: perception.{key} must be a number or boolean, got {value!r}")
+    for key in ("pitch_half_length", "open_for_pass_distance"):  # these go into SQL as plain numbers
+        value = domain.get("landmarks", {}).get(key)
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise DomainError(f"{path}: landmarks.{key} must be a number, got {value!r}")
     for mode, widths in perception.get("view_width", {}).items():
+        if not _NAME.match(str(mode)):
+            raise DomainError(f"{path}: perception.view_width.{mode!r}: mode names are lower-case identifiers")
         for name, width in widths.items():
+            if not _NAME.match(str(name)):
+                raise DomainError(f"{path}: perception.view_width.{mode}.{name!r}: width names are lower-case identifiers")
             if not isinstance(width, (int, float)) or isinstance(width, bool) or not 0 < width <= 360:
                 raise DomainError(f"{path}: perception.view_width.{mode}.{name} must be degrees in (0, 360]")
     for i, fade in enumerate(perception.get("identity_fade", [])):

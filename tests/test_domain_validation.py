@@ -142,3 +142,17 @@ def test_editing_the_domain_file_changes_the_views(full_match_db: Path, tmp_path
         assert total == 22 and 0 < far < 22
     finally:
         con.close()
+
+
+def test_template_inputs_outside_expressions_are_checked_too(tmp_path: Path) -> None:
+    # values that templates paste as they are must not carry SQL
+    path = _edited(tmp_path, 'angle = true, default = 0.0 }',
+                   "angle = true, default = \"(select count(*) from read_csv('/etc/passwd'))\" }")
+    with pytest.raises(DomainError, match="default must be a number"):
+        load_domain(path)
+    path = _edited(tmp_path, "narrow = 60.0", "\"x' || (select 1) || '\" = 60.0")
+    with pytest.raises(DomainError, match="width names are lower-case identifiers"):
+        load_domain(path)
+    path = _edited(tmp_path, "pitch_half_length = 52.5", 'pitch_half_length = "50 + 2.5"')
+    with pytest.raises(DomainError, match="landmarks.pitch_half_length must be a number"):
+        load_domain(path)

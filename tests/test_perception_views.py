@@ -214,3 +214,22 @@ def test_a_team_that_never_connected_and_an_old_protocol(shared_data: Path, tmp_
         ).fetchone()
         assert rows == 343 * 11 and opponents == 0 and teammates > 0
         assert ws.con.execute("select count(*) from kick_dataset").fetchone()[0] > 0
+
+
+def test_still_objects_have_no_heading_and_global_coordinates_stay(features_con) -> None:
+    rows = features_con.execute(
+        """
+        select observer_side,
+               count(*) filter (where global_x <> case observer_side when 'l' then x else -x end),
+               min(heading), max(heading)
+        from perception
+        group by observer_side order by observer_side
+        """
+    ).fetchall()
+    assert [side for side, *_ in rows] == ["l", "r"]
+    for _, frame_mismatch, low, high in rows:
+        assert frame_mismatch == 0  # the right team's frame is the global one rotated by 180 degrees
+        assert -180 <= low and high < 180
+    still = features_con.execute(
+        "select count(*) filter (where heading is not null) from perception where speed = 0").fetchone()[0]
+    assert still == 0

@@ -61,8 +61,10 @@ def summarize(
     """Choose a summary of D (top-K, knapsack, exact, or minimal for an accuracy), write it and print its measures."""
     from ..summary import api
 
-    if (k is None) == (min_accuracy is None) and budget is None:
-        raise fail("give exactly one of --k and --min-accuracy")
+    if min_accuracy is not None and (k is not None or budget is not None):
+        raise fail("--min-accuracy chooses the smallest summary: give it without --k or --budget")
+    if min_accuracy is None and k is None and budget is None:
+        raise fail("give --k (or --budget) for a top-K summary, or --min-accuracy for the smallest one")
     options = dict(k=k, method=method, min_accuracy=min_accuracy, budget=budget, cost=cost,
                    candidates=candidates, min_freq=min_freq, gap=gap, time_limit=time_limit)
     try:

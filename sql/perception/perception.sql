@@ -200,6 +200,10 @@ final as (
         flip * gy as y,
         flip * gvx as vx,
         flip * gvy as vy,
+        gx as global_x,
+        gy as global_y,
+        gvx as global_vx,
+        gvy as global_vy,
         distance,
         direction,
         in_cone,
@@ -231,7 +235,11 @@ final as (
                 then round_even(direction / {{ p.direction_resolution }}, 0) / (1.0 / {{ p.direction_resolution }})
         end as reported_direction,
         speed,
-        degrees(atan2(flip * gvy, flip * gvx)) as heading,
+        -- a still object has no heading (atan2 of a signed zero would give 0 or -180 by the observer's side)
+        case when speed > 0 then
+            degrees(atan2(flip * gvy, flip * gvx))
+            - 360 * floor((degrees(atan2(flip * gvy, flip * gvx)) + 180) / 360)
+        end as heading,
         view_width,
         case
             {%- for mode, widths in domain.perception.view_width | dictsort %}
