@@ -25,13 +25,6 @@ def relation_exists(con: duckdb.DuckDBPyConnection, name: str) -> bool:
     return bool(found)
 
 
-def relation_columns(con: duckdb.DuckDBPyConnection, name: str) -> list[str]:
-    return [r[0] for r in con.execute(
-        "select column_name from information_schema.columns where table_name = ? order by ordinal_position",
-        [name],
-    ).fetchall()]
-
-
 def dataset_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnConfig,
                 teams: list[str] | None = None, columns: list[str] | None = None) -> tuple[str, list[object]]:
     """The query behind one action's learning rows, with its parameters.

@@ -16,7 +16,6 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
-IDENTITY = ("log_id", "cycle", "stopped", "side", "unum", "team", "is_goalie")
 STATE_PREFIX, ORDER_PREFIX, BELIEF_PREFIX = "s_", "ord_", "b_"
 GOAL_PARTS = ("FF-Perfect", "FF-AUTO", "Cluster-Perfect", "Cluster-AUTO")
 PARTS = ("S", "order", "B", "mirror", "prior", *GOAL_PARTS)

@@ -94,9 +94,6 @@ class Player:
     def name(self) -> str:
         return f"{self.team}_{self.unum}"
 
-    def own_xy(self) -> tuple[float, float]:
-        return self.sign * self.x, self.sign * self.y
-
     def speed(self) -> float:
         return math.hypot(self.vx, self.vy)
 
