@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Callable
 
 from .geometry import (
     FIELD_HALF_LENGTH,
@@ -165,6 +165,24 @@ class TeamPolicy(ABC):
         ky = keeper.y if keeper is not None else 0.0
         aim_y = -5.0 if ky > 0 else 5.0
         return gx, aim_y
+
+
+def open_receiver(match: "Match", p: "Player", max_dist: float, lane: float,
+                  score: Callable[["Player"], float]) -> "Player":
+    """The outfield teammate 6 m to max_dist away with an open lane that scores highest, else the nearest one.
+
+    The wing and direct teams differ only in the reach, the lane width and what makes a receiver best.
+    """
+    best, best_score = None, -1e9
+    for mate in match.team_players(p.sign):
+        if mate is p or mate.goalie:
+            continue
+        dist = math.hypot(mate.x - p.x, mate.y - p.y)
+        if dist < 6.0 or dist > max_dist or not match.lane_open(p.x, p.y, mate.x, mate.y, -p.sign, lane):
+            continue
+        if score(mate) > best_score:
+            best, best_score = mate, score(mate)
+    return best if best is not None else nearest_teammate(match, p)
 
 
 def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True, ahead: float | None = None) -> "Player":
@@ -449,17 +467,7 @@ class WingPolicy(TeamPolicy):
         shot = self.full_power_shot(match, p, geo, feats, restart, q["dir_sigma"])
         if shot is not None:
             return shot
-        best, best_score = None, -1e9
-        for mate in match.team_players(p.sign):
-            if mate is p or mate.goalie:
-                continue
-            dist = math.hypot(mate.x - p.x, mate.y - p.y)
-            if dist < 6.0 or dist > 30.0 or not match.lane_open(p.x, p.y, mate.x, mate.y, -p.sign, 2.5):
-                continue
-            score = abs(mate.y) + 0.5 * mate.sign * mate.x
-            if score > best_score:
-                best, best_score = mate, score
-        mate = best if best is not None else nearest_teammate(match, p)
+        mate = open_receiver(match, p, 30.0, 2.5, lambda m: abs(m.y) + 0.5 * m.sign * m.x)
         dist = math.hypot(mate.x - match.ball_x, mate.y - match.ball_y)
         power = clip(q["b0"] + q["b1"] * dist + match.rng.gauss(0.0, q["sigma"]), 5.0, 100.0)
         d = self.aim(match, p, (mate.x, mate.y), power, geo)
@@ -495,16 +503,7 @@ class DirectPolicy(TeamPolicy):
         shot = self.full_power_shot(match, p, geo, feats, restart, q["dir_sigma"])
         if shot is not None:
             return shot
-        best, best_x = None, -1e9
-        for mate in match.team_players(p.sign):
-            if mate is p or mate.goalie:
-                continue
-            dist = math.hypot(mate.x - p.x, mate.y - p.y)
-            if dist < 6.0 or dist > 35.0 or not match.lane_open(p.x, p.y, mate.x, mate.y, -p.sign, 3.0):
-                continue
-            if mate.sign * mate.x > best_x:
-                best, best_x = mate, mate.sign * mate.x
-        mate = best if best is not None else nearest_teammate(match, p)
+        mate = open_receiver(match, p, 35.0, 3.0, lambda m: m.sign * m.x)
         power, d = self.pass_by_speed(match, p, (mate.x, mate.y), q["arrival"], geo)
         return KickDecision("pass", "restart" if restart else "pass", power, d, (mate.x, mate.y), mate.unum, feats)
 

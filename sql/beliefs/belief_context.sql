@@ -5,17 +5,9 @@ with
 
 agent_state as (select * from {{ ref('agent_state') }}),
 env_state as (select * from {{ ref('env_state') }}),
-log as (select * from {{ ref('log') }}),
 player_type as (select * from {{ ref('player_type') }}),
 perception as (select * from {{ ref('perception') }}),
-
-match_params as (
-    select
-        log_id,
-        coalesce(try_cast(json_extract_string(server_param, '$.goal_width') as double), 14.02) as goal_width,
-        coalesce(try_cast(json_extract_string(server_param, '$.ball_size') as double), 0.085) as ball_size,
-    from log
-),
+match_param as (select * from {{ ref('match_param') }}),
 
 own as (
     select
@@ -42,7 +34,7 @@ own as (
         m.goal_width,
     from agent_state as a
     inner join env_state as e using (log_id, cycle, stopped)
-    inner join match_params as m using (log_id)
+    inner join match_param as m using (log_id)
     left join player_type as t on t.log_id = a.log_id and t.id = a.player_type
     where a.is_alive
 ),

@@ -16,19 +16,7 @@ with
 
 touch_lookahead as (select * from {{ ref('touch_lookahead') }}),
 agent_state as (select * from {{ ref('agent_state') }}),
-log as (select * from {{ ref('log') }}),
-
-match_param as (
-    select
-        log_id,
-        coalesce(
-            try_cast(json_extract_string(server_param, '$.ball_decay') as double), {{ domain.goals.default_ball_decay }}
-        ) as ball_decay,
-        coalesce(
-            try_cast(json_extract_string(server_param, '$.goal_width') as double), {{ domain.goals.default_goal_width }}
-        ) as goal_width,
-    from log
-),
+match_param as (select * from {{ ref('match_param') }}),
 
 defence as (
     -- the last outfield defender of each side on each show: the field player nearest its own goal line
