@@ -9,21 +9,17 @@ per-view seconds, rows and columns, and the best total. Target: <= 10 s on the 2
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-# Python puts this script's folder first on sys.path, where benchmarks/select.py would shadow the standard `select`
-# module that duckdb's imports need: look in the repository root instead.
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[0] = str(ROOT)
 
-import argparse  # noqa: E402
-import os  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
+import argparse
+import os
+import tempfile
+import time
 
-import pylogmine  # noqa: E402
-from pylogmine.cli.render import FEATURE_VIEWS, drop_materialised, materialize  # noqa: E402
+import pylogmine
+from pylogmine.cli.render import FEATURE_VIEWS, drop_materialised, materialize
 
 DEFAULT_MATCH = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
 

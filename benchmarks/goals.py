@@ -9,20 +9,15 @@ recomputation from the raw tables.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-# Run as `python benchmarks/goals.py`, Python puts benchmarks/ first on sys.path, where a script named like a standard
-# module (benchmarks/select.py) would shadow it; search the checkout instead.
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
-sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != HERE]
+ROOT = Path(__file__).resolve().parents[1]
 
-import argparse  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
+import argparse
+import tempfile
+import time
 
-import pylogmine  # noqa: E402
+import pylogmine
 
 DEFAULT_MATCH = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
 GOAL_VIEWS = ["touch_attempt", "ball_touch", "touch_lookahead", "kick_outcome", "tackle_outcome", "team_summary"]

@@ -10,12 +10,8 @@ dataset views (perception and beliefs computed on the fly) is timed apart from t
 
 from __future__ import annotations
 
-import os
 import sys
 
-# benchmarks/ holds scripts named like standard modules (select.py): keep this folder off the import path
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 
 import argparse
 import json
@@ -29,12 +25,12 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import pylogmine  # noqa: E402
-from pylogmine.domain import load_domain  # noqa: E402
-from pylogmine.learn import evaluate_group, load_config  # noqa: E402
-from pylogmine.learn.budget import BudgetRunner  # noqa: E402
-from pylogmine.learn.data import groups, load_dataset  # noqa: E402
-from pylogmine.learn.flow import LearnResult, best_by_team, run_learning  # noqa: E402
+import pylogmine
+from pylogmine.domain import load_domain
+from pylogmine.learn import evaluate_group, load_config
+from pylogmine.learn.budget import BudgetRunner
+from pylogmine.learn.data import groups, load_dataset
+from pylogmine.learn.flow import LearnResult, best_by_team, run_learning
 
 DATA = ROOT.parent / "shared" / "data" / "robocup"
 FULL = sorted((DATA / "full").glob("*.rcg.gz"))

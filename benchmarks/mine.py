@@ -15,17 +15,14 @@ from __future__ import annotations
 
 import sys
 
-# benchmarks/select.py would shadow the standard library's `select` (which subprocess imports) when this file is
-# run as a script, since Python puts the script's folder first on sys.path.
-sys.path[:] = [p for p in sys.path if p != __file__.rsplit("/", 1)[0]]
 
-import argparse  # noqa: E402
-import os  # noqa: E402
-import shutil  # noqa: E402
-import subprocess  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data"

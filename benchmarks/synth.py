@@ -5,21 +5,14 @@
 
 from __future__ import annotations
 
-import os
-import sys
+import argparse
+import json
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
 
-# benchmarks/ holds a select.py that would shadow the standard library's `select` when this runs as a script
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
-
-import argparse  # noqa: E402
-import json  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from collections import Counter  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-from pylogmine.synth import generate_match  # noqa: E402
+from pylogmine.synth import generate_match
 
 
 def main() -> None:

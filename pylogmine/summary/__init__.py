@@ -13,5 +13,5 @@
 - :mod:`.api` (files) and :mod:`.windows` (a database's own action windows): what the CLI and
   ``Workspace.summarize`` call.
 
-Figures (on this machine) come from ``python benchmarks/select.py [--priors]``.
+Figures (on this machine) come from ``python benchmarks/selection.py [--priors]``.
 """

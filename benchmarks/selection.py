@@ -1,8 +1,8 @@
 """Benchmark: choosing summaries of a real match's action windows (thesis ch. 9-10), and what it costs.
 
-    python benchmarks/select.py                  # the real 2018 log (MT2018 vs YuShan2018), team MT2018
-    python benchmarks/select.py --fixture        # the LASH fixture hh.seq.gz (another match), no ingest
-    python benchmarks/select.py --priors         # also next-action priors: train on one full match, test on the other
+    python benchmarks/selection.py                  # the real 2018 log (MT2018 vs YuShan2018), team MT2018
+    python benchmarks/selection.py --fixture        # the LASH fixture hh.seq.gz (another match), no ingest
+    python benchmarks/selection.py --priors         # also next-action priors: train on one full match, test on the other
 
 Prints, for windows of --length consecutive symbols of one team:
 1. top-K (K = 50) from 100,000 candidate patterns by lazy greedy: time (target <= 5 s) and accuracy;
@@ -14,22 +14,18 @@ Prints, for windows of --length consecutive symbols of one team:
 
 from __future__ import annotations
 
-import os
 import sys
 
-# this file is named like the standard library's `select` module: keep its folder off the import path
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 
-import argparse  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import tempfile
+import time
+from pathlib import Path
 
-ROOT = Path(_HERE).parent
+ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pylogmine.summary import integrated, priors, select, store  # noqa: E402
+from pylogmine.summary import integrated, priors, select, store
 
 SHARED = ROOT.parent / "shared" / "data"
 REAL_2018 = SHARED / "robocup" / "real" / "20180504161434-MT2018_2-vs-YuShan2018_0.rcl.gz"
