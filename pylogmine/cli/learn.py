@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .app import app, console, err_console, fail
+from .app import app, console, err_console, fail, open_workspace
 
 
 @app.command()
@@ -35,14 +35,10 @@ def learn(
     """Fit and score action-parameter models per team; write results.json and report.html."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from ..learn.flow import best_by_team, run_learning
+    from ..learn.flow import best_by_team
     from ..report import write_report
-    from ..workspace import Workspace
 
-    if not db.exists():
-        raise fail(f"{db}: no such database")
-    ws = Workspace(db, domain)
-    try:
+    with open_workspace(db, domain=domain) as ws:
         known = list(ws.domain.get("learning", {}).get("actions", {}))
         actions = known if action == "all" else [a.strip() for a in action.split(",") if a.strip()]
         unknown = [a for a in actions if a not in known]
@@ -66,8 +62,6 @@ def learn(
                 raise fail(str(error).strip("'\""))
         result.write(out)
         report = write_report(result, out)
-    finally:
-        ws.close()
     best = best_by_team(result.records)
     if not best.empty:
         key = best.pivot_table(index=["action", "task", "feature_set"], columns="team", values="r2")

@@ -22,7 +22,7 @@ from sqlglot import exp
 
 from .. import views
 from ..domain import DomainError, load_domain
-from .app import app, console, fail
+from .app import app, console, fail, open_workspace
 
 DIALECTS = ("duckdb", "spark", "trino")
 
@@ -144,12 +144,8 @@ def features(
     ),
 ) -> None:
     """Create the feature views and store perception, agent_view, belief and the datasets as tables in SCHEMA."""
-    import pylogmine
-
-    if not db.exists():
-        raise fail(f"{db}: no such database")
     try:
-        with pylogmine.open(db, domain=domain) as ws:
+        with open_workspace(db, domain=domain) as ws:
             names = list(FEATURE_VIEWS)
             if view:
                 unknown = [v for v in view if v not in views.catalog()]
