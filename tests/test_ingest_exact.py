@@ -1,6 +1,6 @@
 """Every value of every show equals an independent reading of the raw lines (a plain Python tokenizer).
 
-The adapter reads with regular expressions in DuckDB; this test reads the same file token by token, the
+The adapter reads token positions in DuckDB after a full-line pattern check; this test reads the same file token by token, the
 way librcsc's rcg2txt walks the s-expressions, and compares every player and ball value of every show.
 """
 
@@ -12,7 +12,8 @@ from pathlib import Path
 import duckdb
 import pytest
 
-from conftest import FULL_MATCH
+import pylogmine
+from conftest import FULL_MATCH, ROBOCUP
 
 COUNTERS = ["kick", "dash", "turn", "catch", "move", "turn_neck", "change_view", "say", "tackle", "pointto",
             "attentionto", "change_focus"]
@@ -60,10 +61,27 @@ def _read_shows(path: Path) -> tuple[list[tuple], list[tuple]]:
     return balls, players
 
 
-@pytest.mark.parametrize("rcg", [FULL_MATCH.with_suffix(".rcg.gz")], ids=["ULG6"])
-def test_every_show_value_equals_an_independent_reader(full_match_db: Path, rcg: Path) -> None:
+# every rcg version: ULG6 and ULG5 full matches, the short ULG4 league game, and a real ULG5 excerpt whose
+# players point (two more numbers after the neck, which shift every later token)
+CASES = {
+    "ULG6": FULL_MATCH.with_suffix(".rcg.gz"),
+    "ULG5": ROBOCUP / "full" / "20261212192335-HELIOS_base_4-vs-Agent2D_4.rcg.gz",
+    "ULG4": ROBOCUP / "league" / "20261213192826-Cyrus2DBase_0-vs-HELIOS_base_0.rcg.gz",
+    "ULG5-pointing": ROBOCUP / "real" / "20190314135110-CYRUS_0-vs-HELIOS2018_1.rcg.gz",
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_every_show_value_equals_an_independent_reader(full_match_db: Path, tmp_path: Path, case: str) -> None:
+    rcg, version = CASES[case], case[:4]
+    assert gzip.decompress(rcg.read_bytes())[:4].decode() == version
     balls, players = _read_shows(rcg)
-    con = duckdb.connect(str(full_match_db), read_only=True)
+    db = full_match_db
+    if case != "ULG6":
+        db = tmp_path / "one.duckdb"
+        with pylogmine.open(db) as ws:
+            ws.ingest([rcg])
+    con = duckdb.connect(str(db), read_only=True)
     db_balls = con.execute("select cycle, stopped, ball_x, ball_y, ball_vx, ball_vy from env_state order by show_no").fetchall()
     assert db_balls == balls
     counters = ", ".join(f"count_{c}" for c in COUNTERS)
@@ -76,6 +94,9 @@ def test_every_show_value_equals_an_independent_reader(full_match_db: Path, rcg:
         order by e.show_no, side, unum
         """
     ).fetchall()
-    assert len(db_players) == len(players) == 6569 * 22
+    assert len(db_players) == len(players) >= len(balls) * 11
     assert db_players == players  # the server writes l 1..11 then r 1..11 in every show
+    # the optional parts occur, so their token shifts are exercised
+    assert any(p[22] is not None for p in players)                       # attention (f side unum)
+    assert any(p[12] is not None for p in players) == (case == "ULG5-pointing")
     con.close()

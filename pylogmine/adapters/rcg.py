@@ -16,13 +16,6 @@ import duckdb
 from .source import LogFormatError, SourceText, report_bad_lines
 
 NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_N = f"({NUM})"
-PLAYER_BLOCK = r"\(\([lr] \d+\)[^()]*(?:\([^()]*\)[^()]*)*\)"
-PLAYER_FIELDS = [
-    "side", "unum", "player_type", "state", "x", "y", "vx", "vy", "body", "neck", "point_x", "point_y",
-    "view_quality", "view_width", "focus_dist", "focus_dir", "stamina", "effort", "recovery", "capacity",
-    "attention_side", "attention_unum", "counts",
-]
 COUNTERS = [
     "kick", "dash", "turn", "catch", "move", "turn_neck", "change_view", "say", "tackle", "pointto",
     "attentionto", "change_focus",
@@ -220,32 +213,20 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
     )
 
 
-def _player_re(version: int, capture: bool) -> str:
+def _player_re(version: int) -> str:
     """One player of a show line in this version's exact layout (counters, focus point, capacity)."""
-    def group(pattern: str) -> str:
-        return f"({pattern})" if capture else f"(?:{pattern})"
-
-    n = group(NUM)
-    digits = group(r"\d+")
-    focus = rf" \(fp {n} {n}\)" if version == 6 else ""
-    capacity = f" {n}" if version > 4 else ""
-    counters = group(r"\d+(?: \d+){%d}" % ((12 if version == 6 else 11) - 1))
+    focus = rf" \(fp {NUM} {NUM}\)" if version == 6 else ""
+    capacity = f" {NUM}" if version > 4 else ""
+    counters = r"\d+(?: \d+){%d}" % ((12 if version == 6 else 11) - 1)
     return (
-        rf"\(\({group('[lr]')} {digits}\) {digits} {group('0x[0-9a-fA-F]+|0')} {n} {n} {n} {n} {n} {n}(?: {n} {n})?"
-        rf" \(v {group('[hl]')} {n}\){focus} \(s {n} {n} {n}{capacity}\)"
-        rf"(?: \(f {group('[lr]')} {digits}\))? \(c {counters}\)\)"
+        rf"\(\([lr] \d+\) \d+ (?:0x[0-9a-fA-F]+|0)(?: {NUM}){{6}}(?: {NUM} {NUM})?"
+        rf" \(v [hl] {NUM}\){focus} \(s {NUM} {NUM} {NUM}{capacity}\)"
+        rf"(?: \(f [lr] \d+\))? \(c {counters}\)\)"
     )
 
 
 def show_line_re(version: int) -> str:
-    return rf"\(show \d+ \(\(b\)(?: {NUM}){{4}}\)(?: {_player_re(version, False)})*\)"
-
-
-def _player_fields(version: int) -> list[str]:
-    skip = set() if version == 6 else {"focus_dist", "focus_dir"}
-    if version == 4:
-        skip.add("capacity")
-    return [f for f in PLAYER_FIELDS if f not in skip]
+    return rf"\(show \d+ \(\(b\)(?: {NUM}){{4}}\)(?: {_player_re(version)})*\)"
 
 
 def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
@@ -282,52 +263,69 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
     )
 
 
-def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, version: int, team_l: str | None, team_r: str | None) -> None:
-    """Write the match's shows, players, events and player types (inside the caller's transaction)."""
-    fields = _player_fields(version)
-    names = ", ".join(f"'{f}'" for f in fields)
+def _player_columns(version: int) -> str:
+    """Typed agent_state columns from `t`, one player's tokens with the parentheses removed.
+
+    The line passed the version's full pattern already, so every token sits at a known place: two optional
+    pointing numbers after the neck shift the rest by `k`, the focus point (ULG6) and capacity (ULG5+) by
+    fixed amounts, the attention target `(f side unum)` is present or not, and the counters end the block.
+    Positions are ~5x cheaper than a capturing regular expression on 150k blocks.
+    """
+    focus = 3 if version == 6 else 0
+    after_s = 14 + focus                      # where 's' stands, before the k shift
+    capacity = 1 if version > 4 else 0
+    f_mark = after_s + 4 + capacity
     n_counters = 12 if version == 6 else 11
     counts = ", ".join(
-        f"cast(c[{i + 1}] as integer) as count_{name}" if i < n_counters else f"null::integer as count_{name}"
+        f"t[{i - n_counters}]::integer as count_{name}" if i < n_counters else f"null::integer as count_{name}"
         for i, name in enumerate(COUNTERS)
     )
-    optional = {f: f"null::double as {f}" for f in ("focus_dist", "focus_dir", "capacity") if f not in fields}
-    value = lambda f, cast: optional.get(f, f"nullif(p.{f}, '')::{cast} as {f}")  # noqa: E731
+    return f"""
+        t[1] as side, t[2]::integer as unum, t[3]::integer as player_type, t[4]::uinteger as state,
+        t[5]::double as x, t[6]::double as y, t[7]::double as vx, t[8]::double as vy,
+        t[9]::double as body, t[10]::double as neck,
+        case when k = 2 then t[11]::double end as point_x, case when k = 2 then t[12]::double end as point_y,
+        t[12 + k] as view_quality, t[13 + k]::double as view_width,
+        {"t[15 + k]::double" if focus else "null::double"} as focus_dist,
+        {"t[16 + k]::double" if focus else "null::double"} as focus_dir,
+        t[{after_s + 1} + k]::double as stamina, t[{after_s + 2} + k]::double as effort,
+        t[{after_s + 3} + k]::double as recovery,
+        {f"t[{after_s + 4} + k]::double" if capacity else "null::double"} as capacity,
+        case when t[{f_mark} + k] = 'f' then t[{f_mark + 1} + k] end as attention_side,
+        case when t[{f_mark} + k] = 'f' then t[{f_mark + 2} + k]::integer end as attention_unum,
+        {counts}"""
+
+
+def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, version: int, team_l: str | None, team_r: str | None) -> None:
+    """Write the match's shows, players, events and player types (inside the caller's transaction)."""
     typed = ", ".join(f"try_cast(params->>'{c}' as double) as {c}" for c in PLAYER_TYPE_COLUMNS)
     con.execute(f"insert into player_type select $log_id, id, {typed}, params from _rcg_player_type", {"log_id": log_id})
     con.execute("insert into env_state select $log_id, * from _rcg_env", {"log_id": log_id})
     con.execute("insert into team_event by name select $log_id as log_id, * from _rcg_event", {"log_id": log_id})
+    # ' ((' starts every player and nothing inside one: after '(show N' and the ball come the players
     con.execute(
         f"""
         insert into agent_state by name
         with
         blocks as (
-            select line_no, unnest(regexp_extract_all(line, $block)) as block
+            select line_no, unnest(string_split(line, ' ((')[3:]) as block
             from _rcg_line where starts_with(line, '(show ')
         ),
-        players as (
-            select line_no, regexp_extract(block, $re, [{names}]) as p from blocks
+        tokens as (
+            select line_no, string_split(replace(replace(block, '(', ''), ')', ''), ' ') as t from blocks
         ),
-        typed as (
-            select line_no, p, string_split(p.counts, ' ') as c from players
+        shifted as (
+            select line_no, t, case when t[11] = 'v' then 0 else 2 end as k from tokens
+        ),
+        players as (
+            select line_no, {_player_columns(version)} from shifted
         )
-        select $log_id as log_id, e.cycle, e.stopped, p.side,
-               case p.side when 'l' then $team_l else $team_r end as team,
-               p.unum::integer as unum, p.player_type::integer as player_type, cast(p.state as uinteger) as state,
-               p.x::double as x, p.y::double as y, p.vx::double as vx, p.vy::double as vy,
-               p.body::double as body, p.neck::double as neck,
-               nullif(p.point_x, '')::double as point_x, nullif(p.point_y, '')::double as point_y,
-               p.view_quality, p.view_width::double as view_width,
-               {value('focus_dist', 'double')}, {value('focus_dir', 'double')},
-               p.stamina::double as stamina, p.effort::double as effort, p.recovery::double as recovery,
-               {value('capacity', 'double')},
-               nullif(p.attention_side, '') as attention_side, nullif(p.attention_unum, '')::integer as attention_unum,
-               {counts}
-        from typed as p
+        select $log_id as log_id, e.cycle, e.stopped,
+               case p.side when 'l' then $team_l else $team_r end as team, p.* exclude (line_no)
+        from players as p
         inner join _rcg_env as e using (line_no)
         """,
-        {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or "", "block": PLAYER_BLOCK,
-         "re": _player_re(version, True)},
+        {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or ""},
     )
 
 
