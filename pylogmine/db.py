@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import duckdb
-import sqlglot
 
 from .resources import migrations_dir
 
@@ -79,6 +78,13 @@ def current_version(con: duckdb.DuckDBPyConnection) -> int:
     return con.execute("select coalesce(max(version), 0) from schema_version").fetchone()[0]
 
 
+def _sqlglot_version() -> str:
+    """From the package metadata: importing sqlglot itself costs ~0.1 s that ingest would pay for nothing."""
+    from importlib.metadata import version
+
+    return version("sqlglot")
+
+
 def migrate(con: duckdb.DuckDBPyConnection) -> int:
     """Apply every migration newer than the database's version; return the new version."""
     known = migrations()
@@ -104,7 +110,7 @@ def migrate(con: duckdb.DuckDBPyConnection) -> int:
             con.execute(migration.path.read_text())
             con.execute(
                 "insert into schema_version (version, name, sqlglot_version) values (?, ?, ?)",
-                [migration.version, migration.name, sqlglot.__version__],
+                [migration.version, migration.name, _sqlglot_version()],
             )
             con.execute("commit")
         except Exception:

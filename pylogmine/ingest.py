@@ -1,24 +1,26 @@
 """Loading matches: pair files by stem, parse each into staging tables, then write one transaction.
 
-Parsing happens in temporary tables before anything touches the real ones, and the inserts of one match
-run in a single transaction, so a bad file leaves the database exactly as it was.
+Parsing, checking and typing happen in an in-memory stage before anything touches the real tables (the
+rcg and the rcl on two threads, each with its own cursor), and the inserts of one match run in a single
+transaction, so a bad file leaves the database exactly as it was.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import duckdb
 
-from .adapters.rcg import RcgInfo, check_rcg, insert_rcg, parse_rcg
-from .adapters.rcl import RclInfo, check_rcl, insert_rcl, parse_rcl, teams_from_stem
-from .adapters.source import LogFormatError, file_kind, match_stem, read_source
+from .adapters.rcg import RcgInfo, insert_rcg, parse_rcg
+from .adapters.rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
+from .adapters.source import STAGE, LogFormatError, SourceText, file_kind, match_stem, read_source
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
-_STAGING = ["_rcg_line", "_rcg_show_key", "_rcg_env", "_rcg_event", "_rcg_player_type", "_rcl_line", "_rcl_deep"]
+PARSERS = {"rcg": parse_rcg, "rcl": parse_rcl}
 
 
 class IngestError(ValueError):
@@ -69,15 +71,22 @@ def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: boo
     return results
 
 
-def _drop_staging(con: duckdb.DuckDBPyConnection) -> None:
-    for table in _STAGING:
-        con.execute(f"drop table if exists {table}")
+def _parse(con: duckdb.DuckDBPyConnection, kind: str, source: SourceText, lenient: bool) -> RcgInfo | RclInfo:
+    """One file into the stage, on its own cursor (DuckDB runs the two files' queries side by side)."""
+    cursor = con.cursor()
+    try:
+        cursor.execute(f"use {STAGE}")
+        return PARSERS[kind](cursor, source, lenient)
+    finally:
+        cursor.close()
 
 
 def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Path], replace: bool = False,
                  lenient: bool = False) -> IngestResult:
     """Load one match (an rcg, an rcl, or both) in one transaction."""
-    sources = {kind: read_source(path, lenient) for kind, path in sorted(files.items())}
+    kinds = sorted(files)
+    with ThreadPoolExecutor(len(kinds)) as pool:  # zlib and blake2b let go of the GIL
+        sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient), kinds)))
     log_id = hashlib.blake2b("|".join(f"{k}:{s.digest}" for k, s in sorted(sources.items())).encode(),
                              digest_size=8).hexdigest()
     result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()],
@@ -93,12 +102,14 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
     if others and not replace:
         raise IngestError(f"match {stem} is already loaded as log {', '.join(others)} from other files; "
                           "use --replace to load it from these")
-    rcg = rcl = None
     # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
     con.execute("set preserve_insertion_order = false")
+    con.execute(f"attach ':memory:' as {STAGE}")
     try:
-        rcg = parse_rcg(con, sources["rcg"], lenient) if "rcg" in sources else None
-        rcl = parse_rcl(con, sources["rcl"], lenient) if "rcl" in sources else None
+        with ThreadPoolExecutor(len(kinds)) as pool:
+            parsing = {k: pool.submit(_parse, con, k, sources[k], lenient) for k in kinds}
+        infos = {k: future.result() for k, future in parsing.items()}  # the first failure, rcg before rcl
+        rcg, rcl = infos.get("rcg"), infos.get("rcl")
         con.execute("begin transaction")
         try:
             for old in ([log_id] if result.status == "replaced" else []) + others:
@@ -108,22 +119,19 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
                 result.status = "replaced"
             team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
             if rcg is not None:
-                insert_rcg(con, log_id, rcg.version, team_l, team_r)
-                check_rcg(con, log_id, sources["rcg"], lenient, rcg.skipped)
+                insert_rcg(con, log_id, team_l, team_r)
             if rcl is not None:
                 insert_rcl(con, log_id, team_l, team_r)
-                check_rcl(con, log_id, sources["rcl"], lenient, rcl.skipped)
             con.execute("commit")
         except Exception:
             con.execute("rollback")
             raise
     finally:
-        _drop_staging(con)
+        con.execute(f"detach {STAGE}")
         con.execute("reset preserve_insertion_order")
-    for kind, info in (("rcg", rcg), ("rcl", rcl)):
-        if info is not None:
-            skipped = [*sources[kind].skipped, *info.skipped]
-            result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
+    for kind, info in infos.items():
+        skipped = [*sources[kind].skipped, *info.skipped]
+        result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
     for table in TABLES:
         result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
     return result

@@ -10,8 +10,7 @@ from typing import TYPE_CHECKING, Any, Iterable
 
 import duckdb
 
-from . import db, views
-from .domain import load_domain
+from . import db
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -25,7 +24,20 @@ class Workspace:
     def __init__(self, path: str | Path | None = None, domain: str | Path | None = None) -> None:
         self.path = Path(path) if path is not None else None
         self.con: duckdb.DuckDBPyConnection = db.connect(self.path)
-        self.domain: dict[str, Any] = load_domain(domain)
+        self._domain_file = domain
+        self._domain: dict[str, Any] | None = None
+        if domain is not None:  # a file the user chose: refuse a bad one now, not at its first use
+            self._domain = self.domain
+
+    @property
+    def domain(self) -> dict[str, Any]:
+        """The checked domain file, read at first use: ingest needs none, and checking every expression
+        with sqlglot costs a tenth of a second of every command."""
+        if self._domain is None:
+            from .domain import load_domain
+
+            self._domain = load_domain(self._domain_file)
+        return self._domain
 
     # -- SQL -------------------------------------------------------------------------------------
     def sql(self, query: str, params: Iterable[Any] | None = None) -> "pd.DataFrame":
@@ -38,6 +50,8 @@ class Workspace:
 
     def build_views(self, names: Iterable[str] | None = None) -> list[str]:
         """Create the domain's views (default: all) in the database."""
+        from . import views
+
         return views.create_views(self.con, self.domain, names)
 
     # -- ingest ----------------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from typing import Any
 
 import duckdb
 
-from .source import LogFormatError, SourceText, report_bad_lines
+from .source import STAGE, LogFormatError, SourceText, report_bad_lines
 
 NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 COUNTERS = [
@@ -58,20 +58,23 @@ def _version(source: SourceText) -> int:
 
 
 def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RcgInfo:
-    """Check every line and stage the small tables (_rcg_line, _rcg_env, _rcg_event, _rcg_player_type)."""
+    """Check every line and stage typed rows (rcg_env, rcg_player, rcg_event, rcg_player_type).
+
+    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcl's parse.
+    """
     version = _version(source)
     skipped: list[tuple[int, str]] = []
     con.execute(
         """
-        create or replace temp table _rcg_line as
+        create or replace table rcg_line as
         with split as (select string_split(?, chr(10)) as lines)
         select unnest(range(1, len(lines) + 1)) as line_no, unnest(lines) as line from split
         """,
         [source.text],
     )
-    n_lines = con.execute("select max(line_no) from _rcg_line").fetchone()[0]
+    n_lines = con.execute("select max(line_no) from rcg_line").fetchone()[0]
     # a final newline leaves one empty last element: that is not a line
-    con.execute("delete from _rcg_line where line_no = ? and line = ''", [n_lines])
+    con.execute("delete from rcg_line where line_no = ? and line = ''", [n_lines])
 
     kinds = " or ".join(f"starts_with(line, '{p}')" for p in KNOWN_PREFIXES)
     bad = con.execute(
@@ -86,7 +89,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
             when starts_with(line, '(msg ') and not regexp_full_match(line, '\\(msg \\d+ \\d+ ".*"\\)') then 'malformed msg line'
             when regexp_matches(line, '^\\((server_param|player_param|player_type) ') and not regexp_full_match(line, $param) then 'malformed parameter line'
         end as reason
-        from _rcg_line
+        from rcg_line
         where line_no > 1 and reason is not null
         order by line_no
         """,
@@ -96,17 +99,17 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     # number the shows before any bad one is dropped (lenient mode), so (cycle, stopped) still matches the rcl
     con.execute(
         """
-        create or replace temp table _rcg_show_key as
+        create or replace table rcg_show_key as
         select line_no, cycle,
                (row_number() over (partition by cycle order by line_no) - 1)::integer as stopped,
                (row_number() over (order by line_no) - 1)::integer as show_no
         from (select line_no, try_cast(split_part(left(line, 24), ' ', 2) as integer) as cycle
-              from _rcg_line where starts_with(line, '(show '))
+              from rcg_line where starts_with(line, '(show '))
         where cycle is not null
         """
     )
     if bad:
-        con.execute("delete from _rcg_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
+        con.execute("delete from rcg_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
 
     params = _parse_params(con)
     _parse_events(con)
@@ -114,13 +117,15 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
 
     teams = con.execute(
         "select team_l, team_r, score_l, score_r, pen_score_l, pen_miss_l, pen_score_r, pen_miss_r "
-        "from _rcg_event where kind = 'team' order by line_no desc limit 1"
+        "from rcg_event where kind = 'team' order by line_no desc limit 1"
     ).fetchone()
     final_team = None
     if teams:
         keys = ["team_l", "team_r", "score_l", "score_r", "pen_score_l", "pen_miss_l", "pen_score_r", "pen_miss_r"]
         final_team = dict(zip(keys, teams))
-    first, last, count = con.execute("select min(cycle), max(cycle), count(*) from _rcg_env").fetchone()
+    first, last, count = con.execute("select min(cycle), max(cycle), count(*) from rcg_env").fetchone()
+    _parse_players(con, version)
+    check_rcg(con, source, lenient, skipped)
     return RcgInfo(
         version=version,
         server_param=params.get("server_param", {}),
@@ -151,7 +156,7 @@ def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
         select line_no, regexp_extract(line, '^\\(([a-z_]+)', 1) as kind,
                regexp_extract_all(line, $pair, 1) as names,
                regexp_extract_all(line, $pair, 2) as values
-        from _rcg_line
+        from rcg_line
         where regexp_matches(line, '^\\((server_param|player_param|player_type) ')
         order by line_no
         """,
@@ -166,11 +171,11 @@ def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
         else:
             out[kind] = record
     con.execute(
-        "create or replace temp table _rcg_player_type as select * from (select 0 as id, ''::json as params) where false"
+        "create or replace table rcg_player_type as select * from (select 0 as id, ''::json as params) where false"
     )
     if types:
         con.execute(
-            "create or replace temp table _rcg_player_type as "
+            "create or replace table rcg_player_type as "
             "select cast(unnest(?) as integer) as id, cast(unnest(?) as json) as params",
             [[int(t.get("id", i)) for i, t in enumerate(types)], [json.dumps(t, separators=(",", ":")) for t in types]],
         )
@@ -180,7 +185,7 @@ def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
 def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
     con.execute(
         """
-        create or replace temp table _rcg_event as
+        create or replace table rcg_event as
         with
         playmode as (
             select line_no, cast(regexp_extract(line, '^\\(playmode (\\d+)', 1) as integer) as cycle,
@@ -188,7 +193,7 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
                    null::varchar as team_l, null::varchar as team_r, null::integer as score_l, null::integer as score_r,
                    null::integer as pen_score_l, null::integer as pen_miss_l, null::integer as pen_score_r,
                    null::integer as pen_miss_r, null::integer as board, null::varchar as message
-            from _rcg_line where starts_with(line, '(playmode ')
+            from rcg_line where starts_with(line, '(playmode ')
         ),
         team as (
             select line_no, t.cycle::integer, 'team', null, t.team_l, t.team_r, t.score_l::integer, t.score_r::integer,
@@ -197,7 +202,7 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
             from (
                 select line_no, regexp_extract(line, '^\\(team (\\d+) (\\S+) (\\S+) (\\d+) (\\d+)(?: (\\d+) (\\d+) (\\d+) (\\d+))?\\)$',
                     ['cycle', 'team_l', 'team_r', 'score_l', 'score_r', 'psl', 'pml', 'psr', 'pmr']) as t
-                from _rcg_line where starts_with(line, '(team ')
+                from rcg_line where starts_with(line, '(team ')
             )
         ),
         msg as (
@@ -205,7 +210,7 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
                    m.board::integer, m.message
             from (
                 select line_no, regexp_extract(line, '^\\(msg (\\d+) (\\d+) "(.*)"\\)$', ['cycle', 'board', 'message']) as m
-                from _rcg_line where starts_with(line, '(msg ')
+                from rcg_line where starts_with(line, '(msg ')
             )
         )
         select * from playmode union all select * from team union all select * from msg
@@ -233,7 +238,7 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
     """The per-show staging table (small): cycle, stopped, ball, playmode and score in force."""
     con.execute(
         f"""
-        create or replace temp table _rcg_env as
+        create or replace table rcg_env as
         with
         shows as (
             select line_no, h.cycle::integer as cycle, h.bx::double as ball_x, h.by::double as ball_y,
@@ -241,11 +246,11 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
             from (
                 select line_no, regexp_extract(line, '^\\(show (\\d+) \\(\\(b\\) ({NUM}) ({NUM}) ({NUM}) ({NUM})\\)',
                                                ['cycle', 'bx', 'by', 'bvx', 'bvy']) as h
-                from _rcg_line where starts_with(line, '(show ')
+                from rcg_line where starts_with(line, '(show ')
             )
         ),
-        playmode as (select line_no, playmode from _rcg_event where kind = 'playmode'),
-        team as (select line_no, score_l, score_r from _rcg_event where kind = 'team'),
+        playmode as (select line_no, playmode from rcg_event where kind = 'playmode'),
+        team as (select line_no, score_l, score_r from rcg_event where kind = 'team'),
         with_playmode as (
             select s.*, coalesce(p.playmode, 'before_kick_off') as playmode
             from shows as s asof left join playmode as p on s.line_no >= p.line_no
@@ -258,7 +263,7 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
                s.line_no::integer as line_no, s.playmode, s.ball_x, s.ball_y, s.ball_vx, s.ball_vy,
                s.score_l::integer as score_l, s.score_r::integer as score_r
         from with_score as s
-        inner join _rcg_show_key as k using (line_no)
+        inner join rcg_show_key as k using (line_no)
         """
     )
 
@@ -296,75 +301,77 @@ def _player_columns(version: int) -> str:
         {counts}"""
 
 
-def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, version: int, team_l: str | None, team_r: str | None) -> None:
-    """Write the match's shows, players, events and player types (inside the caller's transaction)."""
-    typed = ", ".join(f"try_cast(params->>'{c}' as double) as {c}" for c in PLAYER_TYPE_COLUMNS)
-    con.execute(f"insert into player_type select $log_id, id, {typed}, params from _rcg_player_type", {"log_id": log_id})
-    con.execute("insert into env_state select $log_id, * from _rcg_env", {"log_id": log_id})
-    con.execute("insert into team_event by name select $log_id as log_id, * from _rcg_event", {"log_id": log_id})
+def _parse_players(con: duckdb.DuckDBPyConnection, version: int) -> None:
     # ' ((' starts every player and nothing inside one: after '(show N' and the ball come the players
     con.execute(
         f"""
-        insert into agent_state by name
+        create or replace table rcg_player as
         with
         blocks as (
             select line_no, unnest(string_split(line, ' ((')[3:]) as block
-            from _rcg_line where starts_with(line, '(show ')
+            from rcg_line where starts_with(line, '(show ')
         ),
         tokens as (
             select line_no, string_split(replace(replace(block, '(', ''), ')', ''), ' ') as t from blocks
         ),
         shifted as (
             select line_no, t, case when t[11] = 'v' then 0 else 2 end as k from tokens
-        ),
-        players as (
-            select line_no, {_player_columns(version)} from shifted
         )
-        select $log_id as log_id, e.cycle, e.stopped,
-               case p.side when 'l' then $team_l else $team_r end as team, p.* exclude (line_no)
-        from players as p
-        inner join _rcg_env as e using (line_no)
-        """,
-        {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or ""},
+        select line_no, {_player_columns(version)} from shifted
+        """
     )
 
 
-def check_rcg(con: duckdb.DuckDBPyConnection, log_id: str, source: SourceText, lenient: bool,
+def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+    """Write the staged shows, players, events and player types (inside the caller's transaction)."""
+    typed = ", ".join(f"try_cast(params->>'{c}' as double) as {c}" for c in PLAYER_TYPE_COLUMNS)
+    params = {"log_id": log_id}
+    con.execute(f"insert into player_type select $log_id, id, {typed}, params from {STAGE}.rcg_player_type", params)
+    con.execute(f"insert into env_state select $log_id, * from {STAGE}.rcg_env", params)
+    con.execute(f"insert into team_event by name select $log_id as log_id, * from {STAGE}.rcg_event", params)
+    con.execute(
+        f"""
+        insert into agent_state by name
+        select $log_id as log_id, e.cycle, e.stopped,
+               case p.side when 'l' then $team_l else $team_r end as team, p.* exclude (line_no)
+        from {STAGE}.rcg_player as p
+        inner join {STAGE}.rcg_env as e using (line_no)
+        """,
+        {**params, "team_l": team_l or "", "team_r": team_r or ""},
+    )
+
+
+def check_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
               skipped: list[tuple[int, str]]) -> None:
-    """Values no server writes (checked on the inserted rows); lenient mode drops those shows."""
+    """Values no server writes (checked on the staged rows); lenient mode drops those shows."""
     limit = LIMITS
     bad = con.execute(
         f"""
         select line_no, reason from (
-            select e.line_no, case
-                when abs(a.x) > {limit['position']} or abs(a.y) > {limit['position']} then 'absurd player position'
-                when abs(a.vx) > {limit['velocity']} or abs(a.vy) > {limit['velocity']} then 'absurd player velocity'
-                when abs(a.body) > {limit['angle']} or abs(a.neck) > {limit['angle']} then 'absurd player angle'
-                when a.stamina > {limit['stamina']} then 'absurd stamina'
+            select line_no, case
+                when abs(x) > {limit['position']} or abs(y) > {limit['position']} then 'absurd player position'
+                when abs(vx) > {limit['velocity']} or abs(vy) > {limit['velocity']} then 'absurd player velocity'
+                when abs(body) > {limit['angle']} or abs(neck) > {limit['angle']} then 'absurd player angle'
+                when stamina > {limit['stamina']} then 'absurd stamina'
             end as reason
-            from agent_state as a join env_state as e using (log_id, cycle, stopped)
-            where a.log_id = $log_id
+            from rcg_player
             union all
             select line_no, case
                 when abs(ball_x) > {limit['position']} or abs(ball_y) > {limit['position']} then 'absurd ball position'
                 when abs(ball_vx) > {limit['velocity']} or abs(ball_vy) > {limit['velocity']} then 'absurd ball velocity'
                 when cycle > 1000000 then 'absurd cycle'
             end
-            from env_state where log_id = $log_id
+            from rcg_env
             union all
-            select min(e.line_no), 'the same player twice in one show'
-            from agent_state as a join env_state as e using (log_id, cycle, stopped)
-            where a.log_id = $log_id
-            group by a.cycle, a.stopped, a.side, a.unum having count(*) > 1
+            select line_no, 'the same player twice in one show'
+            from rcg_player group by line_no, side, unum having count(*) > 1
         )
         where reason is not null
         order by line_no
-        """,
-        {"log_id": log_id},
+        """
     ).fetchall()
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
-        shows = "select cycle, stopped from env_state where log_id = $log_id and line_no in (select unnest($lines))"
-        params = {"log_id": log_id, "lines": [b[0] for b in bad]}
-        con.execute(f"delete from agent_state where log_id = $log_id and (cycle, stopped) in ({shows})", params)
-        con.execute("delete from env_state where log_id = $log_id and line_no in (select unnest($lines))", params)
+        lines = {"lines": [b[0] for b in bad]}
+        con.execute("delete from rcg_player where line_no in (select unnest($lines))", lines)
+        con.execute("delete from rcg_env where line_no in (select unnest($lines))", lines)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import duckdb
 
-from .source import LogFormatError, SourceText, report_bad_lines
+from .source import STAGE, LogFormatError, SourceText, report_bad_lines
 
 _ATOM = r'[^()"]|"[^"]*"'
 CMD_RE = rf'\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM})*\))*\))*\))*\)'
@@ -83,20 +83,23 @@ def _diagnose(line: str) -> tuple[str | None, list[str] | None]:
 
 
 def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RclInfo:
-    """Check every line and stage them (_rcl_line, _rcl_deep for commands nested deeper than the pattern)."""
+    """Check every line and stage every command, typed, in rcl_command (rcl_line keeps the referee lines).
+
+    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse.
+    """
     skipped: list[tuple[int, str]] = []
     con.execute(
         """
-        create or replace temp table _rcl_line as
+        create or replace table rcl_line as
         with split as (select string_split(?, chr(10)) as lines)
         select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
         """,
         [source.text],
     )
-    n_lines = con.execute("select max(line_no) from _rcl_line").fetchone()[0]
-    con.execute("delete from _rcl_line where line_no = ? and line = ''", [n_lines])
+    n_lines = con.execute("select max(line_no) from rcl_line").fetchone()[0]
+    con.execute("delete from rcl_line where line_no = ? and line = ''", [n_lines])
     refused = con.execute(
-        "select line_no, line from _rcl_line where not regexp_full_match(line, $re) order by line_no", {"re": LINE_RE}
+        "select line_no, line from rcl_line where not regexp_full_match(line, $re) order by line_no", {"re": LINE_RE}
     ).fetchall()
     bad, deep = [], []
     for line_no, line in refused:
@@ -107,23 +110,25 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
             deep.append((line_no, commands))
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
-        con.execute("delete from _rcl_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
-    con.execute("create or replace temp table _rcl_deep (line_no integer, commands varchar[])")
+        con.execute("delete from rcl_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
+    con.execute("create or replace table rcl_deep (line_no integer, commands varchar[])")
     if deep:
-        con.execute("insert into _rcl_deep select unnest(?), unnest(?)", [[d[0] for d in deep], [d[1] for d in deep]])
+        con.execute("insert into rcl_deep select unnest(?), unnest(?)", [[d[0] for d in deep], [d[1] for d in deep]])
     inits = con.execute(
         r"""
         select regexp_extract(line, '\tRecv (.+)_\d+: ', 1) as team, min(line_no) as first_line,
                arg_min(try_cast(regexp_extract(line, '\(init [^()]*\(version ([0-9.]+)\)', 1) as double), line_no)
-        from _rcl_line
+        from rcl_line
         where contains(line, '(init ') and regexp_matches(line, '\tRecv .+_\d+: \(init ')
         group by team order by first_line
         """
     ).fetchall()
     first, last, count = con.execute(
-        "select min(split_part(line, ',', 1)::integer), max(split_part(line, ',', 1)::integer), count(*) from _rcl_line"
+        "select min(split_part(line, ',', 1)::integer), max(split_part(line, ',', 1)::integer), count(*) from rcl_line"
     ).fetchone()
     count += len(bad)  # the file's lines, the skipped ones included
+    _parse_commands(con)
+    check_rcl(con, source, lenient, skipped)
     return RclInfo(
         line_count=count,
         teams=[t for t, _, _ in inits],
@@ -134,26 +139,34 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     )
 
 
-def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
-    """Write every command and referee line (inside the caller's transaction)."""
-    params = {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or "", "cmd": CMD_RE}
+def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
     con.execute(
         r"""
-        insert into agent_action by name
+        create or replace table rcl_command as
         with
         recv as (
-            select line_no,
-                   split_part(line, ',', 1)::integer as cycle,
-                   split_part(split_part(line, chr(9), 1), ',', 2)::integer as stopped,
-                   split_part(split_part(line, ': ', 1), 'Recv ', 2) as name,
-                   substr(line, strpos(line, ': ') + 2) as cmds
-            from _rcl_line
-            where not contains(line, chr(9) || '(referee ')
+            -- who sent the line, once per line rather than per command; names are TEAM_UNUM, TEAM_Coach or
+            -- Coach (checked by LINE_RE), and team names may hold '_': the team is what precedes the last one
+            select line_no, cycle, stopped, sender, team,
+                   case when sender = 'player' then right(name, strpos(reverse(name), '_') - 1)::integer end as unum,
+                   cmds
+            from (
+                select line_no,
+                       split_part(line, ',', 1)::integer as cycle,
+                       split_part(split_part(line, chr(9), 1), ',', 2)::integer as stopped,
+                       split_part(split_part(line, ': ', 1), 'Recv ', 2) as name,
+                       substr(line, strpos(line, ': ') + 2) as cmds,
+                       case when name = 'Coach' then 'trainer'
+                            when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
+                       case when name <> 'Coach' then left(name, len(name) - strpos(reverse(name), '_')) end as team
+                from rcl_line
+                where not contains(line, chr(9) || '(referee ')
+            )
         ),
         cut as (
             -- most lines are (a x)(b y)(done): one '(' per command and no quotes, so a plain split cuts them;
             -- quoted text and nesting take the pattern, and nesting deeper than it the Python scanner
-            select r.line_no, r.cycle, r.stopped, r.name,
+            select r.* exclude (cmds),
                    case
                        when d.commands is not null then list_transform(d.commands, lambda c: c[2:-2])
                        when not contains(r.cmds, '"')
@@ -161,10 +174,10 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
                            then list_transform(string_split(r.cmds, ')('), lambda p: trim(p, '()'))
                        else list_transform(regexp_extract_all(r.cmds, $cmd), lambda c: c[2:-2])
                    end as commands
-            from recv as r left join _rcl_deep as d using (line_no)
+            from recv as r left join rcl_deep as d using (line_no)
         ),
         commands as (
-            select line_no, cycle, stopped, name, unnest(commands) as inner_command,
+            select * exclude (commands), unnest(commands) as inner_command,
                    generate_subscripts(commands, 1) - 1 as cmd_index
             from cut
         ),
@@ -172,16 +185,10 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
             select *,
                    split_part(inner_command, ' ', 1) as action,
                    trim(substr(inner_command, len(action) + 2)) as inner_text,
-                   string_split(inner_text, ' ') as t,
-                   case when name = 'Coach' then 'trainer'
-                        when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
-                   case when name = 'Coach' then null else regexp_extract(name, '^(.+)_[^_]+$', 1) end as team
+                   string_split(inner_text, ' ') as t
             from commands
         )
-        select $log_id as log_id, line_no, cmd_index::integer as cmd_index, cycle, stopped, sender, team,
-               case team when $team_l then 'l' when $team_r then 'r' end as side,
-               case when sender = 'player' then regexp_extract(name, '_(\d+)$', 1)::integer end as unum,
-               action,
+        select line_no, cmd_index::integer as cmd_index, cycle, stopped, sender, team, unum, action,
                try_cast(t[1] as double) as p1,
                case when p1 is not null then try_cast(t[2] as double) end as p2,
                case
@@ -192,23 +199,35 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
                '(' || inner_command || ')' as raw
         from parts
         """,
-        params,
+        {"cmd": CMD_RE},
+    )
+
+
+def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+    """Write the staged commands and referee lines (inside the caller's transaction)."""
+    con.execute(
+        f"""
+        insert into agent_action by name
+        select $log_id as log_id, case team when $team_l then 'l' when $team_r then 'r' end as side, *
+        from {STAGE}.rcl_command
+        """,
+        {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or ""},
     )
     con.execute(
-        r"""
+        rf"""
         insert into referee_event
         select $log_id, line_no, split_part(line, ',', 1)::integer, split_part(split_part(line, ',', 2), chr(9), 1)::integer,
                event, regexp_replace(event, '_\d+$', '')
-        from (select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event from _rcl_line)
+        from (select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event from {STAGE}.rcl_line)
         where event <> ''
         """,
         {"log_id": log_id},
     )
 
 
-def check_rcl(con: duckdb.DuckDBPyConnection, log_id: str, source: SourceText, lenient: bool,
+def check_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
               skipped: list[tuple[int, str]]) -> None:
-    """Parameters no client can have meant (checked on the inserted rows); lenient mode drops those lines."""
+    """Parameters no client can have meant (checked on the staged rows); lenient mode drops those lines."""
     checks = " ".join(
         f"when action = '{a}' and ({' or '.join(f'p{i + 1} is null' for i in range(n))}) "
         f"then '{a} needs {n} numeric parameter{'s' if n > 1 else ''}: ' || raw"
@@ -223,15 +242,13 @@ def check_rcl(con: duckdb.DuckDBPyConnection, log_id: str, source: SourceText, l
                 when abs(p1) > {ABSURD} or abs(p2) > {ABSURD} then 'absurd parameter: ' || raw
                 {checks}
             end as reason
-            from agent_action where log_id = $log_id
+            from rcl_command
         ) where reason is not null order by line_no
-        """,
-        {"log_id": log_id},
+        """
     ).fetchall()
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
-        con.execute("delete from agent_action where log_id = $log_id and line_no in (select unnest($lines))",
-                    {"log_id": log_id, "lines": [b[0] for b in bad]})
+        con.execute("delete from rcl_command where line_no in (select unnest($lines))", {"lines": [b[0] for b in bad]})
 
 
 STEM = re.compile(r"^(?:\d{14}-)?(?P<left>.+?)(?:_(?P<sl>\d+))?-vs-(?P<right>.+?)(?:_(?P<sr>\d+))?$")

@@ -12,6 +12,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 
+# Parsed rows wait here, typed and checked, until one transaction writes a match: an in-memory database
+# that every cursor of the connection sees, so the rcg and the rcl of a match are parsed side by side.
+STAGE = "pylogmine_stage"
+
+
 class LogFormatError(ValueError):
     """A log file that cannot be loaded as it is; the message names the file and the line."""
 
