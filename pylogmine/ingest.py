@@ -17,7 +17,7 @@ import duckdb
 
 from .adapters.rcg import RcgInfo, insert_rcg, parse_rcg
 from .adapters.rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
-from .adapters.source import STAGE, LogFormatError, SourceText, file_kind, match_stem, read_source
+from .adapters.source import LogFormatError, SourceText, file_kind, match_stem, read_source, stage
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
 PARSERS = {"rcg": parse_rcg, "rcl": parse_rcl}
@@ -75,7 +75,7 @@ def _parse(con: duckdb.DuckDBPyConnection, kind: str, source: SourceText, lenien
     """One file into the stage, on its own cursor (DuckDB runs the two files' queries side by side)."""
     cursor = con.cursor()
     try:
-        cursor.execute(f"use {STAGE}")
+        cursor.execute(f"use {stage(kind)}")
         return PARSERS[kind](cursor, source, lenient)
     finally:
         cursor.close()
@@ -104,32 +104,40 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
                           "use --replace to load it from these")
     # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
     con.execute("set preserve_insertion_order = false")
-    con.execute(f"attach ':memory:' as {STAGE}")
+    for kind in kinds:
+        con.execute(f"attach ':memory:' as {stage(kind)}")
     try:
         with ThreadPoolExecutor(len(kinds)) as pool:
             parsing = {k: pool.submit(_parse, con, k, sources[k], lenient) for k in kinds}
-        infos = {k: future.result() for k, future in parsing.items()}  # the first failure, rcg before rcl
-        rcg, rcl = infos.get("rcg"), infos.get("rcl")
-        con.execute("begin transaction")
-        try:
-            for old in ([log_id] if result.status == "replaced" else []) + others:
-                for table in TABLES:
-                    con.execute(f"delete from {table} where log_id = ?", [old])
-            if others:
-                result.status = "replaced"
-            team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
-            if rcg is not None:
-                insert_rcg(con, log_id, team_l, team_r)
-            if rcl is not None:
-                insert_rcl(con, log_id, team_l, team_r)
-            con.execute("commit")
-        except Exception:
-            con.execute("rollback")
-            raise
+            rcg = parsing["rcg"].result() if "rcg" in parsing else None
+            con.execute("begin transaction")
+            try:
+                for old in ([log_id] if result.status == "replaced" else []) + others:
+                    for table in TABLES:
+                        con.execute(f"delete from {table} where log_id = ?", [old])
+                if others:
+                    result.status = "replaced"
+                # the rcg names its teams: write its rows while the rcl is still being parsed
+                early = rcg is not None and rcg.team_l is not None
+                if early:
+                    insert_rcg(con, log_id, rcg.team_l, rcg.team_r)
+                rcl = parsing["rcl"].result() if "rcl" in parsing else None
+                team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
+                if rcg is not None and not early:
+                    insert_rcg(con, log_id, team_l, team_r)
+                if rcl is not None:
+                    insert_rcl(con, log_id, team_l, team_r)
+                con.execute("commit")
+            except Exception:
+                con.execute("rollback")
+                raise
     finally:
-        con.execute(f"detach {STAGE}")
+        for kind in kinds:
+            con.execute(f"detach {stage(kind)}")
         con.execute("reset preserve_insertion_order")
-    for kind, info in infos.items():
+    for kind, info in (("rcg", rcg), ("rcl", rcl)):
+        if info is None:
+            continue
         skipped = [*sources[kind].skipped, *info.skipped]
         result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
     for table in TABLES:

@@ -102,6 +102,41 @@ def test_commands_of_a_line(full: duckdb.DuckDBPyConnection) -> None:
     assert init == ("HELIOS_base (version 18) (goalie)",)
 
 
+def test_how_commands_are_cut(tmp_path: Path) -> None:
+    # each way a line can hold its commands takes its own path: a plain split, the pattern (spaces between
+    # commands, a trailing space, quotes), the Python scanner (nesting deeper than the pattern's three levels)
+    rcl = tmp_path / "20260101000000-my_team_1-vs-other_team_0.rcl"
+    rcl.write_text(
+        "0,0\tRecv my_team_1: (init my_team (version 18))\n"
+        "1,0\tRecv my_team_1: (dash 100 30)(turn_neck 10)(done)\n"
+        "1,0\tRecv my_team_2: (dash 50) (turn 30)\n"
+        "1,0\tRecv other_team_3: (kick 80 -20)(done) \n"
+        '1,0\tRecv my_team_Coach: (say (freeform "(a (b (c (d (e)))))")) (done)\n'
+        "2,0\t(referee kick_off_l)\n"
+    )
+    with pylogmine.open() as ws:
+        ws.ingest([rcl])
+        rows = ws.con.execute(
+            "select line_no, cmd_index, sender, team, side, unum, action, p1, p2, arg, raw "
+            "from agent_action order by line_no, cmd_index"
+        ).fetchall()
+        referee = ws.con.execute("select line_no, cycle, event, playmode from referee_event").fetchall()
+    assert rows == [
+        (1, 0, "player", "my_team", "l", 1, "init", None, None, "my_team (version 18)", "(init my_team (version 18))"),
+        (2, 0, "player", "my_team", "l", 1, "dash", 100.0, 30.0, None, "(dash 100 30)"),
+        (2, 1, "player", "my_team", "l", 1, "turn_neck", 10.0, None, None, "(turn_neck 10)"),
+        (2, 2, "player", "my_team", "l", 1, "done", None, None, None, "(done)"),
+        (3, 0, "player", "my_team", "l", 2, "dash", 50.0, None, None, "(dash 50)"),
+        (3, 1, "player", "my_team", "l", 2, "turn", 30.0, None, None, "(turn 30)"),
+        (4, 0, "player", "other_team", "r", 3, "kick", 80.0, -20.0, None, "(kick 80 -20)"),
+        (4, 1, "player", "other_team", "r", 3, "done", None, None, None, "(done)"),
+        (5, 0, "coach", "my_team", "l", None, "say", None, None, '(freeform "(a (b (c (d (e)))))")',
+         '(say (freeform "(a (b (c (d (e)))))"))'),
+        (5, 1, "coach", "my_team", "l", None, "done", None, None, None, "(done)"),
+    ]
+    assert referee == [(6, 2, "kick_off_l", "kick_off_l")]
+
+
 def test_every_rcl_command_is_loaded(full: duckdb.DuckDBPyConnection) -> None:
     text = gzip.decompress(FULL_MATCH.with_suffix(".rcl.gz").read_bytes()).decode()
     lines = text.splitlines()

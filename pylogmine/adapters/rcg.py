@@ -13,7 +13,9 @@ from typing import Any
 
 import duckdb
 
-from .source import STAGE, LogFormatError, SourceText, report_bad_lines
+from .source import LogFormatError, SourceText, report_bad_lines, stage
+
+STAGE = stage("rcg")
 
 NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 COUNTERS = [

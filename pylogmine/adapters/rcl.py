@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import duckdb
 
-from .source import STAGE, LogFormatError, SourceText, report_bad_lines
+from .source import LogFormatError, SourceText, report_bad_lines, stage
+
+STAGE = stage("rcl")
 
 _ATOM = r'[^()"]|"[^"]*"'
 CMD_RE = rf'\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM})*\))*\))*\))*\)'
@@ -164,14 +166,14 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
             )
         ),
         cut as (
-            -- most lines are (a x)(b y)(done): one '(' per command and no quotes, so a plain split cuts them;
-            -- quoted text and nesting take the pattern, and nesting deeper than it the Python scanner
+            -- most lines are (a x)(b y)(done): one '(' per command, no quotes, nothing between commands, so a
+            -- plain split cuts them; quoted text and nesting take the pattern, deeper nesting the Python scanner
             select r.* exclude (cmds),
                    case
                        when d.commands is not null then list_transform(d.commands, lambda c: c[2:-2])
-                       when not contains(r.cmds, '"')
-                           and len(r.cmds) - len(replace(r.cmds, '(', '')) = len(string_split(r.cmds, ')('))
-                           then list_transform(string_split(r.cmds, ')('), lambda p: trim(p, '()'))
+                       when not contains(r.cmds, '"') and ends_with(r.cmds, ')')
+                           and len(r.cmds) - len(replace(r.cmds, '(', '')) = len(string_split(r.cmds[2:-2], ')('))
+                           then string_split(r.cmds[2:-2], ')(')
                        else list_transform(regexp_extract_all(r.cmds, $cmd), lambda c: c[2:-2])
                    end as commands
             from recv as r left join rcl_deep as d using (line_no)

@@ -12,9 +12,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 
-# Parsed rows wait here, typed and checked, until one transaction writes a match: an in-memory database
-# that every cursor of the connection sees, so the rcg and the rcl of a match are parsed side by side.
-STAGE = "pylogmine_stage"
+def stage(kind: str) -> str:
+    """Where parsed rows of one file kind wait, typed and checked, until one transaction writes the match.
+
+    An in-memory database that every cursor of the connection sees, so the rcg and the rcl are parsed side
+    by side; one per kind because a transaction sees a database as it was when it first read from it, and
+    the rcg's rows are written while the rcl's are still being made.
+    """
+    return f"pylogmine_{kind}_stage"
 
 
 class LogFormatError(ValueError):

@@ -8,7 +8,6 @@ code. The goal parts (FF-*, Cluster-*) are not columns of the view; `pylogmine.l
 
 from __future__ import annotations
 
-import hashlib
 import re
 from dataclasses import dataclass
 from typing import Iterable
@@ -106,57 +105,67 @@ class Encoder:
 
     Booleans become 0/1, text columns one-hot over the training categories, missing values (an nth-nearest
     teammate that is not perceived) the training median plus one indicator per distinct missing pattern (so the
-    six fields of one slot share one indicator), then standard scaling. Constant and all-missing columns are
-    dropped. Fitting on the training rows only is what keeps the test split unseen.
+    six fields of one slot share one indicator), then standard scaling. A column that is constant on the training
+    rows once imputed is dropped: an all-missing slot, or a field with one value whenever it is present, carries no
+    information a model could split on (its missing pattern, if any, still gets its indicator), and every dropped
+    column is a column no fit has to scan. Fitting on the training rows only is what keeps the test split unseen.
+
+    The numeric block is one float64 array (not per-column pandas operations): the flow encodes every team's
+    training and test rows for each feature set, ~400 columns each.
     """
 
     max_categories = 30
 
     def fit(self, frame: pd.DataFrame, columns: list[str]) -> "Encoder":
         self.columns_ = list(columns)
-        self.numeric_: list[str] = []
+        numeric: list[str] = []
         self.categories_: dict[str, list[str]] = {}
         for column in self.columns_:
             values = frame[column]
             if pd.api.types.is_bool_dtype(values) or pd.api.types.is_numeric_dtype(values):
-                self.numeric_.append(column)
+                numeric.append(column)
             else:
                 cats = sorted(values.dropna().astype(str).unique())[: self.max_categories]
                 if len(cats) > 1:
                     self.categories_[column] = cats
-        numeric = self._numeric(frame)
-        keep = numeric.notna().any(axis=0) & (numeric.nunique(dropna=False) > 1)
-        self.numeric_ = [c for c in self.numeric_ if keep[c]]
-        numeric = numeric[self.numeric_]
-        self.medians_ = numeric.median().fillna(0.0)
+        values = self._values(frame, numeric)
+        missing = np.isnan(values)
+        present = ~missing.all(axis=0)
+        filled = np.where(present, values, 0.0)  # all-missing columns: no NaN-slice warnings, dropped below
+        varies = present & (np.nanmin(filled, axis=0) != np.nanmax(filled, axis=0))
         self.indicators_: list[str] = []
-        seen: set[str] = set()
-        for column in self.numeric_:
-            mask = numeric[column].isna().to_numpy()
-            if not mask.any():
-                continue
-            digest = hashlib.sha1(np.packbits(mask).tobytes()).hexdigest()
-            if digest not in seen:
-                seen.add(digest)
-                self.indicators_.append(column)
+        seen: set[bytes] = set()
+        for j, column in enumerate(numeric):
+            if present[j] and missing[:, j].any():
+                pattern = np.packbits(missing[:, j]).tobytes()
+                if pattern not in seen:
+                    seen.add(pattern)
+                    self.indicators_.append(column)
+        self.numeric_ = [c for c, keep in zip(numeric, varies) if keep]
+        kept = values[:, varies]
+        self.medians_ = np.nanmedian(kept, axis=0) if kept.shape[1] else np.zeros(0)
         raw = self._raw(frame)
         self.mean_ = raw.mean(axis=0)
         std = raw.std(axis=0)
         self.scale_ = np.where(std > 0, std, 1.0)
         return self
 
-    def _numeric(self, frame: pd.DataFrame) -> pd.DataFrame:
-        return frame[self.numeric_].apply(pd.to_numeric, errors="coerce").astype("float64")
+    @staticmethod
+    def _values(frame: pd.DataFrame, columns: list[str]) -> np.ndarray:
+        """The columns as float64, missing as NaN (nullable integers and booleans included)."""
+        if not columns:
+            return np.zeros((len(frame), 0))
+        return frame[columns].to_numpy(dtype="float64", na_value=np.nan)
 
     def _raw(self, frame: pd.DataFrame) -> np.ndarray:
-        numeric = self._numeric(frame)
-        blocks = [numeric.fillna(self.medians_).to_numpy()]
+        values = self._values(frame, self.numeric_)
+        blocks = [np.where(np.isnan(values), self.medians_, values)]
         if self.indicators_:
-            blocks.append(numeric[self.indicators_].isna().to_numpy(dtype="float64"))
+            blocks.append(np.isnan(self._values(frame, self.indicators_)).astype("float64"))
         for column, cats in self.categories_.items():
-            values = frame[column].astype(str).to_numpy()
-            blocks.append(np.stack([values == c for c in cats], axis=1).astype("float64"))
-        return np.hstack(blocks) if blocks else np.zeros((len(frame), 0))
+            text = frame[column].astype(str).to_numpy()
+            blocks.append(np.stack([text == c for c in cats], axis=1).astype("float64"))
+        return np.hstack(blocks)
 
     def transform(self, frame: pd.DataFrame) -> np.ndarray:
         return (self._raw(frame) - self.mean_) / self.scale_
