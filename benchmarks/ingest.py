@@ -14,7 +14,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 import gzip
 import resource
-import shutil
 import subprocess
 import tempfile
 import time
@@ -32,8 +31,9 @@ def timed(cmd: list[str], repeat: int = 3) -> float:
 
 def ingest_time(files: list[Path], work: Path, repeat: int = 3) -> float:
     best = float("inf")
-    exe = shutil.which("pylogmine") or sys.executable
-    prefix = [exe] if exe.endswith("pylogmine") else [exe, "-m", "pylogmine"]
+    # the console script pip installed beside this interpreter (a pyenv or asdf shim on PATH adds ~0.2 s of bash)
+    script = Path(sys.executable).parent / "pylogmine"
+    prefix = [str(script)] if script.exists() else [sys.executable, "-m", "pylogmine"]
     for i in range(repeat):
         db = work / f"bench{i}.duckdb"
         start = time.perf_counter()

@@ -23,8 +23,10 @@ def test_first_command_is_the_demo_and_second_the_tests() -> None:
 
 
 def test_command_line_starts_without_loading_the_heavy_libraries() -> None:
-    # `pylogmine ingest` must start fast: pandas, scikit-learn and matplotlib load only in the commands that use them
+    # `pylogmine ingest` must start fast: pandas, scikit-learn, matplotlib and sqlglot (the view renderer) load only
+    # in the commands that use them
+    heavy = ('pandas', 'sklearn', 'matplotlib', 'hdbscan', 'scipy', 'sqlglot', 'jinja2')
     code = ("import sys; from pylogmine.cli import _register_commands; _register_commands(); "
-            "print(sorted(m for m in ('pandas', 'sklearn', 'matplotlib', 'hdbscan', 'scipy') if m in sys.modules))")
+            f"print(sorted(m for m in {heavy!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -36,13 +36,17 @@ def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None
 
     import pylogmine
     from ..db import SchemaError
-    from ..domain import DomainError
 
     if must_exist and not db.exists():
         raise fail(f"{db}: no such database")
+    errors: tuple[type[Exception], ...] = (SchemaError, duckdb.Error)
+    if domain is not None:  # only a chosen domain file is read at open (and needs sqlglot to be checked)
+        from ..domain import DomainError
+
+        errors += (DomainError,)
     try:
         ws = pylogmine.open(db, domain=domain)
-    except (SchemaError, DomainError, duckdb.Error) as error:
+    except errors as error:
         raise fail(f"{db}: {error}")
     try:
         yield ws

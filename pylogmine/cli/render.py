@@ -15,14 +15,13 @@ from pathlib import Path
 from typing import Iterable, Optional
 
 import duckdb
-import sqlglot
 import typer
 from rich.table import Table
-from sqlglot import exp
 
-from .. import views
-from ..domain import DomainError, load_domain
 from .app import app, console, fail, open_workspace
+
+# sqlglot, the renderer and the domain checker are imported by the commands that use them: every other
+# command (ingest above all) would pay ~0.1 s of start-up for them
 
 DIALECTS = ("duckdb", "spark", "trino")
 
@@ -54,6 +53,9 @@ def to_dialect(sql: str, dialect: str) -> str:
         return sql
     if dialect not in DIALECTS:
         raise ValueError(f"unknown dialect {dialect!r}; choose one of {', '.join(DIALECTS)}")
+    import sqlglot
+    from sqlglot import exp
+
     renames = _FUNCTION_NAMES.get(dialect, {})
 
     def rename(node: exp.Expression) -> exp.Expression:
@@ -124,6 +126,9 @@ def render(
     domain: Optional[Path] = typer.Option(None, "--domain", help="domain file (default: robocup)"),
 ) -> None:
     """Print the SQL of one view, rendered from the domain file."""
+    from .. import views
+    from ..domain import DomainError, load_domain
+
     if dialect not in DIALECTS:
         raise fail(f"unknown dialect {dialect!r}; choose one of {', '.join(DIALECTS)}")
     try:
@@ -144,6 +149,9 @@ def features(
     ),
 ) -> None:
     """Create the feature views and store perception, agent_view, belief and the datasets as tables in SCHEMA."""
+    from .. import views
+    from ..domain import DomainError
+
     try:
         with open_workspace(db, domain=domain) as ws:
             names = list(FEATURE_VIEWS)
