@@ -12,15 +12,18 @@ import json
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Callable, TypeVar
 
 import duckdb
 
 from .adapters.rcg import RcgInfo, insert_rcg, parse_rcg
-from .adapters.rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
-from .adapters.source import LogFormatError, SourceText, file_kind, match_stem, read_source, stage
+from .adapters.rcl import RclInfo, insert_commands, insert_referee, parse_rcl, parse_rcl_rest, teams_from_stem
+from .adapters.source import LogFormatError, file_kind, match_stem, read_source, stage
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
-PARSERS = {"rcg": parse_rcg, "rcl": parse_rcl}
+
+
+T = TypeVar("T")
 
 
 class IngestError(ValueError):
@@ -71,12 +74,12 @@ def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: boo
     return results
 
 
-def _parse(con: duckdb.DuckDBPyConnection, kind: str, source: SourceText, lenient: bool) -> RcgInfo | RclInfo:
-    """One file into the stage, on its own cursor (DuckDB runs the two files' queries side by side)."""
+def _on_stage(con: duckdb.DuckDBPyConnection, name: str, parse: Callable[..., T], *args: Any) -> T:
+    """Run a parser on its own cursor, in the stage database `name` (DuckDB runs cursors side by side)."""
     cursor = con.cursor()
     try:
-        cursor.execute(f"use {stage(kind)}")
-        return PARSERS[kind](cursor, source, lenient)
+        cursor.execute(f"use {stage(name)}")
+        return parse(cursor, *args)
     finally:
         cursor.close()
 
@@ -104,12 +107,16 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
                           "use --replace to load it from these")
     # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
     con.execute("set preserve_insertion_order = false")
-    for kind in kinds:
-        con.execute(f"attach ':memory:' as {stage(kind)}")
+    stages = kinds + (["rcl_rest"] if "rcl" in kinds else [])
+    for name in stages:
+        con.execute(f"attach ':memory:' as {stage(name)}")
     try:
-        with ThreadPoolExecutor(len(kinds)) as pool:
-            parsing = {k: pool.submit(_parse, con, k, sources[k], lenient) for k in kinds}
-            rcg = parsing["rcg"].result() if "rcg" in parsing else None
+        # The parse runs on two threads while this one writes what is ready: the rcg's rows (its team line
+        # names the teams) while the rcl is parsed, the first half of the commands while the rest is parsed.
+        with ThreadPoolExecutor(2) as pool:
+            rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in kinds else None
+            rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in kinds else None
+            rcg = rcg_job.result() if rcg_job else None
             con.execute("begin transaction")
             try:
                 for old in ([log_id] if result.status == "replaced" else []) + others:
@@ -117,23 +124,26 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
                         con.execute(f"delete from {table} where log_id = ?", [old])
                 if others:
                     result.status = "replaced"
-                # the rcg names its teams: write its rows while the rcl is still being parsed
                 early = rcg is not None and rcg.team_l is not None
                 if early:
                     insert_rcg(con, log_id, rcg.team_l, rcg.team_r)
-                rcl = parsing["rcl"].result() if "rcl" in parsing else None
+                rcl = rcl_job.result() if rcl_job else None
+                rest = pool.submit(_on_stage, con, "rcl_rest", parse_rcl_rest, sources["rcl"], lenient, rcl) if rcl else None
                 team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
                 if rcg is not None and not early:
                     insert_rcg(con, log_id, team_l, team_r)
                 if rcl is not None:
-                    insert_rcl(con, log_id, team_l, team_r)
+                    insert_referee(con, log_id)
+                    insert_commands(con, log_id, team_l, team_r, stage("rcl"))
+                    rest.result()
+                    insert_commands(con, log_id, team_l, team_r, stage("rcl_rest"))
                 con.execute("commit")
             except Exception:
                 con.execute("rollback")
                 raise
     finally:
-        for kind in kinds:
-            con.execute(f"detach {stage(kind)}")
+        for name in stages:
+            con.execute(f"detach {stage(name)}")
         con.execute("reset preserve_insertion_order")
     for kind, info in (("rcg", rcg), ("rcl", rcl)):
         if info is None:

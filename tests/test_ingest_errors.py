@@ -120,9 +120,10 @@ def test_nan_or_absurd_number_in_show(tmp_path: Path, rcg_lines: list[str], valu
 @pytest.mark.parametrize("command,message", [("(dash nan)", "NaN"), ("(kick 1e99 0)", "absurd parameter"),
                                              ("(kick 50)", "kick needs 2 numeric parameters"),
                                              ("(turn left)", "turn needs 1 numeric parameter")])
-def test_bad_command_parameters(tmp_path: Path, rcl_lines: list[str], command: str, message: str) -> None:
+@pytest.mark.parametrize("where", ["first half", "second half"])  # the two halves are parsed apart
+def test_bad_command_parameters(tmp_path: Path, rcl_lines: list[str], command: str, message: str, where: str) -> None:
     lines = list(rcl_lines)
-    at = 200
+    at = 200 if where == "first half" else len(lines) - 200
     cycle = lines[at].split("\t")[0]
     lines.insert(at, f"{cycle}\tRecv HELIOS_base_7: {command}(done)")
     _assert_refused(tmp_path, [_write(tmp_path / "m.rcl", lines)], at + 1, message)
@@ -178,6 +179,23 @@ def test_lenient_skips_and_reports(tmp_path: Path, rcg_lines: list[str]) -> None
     out = subprocess.run([sys.executable, "-m", "pylogmine", "ingest", str(path), "--db", str(tmp_path / "l.duckdb"),
                           "--lenient"], capture_output=True, text=True)
     assert out.returncode == 0 and "skipped 2 bad lines" in out.stderr
+
+
+def test_lenient_skips_bad_commands_in_both_halves(tmp_path: Path, rcl_lines: list[str]) -> None:
+    lines = list(rcl_lines)
+    late, early = len(lines) - 300, 300
+    for at in (late, early):  # the later one first, so the earlier insert shifts it by one
+        lines.insert(at, f"{lines[at].split(chr(9))[0]}\tRecv HELIOS_base_7: (kick 1e99 0)(done)")
+    with pylogmine.open() as ws:
+        (result,) = ws.ingest([_write(tmp_path / "m.rcl", lines)], lenient=True)
+        kept = ws.con.execute("select count(*) from agent_action where line_no in (?, ?)", [early + 1, late + 2]).fetchone()
+        total = ws.con.execute("select count(*) from agent_action").fetchone()[0]
+    with pylogmine.open() as ws:
+        ws.ingest([SMALL.with_suffix(".rcl.gz")])
+        clean = ws.con.execute("select count(*) from agent_action").fetchone()[0]
+    assert [(line, reason.split(":")[0]) for _, line, reason in result.skipped_lines] == [
+        (early + 1, "absurd parameter"), (late + 2, "absurd parameter")]
+    assert kept == (0,) and total == clean
 
 
 def test_lenient_keeps_the_stoppage_numbering(tmp_path: Path, rcg_lines: list[str]) -> None:

@@ -16,6 +16,7 @@ import duckdb
 from .source import LogFormatError, SourceText, report_bad_lines, stage
 
 STAGE = stage("rcl")
+REST = stage("rcl_rest")  # the commands of the second half of the lines, parsed while the first is written
 
 _ATOM = r'[^()"]|"[^"]*"'
 CMD_RE = rf'\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM})*\))*\))*\))*\)'
@@ -31,6 +32,7 @@ class RclInfo:
     first_cycle: int | None
     last_cycle: int | None
     skipped: list[tuple[int, str]]
+    half: int                        # the last line whose commands parse_rcl staged; parse_rcl_rest does the rest
 
 
 def _scan_commands(body: str) -> list[str] | None:
@@ -85,9 +87,10 @@ def _diagnose(line: str) -> tuple[str | None, list[str] | None]:
 
 
 def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RclInfo:
-    """Check every line and stage every command, typed, in rcl_command (rcl_line keeps the referee lines).
+    """Check every line, and stage the commands of the first half of them, typed, in rcl_command.
 
-    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse.
+    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse;
+    rcl_line keeps every line (the referee lines, and the second half for parse_rcl_rest).
     """
     skipped: list[tuple[int, str]] = []
     con.execute(
@@ -129,7 +132,8 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         "select min(split_part(line, ',', 1)::integer), max(split_part(line, ',', 1)::integer), count(*) from rcl_line"
     ).fetchone()
     count += len(bad)  # the file's lines, the skipped ones included
-    _parse_commands(con)
+    half = n_lines // 2
+    _parse_commands(con, 1, half)
     check_rcl(con, source, lenient, skipped)
     return RclInfo(
         line_count=count,
@@ -138,12 +142,20 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         first_cycle=first,
         last_cycle=last,
         skipped=skipped,
+        half=half,
     )
 
 
-def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
+def parse_rcl_rest(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool, info: RclInfo) -> None:
+    """Stage the commands of the lines after info.half (on a cursor whose default database is REST)."""
+    _parse_commands(con, info.half + 1, None)
+    check_rcl(con, source, lenient, info.skipped)
+
+
+def _parse_commands(con: duckdb.DuckDBPyConnection, first: int, last: int | None) -> None:
+    """rcl_command in the cursor's database, from the lines first..last (None: to the end) of the stage."""
     con.execute(
-        r"""
+        rf"""
         create or replace table rcl_command as
         with
         recv as (
@@ -161,8 +173,8 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
                        case when name = 'Coach' then 'trainer'
                             when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
                        case when name <> 'Coach' then left(name, len(name) - strpos(reverse(name), '_')) end as team
-                from rcl_line
-                where not contains(line, chr(9) || '(referee ')
+                from {STAGE}.rcl_line
+                where line_no between $first and $last and not contains(line, chr(9) || '(referee ')
             )
         ),
         cut as (
@@ -176,7 +188,7 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
                            then string_split(r.cmds[2:-2], ')(')
                        else list_transform(regexp_extract_all(r.cmds, $cmd), lambda c: c[2:-2])
                    end as commands
-            from recv as r left join rcl_deep as d using (line_no)
+            from recv as r left join {STAGE}.rcl_deep as d using (line_no)
         ),
         commands as (
             select * exclude (commands), unnest(commands) as inner_command,
@@ -201,20 +213,25 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
                '(' || inner_command || ')' as raw
         from parts
         """,
-        {"cmd": CMD_RE},
+        {"cmd": CMD_RE, "first": first, "last": last if last is not None else 2**31 - 1},
     )
 
 
-def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
-    """Write the staged commands and referee lines (inside the caller's transaction)."""
+def insert_commands(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None,
+                    database: str) -> None:
+    """Write the commands staged in `database` (STAGE or REST), inside the caller's transaction."""
     con.execute(
         f"""
         insert into agent_action by name
         select $log_id as log_id, case team when $team_l then 'l' when $team_r then 'r' end as side, *
-        from {STAGE}.rcl_command
+        from {database}.rcl_command
         """,
         {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or ""},
     )
+
+
+def insert_referee(con: duckdb.DuckDBPyConnection, log_id: str) -> None:
+    """Write the referee lines (inside the caller's transaction)."""
     con.execute(
         rf"""
         insert into referee_event
