@@ -18,10 +18,9 @@ import duckdb
 
 from .adapters.rcg import RcgInfo, insert_rcg, parse_rcg
 from .adapters.rcl import RclInfo, insert_commands, insert_referee, parse_rcl, parse_rcl_rest, teams_from_stem
-from .adapters.source import LogFormatError, file_kind, match_stem, read_source, stage
+from .adapters.source import LogFormatError, SourceText, file_kind, match_stem, read_source, stage
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
-
 
 T = TypeVar("T")
 
@@ -105,54 +104,63 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
     if others and not replace:
         raise IngestError(f"match {stem} is already loaded as log {', '.join(others)} from other files; "
                           "use --replace to load it from these")
+    old_ids = ([log_id] if result.status == "replaced" else []) + others
+    if others:
+        result.status = "replaced"
     # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
     con.execute("set preserve_insertion_order = false")
     stages = kinds + (["rcl_rest"] if "rcl" in kinds else [])
     for name in stages:
         con.execute(f"attach ':memory:' as {stage(name)}")
     try:
-        # The parse runs on two threads while this one writes what is ready: the rcg's rows (its team line
-        # names the teams) while the rcl is parsed, the first half of the commands while the rest is parsed.
         with ThreadPoolExecutor(2) as pool:
-            rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in kinds else None
-            rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in kinds else None
-            rcg = rcg_job.result() if rcg_job else None
-            con.execute("begin transaction")
-            try:
-                for old in ([log_id] if result.status == "replaced" else []) + others:
-                    for table in TABLES:
-                        con.execute(f"delete from {table} where log_id = ?", [old])
-                if others:
-                    result.status = "replaced"
-                early = rcg is not None and rcg.team_l is not None
-                if early:
-                    insert_rcg(con, log_id, rcg.team_l, rcg.team_r)
-                rcl = rcl_job.result() if rcl_job else None
-                rest = pool.submit(_on_stage, con, "rcl_rest", parse_rcl_rest, sources["rcl"], lenient, rcl) if rcl else None
-                team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
-                if rcg is not None and not early:
-                    insert_rcg(con, log_id, team_l, team_r)
-                if rcl is not None:
-                    insert_referee(con, log_id)
-                    insert_commands(con, log_id, team_l, team_r, stage("rcl"))
-                    rest.result()
-                    insert_commands(con, log_id, team_l, team_r, stage("rcl_rest"))
-                con.execute("commit")
-            except Exception:
-                con.execute("rollback")
-                raise
+            infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
     finally:
         for name in stages:
             con.execute(f"detach {stage(name)}")
         con.execute("reset preserve_insertion_order")
-    for kind, info in (("rcg", rcg), ("rcl", rcl)):
-        if info is None:
-            continue
+    for kind, info in infos.items():
         skipped = [*sources[kind].skipped, *info.skipped]
         result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
     for table in TABLES:
         result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
     return result
+
+
+def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, log_id: str, stem: str,
+                     files: dict[str, Path], sources: dict[str, SourceText], lenient: bool,
+                     old_ids: list[str]) -> dict[str, RcgInfo | RclInfo]:
+    """Parse on the pool's two threads while this one writes what is ready, all in one transaction.
+
+    The rcg's rows are written while the rcl is parsed (the rcg's team line names the teams), and the
+    first half of the commands while the second half is parsed.
+    """
+    rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in files else None
+    rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in files else None
+    rcg = rcg_job.result() if rcg_job else None
+    con.execute("begin transaction")
+    try:
+        for old in old_ids:
+            for table in TABLES:
+                con.execute(f"delete from {table} where log_id = ?", [old])
+        early = rcg is not None and rcg.team_l is not None
+        if early:
+            insert_rcg(con, log_id, rcg.team_l, rcg.team_r)
+        rcl = rcl_job.result() if rcl_job else None
+        team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
+        if rcg is not None and not early:
+            insert_rcg(con, log_id, team_l, team_r)
+        if rcl is not None:
+            rest = pool.submit(_on_stage, con, "rcl_rest", parse_rcl_rest, sources["rcl"], lenient, rcl)
+            insert_referee(con, log_id)
+            insert_commands(con, log_id, team_l, team_r, stage("rcl"))
+            rest.result()
+            insert_commands(con, log_id, team_l, team_r, stage("rcl_rest"))
+        con.execute("commit")
+    except Exception:
+        con.execute("rollback")
+        raise
+    return {k: v for k, v in (("rcg", rcg), ("rcl", rcl)) if v is not None}
 
 
 def _teams(stem: str, rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | None, str | None]:
