@@ -16,7 +16,6 @@ import duckdb
 from .source import LogFormatError, SourceText, report_bad_lines, stage
 
 STAGE = stage("rcl")
-REST = stage("rcl_rest")  # the commands of the second half of the lines, parsed while the first is written
 
 _ATOM = r'[^()"]|"[^"]*"'
 CMD_RE = rf'\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM})*\))*\))*\))*\)'
@@ -147,7 +146,8 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
 
 
 def parse_rcl_rest(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool, info: RclInfo) -> None:
-    """Stage the commands of the lines after info.half (on a cursor whose default database is REST)."""
+    """Stage the commands of the lines after info.half, on a cursor whose default database is stage("rcl_rest"):
+    the caller writes the first half meanwhile, and a transaction sees a stage as it first read it."""
     _parse_commands(con, info.half + 1, None)
     check_rcl(con, source, lenient, info.skipped)
 
@@ -219,7 +219,7 @@ def _parse_commands(con: duckdb.DuckDBPyConnection, first: int, last: int | None
 
 def insert_commands(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None,
                     database: str) -> None:
-    """Write the commands staged in `database` (STAGE or REST), inside the caller's transaction."""
+    """Write the commands staged in `database` (either half's stage), inside the caller's transaction."""
     con.execute(
         f"""
         insert into agent_action by name
