@@ -15,6 +15,8 @@ import sys
 
 import argparse
 import json
+import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -28,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 import pylogmine
 from pylogmine.domain import load_domain
 from pylogmine.learn import evaluate_group, load_config
-from pylogmine.learn.budget import BudgetRunner
+from pylogmine.learn.budget import WorkerPool
 from pylogmine.learn.data import groups, load_dataset
 from pylogmine.learn.flow import LearnResult, best_by_team, run_learning
 
@@ -55,7 +57,13 @@ def database(name: str, rcgs: list[Path], cache: Path) -> Path:
     return path
 
 
-def fast(cache: Path, feature_sets: list[str] | None) -> None:
+def cpu_seconds() -> float:
+    """User + system CPU of this process and of its finished children (the flow's worker processes)."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def fast(cache: Path, feature_sets: list[str] | None, workers: int | None) -> None:
     db = database("full2", FULL, cache)
     domain = load_domain()
     with duckdb.connect(str(db)) as con:
@@ -63,14 +71,16 @@ def fast(cache: Path, feature_sets: list[str] | None) -> None:
         config = load_config(domain)
         load_dataset(con, config.action("kick"), config)  # warm: the view's cost, reported apart
         loaded = time.perf_counter() - started
-        started = time.perf_counter()
-        result = run_learning(con, domain, ["kick"], feature_sets=feature_sets, models="fast")
-        total = time.perf_counter() - started
+        print(f"load average before: {os.getloadavg()[0]:.2f}")
+        started, cpu = time.perf_counter(), cpu_seconds()
+        result = run_learning(con, domain, ["kick"], feature_sets=feature_sets, models="fast", workers=workers)
+        total, cpu = time.perf_counter() - started, cpu_seconds() - cpu
     fits = pd.DataFrame(result.timings)
     print(f"kick dataset view (2 full matches): {loaded:.1f} s to load")
     print(f"fast flow, kick, {fits['team'].nunique()} teams, {len(result.records)} records "
           f"({len(set(fits['feature_set']))} feature sets x 3 models): {total:.1f} s in all, including the load,"
-          f" clustering (10 algorithms per team), the execution states; model fits {fits['seconds'].sum():.1f} s")
+          f" clustering (10 algorithms per team), the execution states; {cpu:.0f} s of CPU; model fits "
+          f"{fits['seconds'].sum():.1f} s summed over the workers; load average after {os.getloadavg()[0]:.2f}")
     print(best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2").round(3))
 
 
@@ -83,15 +93,15 @@ def sweep(cache: Path, budget: float | None, matches: int) -> None:
         frame = load_dataset(con, spec, config)
     result = LearnResult(meta={})
     started = time.perf_counter()
-    with BudgetRunner(budget if budget is not None else config.sweep_time_budget) as runner:
+    with WorkerPool(config.workers, budget if budget is not None else config.sweep_time_budget) as pool:
         for group in groups(frame):
-            evaluate_group(group, spec, config, ["S"], "all", runner=runner, result=result)
+            evaluate_group(group, spec, config, ["S"], "all", pool=pool, result=result)
     total = time.perf_counter() - started
     fits = pd.DataFrame(result.timings)
     records = pd.DataFrame(result.records)
     print(f"full sweep, kick on S, {matches} full match(es), {records['model'].nunique()} estimators x "
           f"{records['team'].nunique()} teams: "
-          f"{total:.1f} s (budget {runner.budget} s per fit)")
+          f"{total:.1f} s ({pool.workers} workers, budget {pool.budget} s per fit)")
     table = (records.assign(seconds=fits["seconds"].to_numpy())
              .pivot_table(index="model", values=["r2", "seconds"], aggfunc={"r2": "median", "seconds": "sum"})
              .sort_values("r2", ascending=False))
@@ -115,9 +125,10 @@ def check(cache: Path) -> None:
         print(f"kick dataset, {len(FULL + LEAGUE)} matches: {len(frame)} kicks in {time.perf_counter() - started:.1f} s")
     result = LearnResult(meta={})
     started = time.perf_counter()
-    for group in groups(frame):
-        evaluate_group(group, spec, config, sets, "fast", result=result)
-        print(f"  {group.team}: {len(group.frame)} kicks, {time.perf_counter() - started:.0f} s", flush=True)
+    with WorkerPool(config.workers) as pool:
+        for group in groups(frame):
+            evaluate_group(group, spec, config, sets, "fast", pool=pool, result=result)
+            print(f"  {group.team}: {len(group.frame)} kicks, {time.perf_counter() - started:.0f} s", flush=True)
     best = best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")[sets]
     best["n"] = [len(g.frame) for g in groups(frame)]
     best["B gain"] = best["S+B"] - best["S"]
@@ -140,9 +151,10 @@ def main() -> None:
     parser.add_argument("--feature-sets", help="fast: comma-separated (default: the domain's Fig. 6-1 list)")
     parser.add_argument("--budget", type=float, help="sweep: seconds per fit (default: the domain's)")
     parser.add_argument("--matches", type=int, default=2, choices=[1, 2], help="sweep: one or both full matches")
+    parser.add_argument("--workers", type=int, help="fast: worker processes (default: one per core; 0: in-process)")
     args = parser.parse_args()
     if args.what == "fast":
-        fast(args.cache, args.feature_sets.split(",") if args.feature_sets else None)
+        fast(args.cache, args.feature_sets.split(",") if args.feature_sets else None, args.workers)
     elif args.what == "sweep":
         sweep(args.cache, args.budget, args.matches)
     else:

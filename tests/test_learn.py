@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from pylogmine.domain import load_domain
-from pylogmine.learn import ActionPolicy, FeaturePipeline, FeatureSet, evaluate_group, load_config
+from pylogmine.learn import ActionPolicy, FeaturePipeline, FeatureSet, LearnResult, evaluate_group, load_config
 from pylogmine.learn.clustering import ALGORITHMS, ParamClusterer, run_all
 from pylogmine.learn.data import Group, split_indices
 from pylogmine.learn.features import Encoder, perceived_slot_columns, select_columns
@@ -69,7 +69,9 @@ def synthetic_frame(n: int = 600, team: str = "Alpha", seed: int = 1) -> pd.Data
 
 @pytest.fixture(scope="module")
 def config():
-    return load_config(load_domain(), seed=0, n_jobs=1)
+    """Fits in this process (workers = 0): no worker start-up per call; test_worker_pool_gives_the_same_records
+    checks the pool against it."""
+    return load_config(load_domain(), seed=0, n_jobs=1, workers=0)
 
 
 @pytest.fixture(scope="module")
@@ -185,12 +187,12 @@ def test_classifiers_on_bins_are_scored_like_regressors(frame, config):
 
 
 def test_failures_and_timeouts_are_reported(frame, config):
-    from pylogmine.learn.budget import BudgetRunner
+    from pylogmine.learn.budget import WorkerPool
 
     spec = config.action("kick")
-    with BudgetRunner(0.05) as runner:  # 100 trees cannot be fitted in 50 ms; the worker is restarted after it
+    with WorkerPool(1, budget=0.05) as pool:  # 100 trees cannot be fitted in 50 ms; the worker is restarted after it
         result = evaluate_group(Group("Alpha", "outfield", frame), spec, config, ["S"],
-                                ["RandomForestRegressor", "DummyRegressor"], runner=runner)
+                                ["RandomForestRegressor", "DummyRegressor"], pool=pool)
     by_model = {r["model"]: r for r in result.records}
     assert by_model["RandomForestRegressor"]["status"] == "timeout" and "budget" in by_model[
         "RandomForestRegressor"]["error"]
@@ -240,10 +242,31 @@ def test_same_seed_same_records(frame, config):
     a = evaluate_group(Group("Alpha", "outfield", frame), spec, config, sets, "fast")
     b = evaluate_group(Group("Alpha", "outfield", frame), spec, config, sets, "fast")
     assert json.dumps(a.to_json(), sort_keys=True) == json.dumps(b.to_json(), sort_keys=True)
-    other = evaluate_group(Group("Alpha", "outfield", frame), spec, load_config(load_domain(), seed=1, n_jobs=1),
-                           sets[:1], ["ExtraTreesRegressor"])
+    other = evaluate_group(Group("Alpha", "outfield", frame), spec,
+                           load_config(load_domain(), seed=1, n_jobs=1, workers=0), sets[:1], ["ExtraTreesRegressor"])
     assert other.records[0]["r2"] != next(r["r2"] for r in a.records if r["model"] == "ExtraTreesRegressor")
     assert other.records[0]["n_test"] == a.records[0]["n_test"]  # same sizes, other rows
+
+
+def test_worker_pool_and_shared_fits_change_no_number(frame, config):
+    """Fits in two worker processes, finishing in whatever order, write the records of the in-process run; and
+    the feature sets sharing one encoder and one FF-AUTO classifier score as each one alone does."""
+    from pylogmine.learn.budget import WorkerPool
+
+    spec = config.action("kick")
+    sets = ["S+B", "S+B+FF-AUTO", "S+B+mirror+FF-AUTO", "S+B+Cluster-Perfect"]
+    models = ["ExtraTreesRegressor", "HistGradientBoostingRegressor"]
+    group = Group("Alpha", "outfield", frame)
+    inline = evaluate_group(group, spec, config, sets, models)
+    with WorkerPool(2) as pool:
+        pooled = evaluate_group(group, spec, config, sets, models, pool=pool)
+    assert json.dumps(inline.to_json(), sort_keys=True) == json.dumps(pooled.to_json(), sort_keys=True)
+    alone = LearnResult(meta={})
+    for fs in sets:
+        evaluate_group(group, spec, config, [fs], models, result=alone)
+    assert json.dumps(alone.to_json(), sort_keys=True) == json.dumps(inline.to_json(), sort_keys=True)
+    assert len(inline.goal_classifiers) == 2 and inline.goal_classifiers[0]["cross_fitted"] == \
+        inline.goal_classifiers[1]["cross_fitted"]
 
 
 def test_pipeline_rejects_missing_inputs(frame, config):

@@ -31,6 +31,8 @@ def learn(
     no_write: bool = typer.Option(False, "--no-write", help="do not write cluster labels to the database"),
     prior_run: Optional[int] = typer.Option(None, "--prior-run", help="summary run whose next-action prior the "
                                                                        "`prior` feature sets use (default: latest)"),
+    workers: Optional[int] = typer.Option(None, "--workers", min=0, help="processes fitting side by side (default: "
+                                                                          "one per core; 0: fit in this process)"),
 ) -> None:
     """Fit and score action-parameter models per team; write results.json and report.html."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -54,7 +56,7 @@ def learn(
                 result = ws.learn(
                     actions=actions, teams=team or None, feature_sets=sets, models=chosen_models, seed=seed,
                     roles=("outfield", "goalie") if goalie else ("outfield",), states=not no_states,
-                    write_clusters=not no_write, time_budget=time_budget, prior_run=prior_run,
+                    write_clusters=not no_write, time_budget=time_budget, prior_run=prior_run, workers=workers,
                     progress=lambda n, text: progress.update(bar, advance=n, description=text[:60]),
                     total=lambda n: progress.update(bar, total=n, description="fitting"),
                 )

@@ -1,17 +1,31 @@
-"""Fitting an estimator under a time budget, so a slow one in the sweep is reported as a timeout, not waited for.
+"""Running the flow's independent jobs (model fits, goal classifiers, clustering algorithms) on every core, with a
+time budget per model fit.
 
-A Python thread cannot be stopped, so the fit runs in a worker process that is killed when the budget runs out and
-started again for the next estimator. The worker is spawned (not forked): a forked child of a process that already
-ran OpenMP code (HistGradientBoosting) can hang. It lives across fits, so the import cost is paid once.
+Why processes, one single-threaded job each: the flow's work is many independent fits of ~1-7 s. Threads inside a
+fit (a forest's n_jobs) parallelise only that fit and leave cores idle between fits and during HistGradientBoosting,
+whose OpenMP threads are capped at one anyway (their spin-waiting makes it 20x slower on a shared machine); one
+fit per core keeps every core busy from the first fit to the last. Why spawned, not forked: a forked child of a
+process that already ran OpenMP code can hang. Workers live across jobs and start before the datasets load, so
+scikit-learn is imported once per worker while DuckDB computes the views.
+
+A Python thread cannot be stopped, so a fit that exceeds its budget kills its worker; it is reported as a timeout and
+a fresh worker takes the place. `workers=0` runs every job in this process, largest first (no budget possible).
+
+Jobs finish in an order that depends on the machine's load. Callers key every result by its job and assemble
+records in a fixed order, so what the flow writes does not depend on the scheduling.
 """
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import multiprocessing as mp
+import os
 import time
 import traceback
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any, Callable
 
 import numpy as np
 
@@ -45,11 +59,16 @@ def fit_and_predict(name: str, n_targets: int, seed: int, n_jobs: int | None, X_
     return outcome
 
 
-def _serve(conn: Any) -> None:
+def default_workers() -> int:
+    """One worker per core this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _serve(conn: Connection) -> None:
     from .models import limited_threads  # import scikit-learn before saying ready: not part of any budget
 
     limited_threads(1)  # the worker's lifetime; a threadpool_limits object applies on creation
-    conn.send("ready")
+    conn.send(("ready", None))
     while True:
         try:
             job = conn.recv()
@@ -57,59 +76,166 @@ def _serve(conn: Any) -> None:
             return
         if job is None:
             return
+        fn, args = job
         try:
-            name, n_targets, seed, _n_jobs, *arrays = job
-            # a daemon worker cannot start joblib's processes: fit single-process instead of warning every time
-            conn.send(fit_and_predict(name, n_targets, seed, 1, *arrays))
-        except Exception:  # pragma: no cover - the pipe itself broke
-            conn.send(FitOutcome("failed", error=traceback.format_exc(limit=1)))
+            conn.send(("ok", fn(*args)))
+        except Exception:  # a bug in a job function: raised again in the parent with this traceback
+            conn.send(("error", traceback.format_exc()))
 
 
-class BudgetRunner:
-    """Runs fits in a spawned worker with a per-fit time budget; `None` budget fits in this process."""
+@dataclass(order=True)
+class _Job:
+    rank: tuple[float, int]
+    fn: Callable[..., Any] = field(compare=False)
+    args: tuple[Any, ...] = field(compare=False)
+    done: Callable[[Any], None] = field(compare=False)
+    budget: float | None = field(compare=False, default=None)
 
-    def __init__(self, budget: float | None) -> None:
-        self.budget = budget
-        self._process: Any = None
-        self._conn: Any = None
 
-    def _start(self) -> None:
+class _Worker:
+    def __init__(self) -> None:
         ctx = mp.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(target=_serve, args=(child,), daemon=True)
-        self._process.start()
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_serve, args=(child,), daemon=True)
+        self.process.start()
         child.close()
-        if not self._conn.poll(120) or self._conn.recv() != "ready":
-            raise RuntimeError("the fitting worker process did not start")
+        self.ready = False
+        self.job: _Job | None = None
+        self.sent = 0.0
 
-    def run(self, *job: Any) -> FitOutcome:
-        if self.budget is None:
-            return fit_and_predict(*job)
-        if self._process is None or not self._process.is_alive():
-            self._start()
-        started = time.perf_counter()
-        self._conn.send(job)
-        if self._conn.poll(self.budget):
-            return self._conn.recv()
-        self.close(kill=True)
-        return FitOutcome("timeout", error=f"exceeded the time budget of {self.budget:g} s",
-                          seconds=time.perf_counter() - started)
+    def send(self, job: _Job) -> None:
+        self.job, self.sent = job, time.perf_counter()
+        self.conn.send((job.fn, job.args))
 
-    def close(self, kill: bool = False) -> None:
-        if self._process is None:
-            return
+    def stop(self, kill: bool) -> None:
         if kill:
-            self._process.kill()
+            self.process.kill()
         else:
             try:
-                self._conn.send(None)
+                self.conn.send(None)
             except (BrokenPipeError, OSError):
                 pass
-        self._process.join(timeout=5)
-        self._conn.close()
-        self._process = self._conn = None
+        self.process.join(timeout=5)
+        self.conn.close()
 
-    def __enter__(self) -> "BudgetRunner":
+
+class WorkerPool:
+    """Runs submitted jobs, highest priority first, in `workers` spawned processes (default: one per core).
+
+    `submit` queues a function call (module-level function or bound method, picklable arguments) and the callback
+    that receives its result in this process; a callback may submit further jobs (a goal classifier's result
+    releases the fits that use it). `submit_fit` queues `fit_and_predict` under the pool's time budget. Jobs start
+    as soon as a worker is free, also while the caller is still submitting; `run` returns when every job,
+    including those submitted meanwhile, is done.
+    """
+
+    def __init__(self, workers: int | None = None, budget: float | None = None) -> None:
+        workers = default_workers() if workers is None else workers
+        self.budget = budget
+        self.workers = max(workers, 1) if budget is not None else max(workers, 0)
+        self._queue: list[_Job] = []
+        self._order = itertools.count()
+        self._pool: list[_Worker] = []
+        self._pumping = False
+
+    @property
+    def inline(self) -> bool:
+        """Whether jobs run in this process (then a fit may use threads: nothing else runs beside it)."""
+        return self.workers == 0
+
+    def submit(self, fn: Callable[..., Any], *args: Any, done: Callable[[Any], None],
+               priority: float = 0.0) -> None:
+        self._push(_Job((-priority, next(self._order)), fn, args, done))
+
+    def submit_fit(self, args: tuple[Any, ...], done: Callable[[FitOutcome], None], priority: float = 0.0) -> None:
+        """`fit_and_predict(*args)`; past the budget, `done` gets a timeout outcome and the worker is replaced."""
+        self._push(_Job((-priority, next(self._order)), fit_and_predict, args, done, self.budget))
+
+    def _push(self, job: _Job) -> None:
+        heapq.heappush(self._queue, job)
+        if not self.inline:
+            self._pump(0.0)
+
+    def start(self) -> None:
+        """Spawn the workers now (they import scikit-learn while this process does something else)."""
+        while len(self._pool) < self.workers:
+            self._pool.append(_Worker())
+
+    def run(self) -> None:
+        if self.inline:
+            while self._queue:
+                job = heapq.heappop(self._queue)
+                job.done(job.fn(*job.args))
+            return
+        self.start()
+        while self._queue or any(w.job is not None for w in self._pool):
+            now = time.perf_counter()
+            deadlines = [w.sent + w.job.budget - now for w in self._pool if w.job is not None and w.job.budget]
+            self._pump(max(min(deadlines), 0.0) if deadlines else None)
+
+    def _pump(self, timeout: float | None) -> None:
+        """Hand queued jobs to free workers, then take in what arrives within `timeout` (None: until something
+        does) and whatever else is already there. Callbacks run here; jobs they submit are only queued (no
+        nesting), and handed out by this same loop."""
+        if self._pumping:
+            return
+        self._pumping = True
+        try:
+            self.start()
+            while True:
+                for worker in self._pool:
+                    if worker.ready and worker.job is None and self._queue:
+                        worker.send(heapq.heappop(self._queue))
+                waiting = {w.conn: w for w in self._pool if w.job is not None or not w.ready}
+                arrived = wait(list(waiting), timeout=timeout) if waiting else []
+                now = time.perf_counter()
+                for worker in list(self._pool):
+                    job = worker.job
+                    if job is not None and job.budget and now - worker.sent > job.budget:
+                        self._replace(worker)
+                        job.done(FitOutcome("timeout", error=f"exceeded the time budget of {job.budget:g} s",
+                                            seconds=now - worker.sent))
+                for conn in arrived:
+                    if conn in waiting and waiting[conn] in self._pool:
+                        self._receive(waiting[conn])
+                if not arrived:
+                    return
+                timeout = 0.0
+        finally:
+            self._pumping = False
+
+    def _receive(self, worker: _Worker) -> None:
+        try:
+            kind, value = worker.conn.recv()
+        except (EOFError, OSError):  # the process died (killed from outside, out of memory): report, replace
+            job, code = worker.job, worker.process.exitcode
+            self._replace(worker)
+            if job is None:
+                raise RuntimeError(f"a fitting worker process exited while starting (exit code {code})")
+            if job.fn is not fit_and_predict:
+                raise RuntimeError(f"the worker process running {job.fn.__qualname__} exited (exit code {code})")
+            job.done(FitOutcome("failed", error=f"the worker process exited (exit code {code})",
+                                seconds=time.perf_counter() - worker.sent))
+            return
+        if kind == "ready":
+            worker.ready = True
+            return
+        job, worker.job = worker.job, None
+        if kind == "error":
+            raise RuntimeError(f"{job.fn.__qualname__} failed in a worker process:\n{value}")
+        job.done(value)
+
+    def _replace(self, worker: _Worker) -> None:
+        worker.stop(kill=True)
+        self._pool[self._pool.index(worker)] = _Worker()
+
+    def close(self) -> None:
+        for worker in self._pool:
+            worker.stop(kill=worker.job is not None)
+        self._pool = []
+        self._queue = []
+
+    def __enter__(self) -> "WorkerPool":
         return self
 
     def __exit__(self, *exc: object) -> None:

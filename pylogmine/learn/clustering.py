@@ -135,27 +135,46 @@ class ClusteringRun:
         return rows
 
 
-def run_all(frame: pd.DataFrame, columns: list[str], params: dict[str, dict[str, Any]], seed: int,
-            max_fit_rows: int, team: str, role: str, action: str,
-            algorithms: tuple[str, ...] = ALGORITHMS) -> ClusteringRun:
-    """Run every algorithm on a team's parameters; an algorithm that fails is kept with its error message
-    (Appendix B's min_samples = 512 cannot work on a dataset of fewer rows: the expert should see that)."""
-    values = frame[columns].to_numpy(dtype="float64")
+ClusterOutcome = tuple[np.ndarray, int] | str  # (labels of every row, number of clusters) or the error message
+
+
+def fit_algorithm(algorithm: str, params: dict[str, Any], seed: int, max_fit_rows: int,
+                  values: np.ndarray) -> ClusterOutcome:
+    """One algorithm on a team's parameter values: every row's label, or the error that stopped it (a job of
+    the flow's worker pool; errors are values so that each one is reported, none hidden)."""
+    try:
+        with limited_threads(1):  # OPTICS is 40x slower with spinning BLAS threads on a busy machine
+            fitted = ParamClusterer(algorithm, params, seed, max_fit_rows).fit(values)
+    except Exception as error:
+        return f"{type(error).__name__}: {error}"
+    return fitted.labels_, fitted.n_clusters_
+
+
+def clustering_run(team: str, role: str, action: str, columns: list[str], values: np.ndarray,
+                   outcomes: dict[str, ClusterOutcome]) -> ClusteringRun:
+    """The ClusteringRun of one (team, action) from its algorithms' outcomes (in the order given)."""
     labels: dict[str, np.ndarray] = {}
     errors: dict[str, str] = {}
     counts: dict[str, int] = {}
     noise: dict[str, int] = {}
-    for algorithm in algorithms:
-        try:
-            with limited_threads(1):  # OPTICS is 40x slower with spinning BLAS threads on a busy machine
-                fitted = ParamClusterer(algorithm, params.get(algorithm, {}), seed, max_fit_rows).fit(values)
-        except Exception as error:  # every failure is reported, none hidden
-            errors[algorithm] = f"{type(error).__name__}: {error}"
+    for algorithm, outcome in outcomes.items():
+        if isinstance(outcome, str):
+            errors[algorithm] = outcome
             continue
-        labels[algorithm] = fitted.labels_
-        counts[algorithm] = fitted.n_clusters_
-        noise[algorithm] = int((fitted.labels_ == -1).sum())
+        labels[algorithm], counts[algorithm] = outcome
+        noise[algorithm] = int((outcome[0] == -1).sum())
     return ClusteringRun(team, role, action, columns, values, labels, errors, counts, noise)
+
+
+def run_all(frame: pd.DataFrame, columns: list[str], params: dict[str, dict[str, Any]], seed: int,
+            max_fit_rows: int, team: str, role: str, action: str,
+            algorithms: tuple[str, ...] = ALGORITHMS) -> ClusteringRun:
+    """Run every algorithm on a team's parameters, one after the other; an algorithm that fails is kept with its
+    error message (Appendix B's min_samples = 512 cannot work on a dataset of fewer rows: the expert should see
+    that). The flow runs the same `fit_algorithm` calls in its worker pool instead."""
+    values = frame[columns].to_numpy(dtype="float64")
+    outcomes = {a: fit_algorithm(a, params.get(a, {}), seed, max_fit_rows, values) for a in algorithms}
+    return clustering_run(team, role, action, columns, values, outcomes)
 
 
 def write_labels(con: duckdb.DuckDBPyConnection, keys: pd.DataFrame, run: ClusteringRun, seed: int) -> int:

@@ -81,8 +81,9 @@ class LearnConfig:
     clustering_params: dict[str, dict[str, Any]] = field(default_factory=lambda: dict(APPENDIX_B))
     chosen_clustering: str = "GaussianMixture"
     max_fit_rows: int = 1000
-    n_jobs: int = -1
+    n_jobs: int = -1  # threads inside one fit when the flow fits in this process (workers = 0)
     threads: int = 1
+    workers: int | None = None  # processes fitting side by side (pylogmine.learn.budget); None: one per core
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:
@@ -125,7 +126,7 @@ def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
         "max_fit_rows": int(clustering.get("max_fit_rows", 1000)),
     }
     for key in ("seed", "test_size", "cv_folds", "min_rows", "goal_classifier", "cluster_classifier",
-                "sweep_time_budget"):
+                "sweep_time_budget", "workers"):
         if key in learning:
             settings[key] = learning[key]
     for key in ("fast_models", "fast_classifiers", "goal_classifier_candidates", "feature_sets"):

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from contextlib import ExitStack
+from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -19,14 +21,17 @@ import pandas as pd
 from sklearn.metrics import (explained_variance_score, mean_absolute_error, mean_squared_error, r2_score)
 
 from .. import __version__
-from .budget import BudgetRunner
-from .clustering import ALGORITHMS, ClusteringRun, clustering_columns, run_all, write_labels
+from .budget import FitOutcome, WorkerPool
+from .clustering import (ALGORITHMS, ClusterOutcome, ClusteringRun, clustering_columns, clustering_run, fit_algorithm,
+                         write_labels)
 from .config import ActionSpec, LearnConfig, Task, load_config
 from .data import Group, groups, load_dataset, split_indices
 from .features import FeatureSet
-from .goals import label_scores
+from .goals import GoalFeature, fit_goal, label_scores
 from .models import CLASSIFIERS, limited_threads, model_kind, sweep_models
-from .policy import FF_LABEL, PRIOR_PREFIX, FeaturePipeline
+from .policy import FF_LABEL, PRIOR_PREFIX, FeaturePipeline, GoalKey, TrainingFits
+from .prior import attach_prior
+from .states import PartialPolicies, execution_states
 
 Progress = Callable[[int, str], None]
 
@@ -116,74 +121,230 @@ def _missing_inputs(fs: FeatureSet, frame: pd.DataFrame, spec: ActionSpec) -> st
     return None
 
 
-def evaluate_group(group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
-                   models: str | Iterable[str] = "fast", runner: BudgetRunner | None = None,
-                   progress: Progress | None = None, result: LearnResult | None = None) -> LearnResult:
-    """Score every (task, feature set, model) on one team's dataset: fit on the 75 %, score on the 25 %.
+def _for_pool(config: LearnConfig, pool: WorkerPool) -> LearnConfig:
+    """Each fit single-threaded when the pool's workers fit side by side (they are the parallelism); the
+    domain's n_jobs when fits run one at a time in this process. Same numbers either way: a forest's trees are
+    seeded one by one, whatever fits them."""
+    return config if pool.inline else replace(config, n_jobs=1)
 
-    One FeaturePipeline per (task, feature set) serves all models, so the goal classifiers are fitted once.
+
+def _fit_priority(X: np.ndarray) -> float:
+    """Largest fits first, so the last job to finish is a small one and no core idles long at the end."""
+    return float(X.size)
+
+
+@dataclass
+class _Entry:
+    """One (task, feature set) of a team: its pipeline, the models to fit on it and, once run, their outcomes."""
+
+    task: Task
+    fs: FeatureSet
+    names: list[str]
+    pipeline: FeaturePipeline
+    reason: str | None = None  # why the feature set is skipped
+    waiting: set[GoalKey] = field(default_factory=set)  # AUTO goal classifiers still fitting
+    n_features: int = 0
+    targets: list[str] = field(default_factory=list)
+    y_test: np.ndarray | None = None
+    outcomes: dict[str, FitOutcome] = field(default_factory=dict)
+
+
+class _GroupScoring:
+    """One team's grid of (task, feature set, model) as worker-pool jobs; `collect` writes its records in grid
+    order, whatever order the jobs finished in.
+
+    The feature sets share the training split's fits (TrainingFits): an encoder per column list, one AUTO goal
+    classifier per (goal, state columns), fitted as one job that releases the model fits of every set using it.
     """
-    with limited_threads(config.threads):
-        return _evaluate_group(group, spec, config, feature_sets, models, runner, progress, result)
 
+    def __init__(self, group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
+                 models: str | Iterable[str], progress: Progress | None) -> None:
+        self.group, self.spec, self.config, self.progress = group, spec, config, progress
+        train_idx, test_idx = split_indices(len(group.frame), config.test_size, config.seed)
+        self.train = group.frame.iloc[train_idx].reset_index(drop=True)
+        self.test = group.frame.iloc[test_idx].reset_index(drop=True)
+        self.shared = TrainingFits(self.train, config)
+        self.entries = [_Entry(task, fs, names, FeaturePipeline(spec, task, fs, config))
+                        for task in spec.tasks for names in [models_for(task, spec, config, models)]
+                        for fs in map(FeatureSet.parse, feature_sets)]
+        self._waiting: dict[GoalKey, list[_Entry]] = {}
+        self._listeners: dict[tuple[str, str, str], list[Callable[[FitOutcome], None]]] = {}
 
-def _evaluate_group(group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
-                    models: str | Iterable[str], runner: BudgetRunner | None, progress: Progress | None,
-                    result: LearnResult | None) -> LearnResult:
-    result = result if result is not None else LearnResult(meta={})
-    runner = runner if runner is not None else BudgetRunner(None)
-    frame = group.frame
-    train_idx, test_idx = split_indices(len(frame), config.test_size, config.seed)
-    train, test = frame.iloc[train_idx].reset_index(drop=True), frame.iloc[test_idx].reset_index(drop=True)
-    for task in spec.tasks:
-        names = models_for(task, spec, config, models)
-        for fs_name in feature_sets:
-            fs = FeatureSet.parse(fs_name)
-            reason = _missing_inputs(fs, frame, spec)
-            if reason is None and len(frame) < config.min_rows:
-                reason = f"{len(frame)} rows, fewer than min_rows = {config.min_rows}"
-            pipeline = FeaturePipeline(spec, task, fs, config)
-            if reason is None:
+    def submit(self, pool: WorkerPool) -> None:
+        for entry in self.entries:
+            entry.reason = _missing_inputs(entry.fs, self.group.frame, self.spec)
+            if entry.reason is None and len(self.group.frame) < self.config.min_rows:
+                entry.reason = f"{len(self.group.frame)} rows, fewer than min_rows = {self.config.min_rows}"
+            if entry.reason is None:
                 try:
-                    X_train = pipeline.fit_transform(train)
-                    X_test = pipeline.transform(test)
-                    y_train, y_test = pipeline.target_values(train), pipeline.target_values(test)
+                    X = entry.pipeline.fit_state(self.train, self.shared)
+                    plan = entry.pipeline.goal_plan(self.train, self.shared)
                 except Exception as error:
-                    reason = f"features failed: {type(error).__name__}: {error}"
-            if reason is not None:
-                for name in names:
-                    result.records.append({**_base_record(group, spec, task, fs.name, name), "status": "skipped",
-                                           "error": reason, "n_train": len(train), "n_test": len(test)})
-                    if progress:
-                        progress(1, f"{spec.name} {group.team}: {fs.name} skipped")
+                    entry.reason = f"features failed: {type(error).__name__}: {error}"
+            if entry.reason is not None:
+                self._skip(entry, entry.reason)
                 continue
-            for goal in pipeline.goals_:
+            for key, goal, labels in plan:
+                if goal.mode == "auto" and key not in self.shared.goals:
+                    entry.waiting.add(key)
+                    if key not in self._waiting:  # the first set needing this classifier submits it
+                        self._waiting[key] = []
+                        pool.submit(fit_goal, goal, labels, X, done=partial(self._goal_fitted, pool, key),
+                                    priority=math.inf)
+                    self._waiting[key].append(entry)
+            if not entry.waiting:
+                self._release(entry, pool)
+
+    def _skip(self, entry: _Entry, reason: str) -> None:
+        entry.reason = reason
+        for _ in entry.names:
+            if self.progress:
+                self.progress(1, f"{self.spec.name} {self.group.team}: {entry.fs.name} skipped")
+
+    def _goal_fitted(self, pool: WorkerPool, key: GoalKey, outcome: GoalFeature | str) -> None:
+        if not isinstance(outcome, str):
+            self.shared.goals[key] = outcome
+        for entry in self._waiting.pop(key):
+            entry.waiting.discard(key)
+            if entry.reason is not None:
+                continue
+            if isinstance(outcome, str):
+                self._skip(entry, f"features failed: {outcome}")
+            elif not entry.waiting:
+                self._release(entry, pool)
+
+    def _release(self, entry: _Entry, pool: WorkerPool) -> None:
+        """Every goal classifier of the set is fitted: build its matrices and submit its model fits."""
+        pipeline, cfg = entry.pipeline, self.config
+        try:
+            X_train = pipeline.fit_transform(self.train, self.shared)
+            X_test = pipeline.transform(self.test)
+            y_train, entry.y_test = pipeline.target_values(self.train), pipeline.target_values(self.test)
+        except Exception as error:
+            self._skip(entry, f"features failed: {type(error).__name__}: {error}")
+            return
+        entry.n_features, entry.targets = int(X_train.shape[1]), pipeline.targets(self.group.frame)
+        n_targets = 1 if y_train.ndim == 1 else y_train.shape[1]
+        for name in entry.names:
+            pool.submit_fit((name, n_targets, cfg.seed, cfg.n_jobs, X_train, y_train, X_test, entry.y_test),
+                            done=partial(self._fitted, entry, name), priority=_fit_priority(X_train))
+
+    def _fitted(self, entry: _Entry, name: str, outcome: FitOutcome) -> None:
+        entry.outcomes[name] = outcome
+        for listener in self._listeners.pop((entry.task.name, entry.fs.name, name), []):
+            listener(outcome)
+        if self.progress:
+            self.progress(1, f"{self.spec.name} {self.group.team}: {entry.fs.name} {name}")
+
+    def when_fitted(self, key: tuple[str, str, str], listener: Callable[[FitOutcome], None]) -> bool:
+        """Pass the outcome of fit (task, feature set, model) to `listener` once it is in; False when this grid
+        does not fit it (not asked for, or skipped), so the caller fits it itself."""
+        for entry in self.entries:
+            if (entry.task.name, entry.fs.name) == key[:2] and key[2] in entry.names:
+                if entry.reason is not None or entry.waiting:
+                    return False
+                if key[2] in entry.outcomes:
+                    listener(entry.outcomes[key[2]])
+                else:
+                    self._listeners.setdefault(key, []).append(listener)
+                return True
+        return False
+
+    def collect(self, result: LearnResult) -> None:
+        group, spec = self.group, self.spec
+        for entry in self.entries:
+            sizes = {"n_train": len(self.train), "n_test": len(self.test)}
+            if entry.reason is not None:
+                for name in entry.names:
+                    result.records.append({**_base_record(group, spec, entry.task, entry.fs.name, name),
+                                           "status": "skipped", "error": entry.reason, **sizes})
+                continue
+            for goal in entry.pipeline.goals_:
                 if goal.mode == "auto":
                     result.goal_classifiers.append({
-                        "team": group.team, "role": group.role, "action": spec.name, "task": task.name,
-                        "feature_set": fs.name, "goal": goal.name, "classifier": goal.classifier,
-                        "labels": goal.categories_, "n_train": len(train), "cross_fitted": goal.scores_})
-            n_targets = 1 if y_train.ndim == 1 else y_train.shape[1]
-            for name in names:
-                outcome = runner.run(name, n_targets, config.seed, config.n_jobs, X_train, y_train, X_test, y_test)
-                record = {**_base_record(group, spec, task, fs.name, name), "status": outcome.status,
-                          "n_train": len(train), "n_test": len(test), "n_features": int(X_train.shape[1]),
-                          "target_columns": pipeline.targets(frame)}
+                        "team": group.team, "role": group.role, "action": spec.name, "task": entry.task.name,
+                        "feature_set": entry.fs.name, "goal": goal.name, "classifier": goal.classifier,
+                        "labels": goal.categories_, "n_train": len(self.train), "cross_fitted": goal.scores_})
+            for name in entry.names:
+                outcome = entry.outcomes[name]
+                record = {**_base_record(group, spec, entry.task, entry.fs.name, name), "status": outcome.status,
+                          **sizes, "n_features": entry.n_features, "target_columns": entry.targets}
                 if outcome.status == "ok":
-                    if task.kind == "classification":
-                        record.update(label_scores(y_test, outcome.predicted))
+                    if entry.task.kind == "classification":
+                        record.update(label_scores(entry.y_test, outcome.predicted))
                     else:
-                        record.update(regression_scores(y_test, outcome.predicted))
+                        record.update(regression_scores(entry.y_test, outcome.predicted))
                         if outcome.labels_true is not None:
                             record.update(label_scores(outcome.labels_true, outcome.labels_pred))
                 else:
                     record["error"] = outcome.error
                 result.records.append(record)
                 result.timings.append({"team": group.team, "role": group.role, "action": spec.name,
-                                       "task": task.name, "feature_set": fs.name, "model": name,
+                                       "task": entry.task.name, "feature_set": entry.fs.name, "model": name,
                                        "status": outcome.status, "seconds": outcome.seconds})
-                if progress:
-                    progress(1, f"{spec.name} {group.team}: {fs.name} {name}")
+
+
+class _GroupClustering:
+    """The ten clustering algorithms on one team's parameters, one pool job each; `then` gets the run."""
+
+    def __init__(self, group: Group, spec: ActionSpec, config: LearnConfig) -> None:
+        self.group, self.spec, self.config = group, spec, config
+        self.columns = clustering_columns(spec.parameters, group.frame.columns)
+        self.values = group.frame[self.columns].to_numpy(dtype="float64")
+        self.outcomes: dict[str, ClusterOutcome] = {}
+        self.run: ClusteringRun | None = None
+
+    def submit(self, pool: WorkerPool, then: Callable[[ClusteringRun], None]) -> None:
+        cfg = self.config
+        for algorithm in ALGORITHMS:
+            pool.submit(fit_algorithm, algorithm, cfg.clustering_params.get(algorithm, {}), cfg.seed,
+                        cfg.max_fit_rows, self.values, done=partial(self._done, algorithm, then),
+                        priority=math.inf)
+
+    def _done(self, algorithm: str, then: Callable[[ClusteringRun], None], outcome: ClusterOutcome) -> None:
+        self.outcomes[algorithm] = outcome
+        if len(self.outcomes) == len(ALGORITHMS):
+            self.run = clustering_run(self.group.team, self.group.role, self.spec.name, self.columns, self.values,
+                                      {a: self.outcomes[a] for a in ALGORITHMS})
+            then(self.run)
+
+
+def _submit_policies(pool: WorkerPool, scoring: _GroupScoring, labels: np.ndarray, config: LearnConfig,
+                     rows: dict[tuple[str, str, str], list[dict[str, Any]]]) -> None:
+    """The execution-state step's fits for one team: `rows` gets its partial policies once they are in."""
+    group, spec = scoring.group, scoring.spec
+    plan = PartialPolicies(group.frame, labels, spec.name, config)
+    outcomes: dict[str, FitOutcome] = {}
+
+    def arrived(name: str, outcome: FitOutcome) -> None:
+        outcomes[name] = outcome
+        if len(outcomes) == len(plan.fits):
+            rows[(group.team, group.role, spec.name)] = plan.rows(outcomes)
+
+    if not plan.fits:
+        rows[(group.team, group.role, spec.name)] = plan.rows(outcomes)
+    for name, args in plan.fits.items():
+        if name == "single" and plan.single_key and scoring.when_fitted(plan.single_key, partial(arrived, name)):
+            continue  # the grid fits this very model on this very split: its outcome serves both
+        pool.submit_fit(args, done=partial(arrived, name), priority=_fit_priority(args[4]))
+
+
+def evaluate_group(group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
+                   models: str | Iterable[str] = "fast", pool: WorkerPool | None = None,
+                   progress: Progress | None = None, result: LearnResult | None = None) -> LearnResult:
+    """Score every (task, feature set, model) on one team's dataset: fit on the 75 %, score on the 25 %.
+
+    The fits run in `pool` (default: one worker per core, config.workers); the feature sets share their
+    training split's encoders and goal classifiers.
+    """
+    result = result if result is not None else LearnResult(meta={})
+    with limited_threads(config.threads), ExitStack() as stack:
+        if pool is None:
+            pool = stack.enter_context(WorkerPool(config.workers))
+        scoring = _GroupScoring(group, spec, _for_pool(config, pool), feature_sets, models, progress)
+        scoring.submit(pool)
+        pool.run()
+        scoring.collect(result)
     return result
 
 
@@ -197,17 +358,17 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                  models: str | Iterable[str] = "fast", seed: int | None = None,
                  roles: tuple[str, ...] = ("outfield",), clustering: bool = True, write_clusters: bool = True,
                  states: bool = True, time_budget: float | None = None, prior_run: int | None = None,
-                 progress: Progress | None = None, total: Callable[[int], None] | None = None) -> LearnResult:
+                 workers: int | None = None, progress: Progress | None = None,
+                 total: Callable[[int], None] | None = None) -> LearnResult:
     """Run the whole flow on the database's dataset views and return the result (write it with `.write`).
 
     `models="all"` runs the sweep under the domain's per-fit time budget (`sweep_time_budget`) unless
-    `time_budget` is given; `fast` fits in this process with no budget. Feature sets with `prior` take the
-    next-action prior of summary run `prior_run` (default: each team's latest run; pylogmine.learn.prior).
+    `time_budget` is given; `fast` fits with no budget. Feature sets with `prior` take the next-action prior of
+    summary run `prior_run` (default: each team's latest run; pylogmine.learn.prior). Every fit, goal classifier
+    and clustering algorithm of every team is a job of one worker pool (`workers` processes, default one per
+    core; 0 fits in this process), so the cores stay busy across teams and steps.
     """
-    from .prior import attach_prior
-    from .states import execution_states
-
-    config = load_config(domain, seed=seed)
+    config = load_config(domain, seed=seed, workers=workers)
     feature_sets = [FeatureSet.parse(f).name for f in (feature_sets or config.feature_sets)]
     actions = list(actions)
     specs = [config.action(a) for a in actions]
@@ -221,6 +382,55 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         "logs": [r[0] for r in con.execute("select log_id from log order by log_id").fetchall()]
         if _has_log(con) else [],
     })
+    with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool:
+        pool.start()  # the workers import scikit-learn while DuckDB computes the dataset views
+        loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
+        if total:
+            total(sum(count_steps(s, config, len(g), feature_sets, models) for s, g in loaded))
+        config = _for_pool(config, pool)
+        policies: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+        planned: list[tuple[_GroupScoring, _GroupClustering | None]] = []
+        for spec, action_groups in loaded:
+            if not action_groups:
+                result.records.append({"team": None, "role": None, "action": spec.name, "status": "skipped",
+                                       "error": f"{spec.dataset} has no rows" + (f" for teams {teams}" if teams
+                                                                                  else "")})
+            for group in action_groups:
+                scoring = _GroupScoring(group, spec, config, feature_sets, models, progress)
+                scoring.submit(pool)
+                grouping = _GroupClustering(group, spec, config) if clustering else None
+                if grouping is not None:
+                    grouping.submit(pool, partial(_clustered, pool, scoring, config, states, policies))
+                planned.append((scoring, grouping))
+        pool.run()
+    labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]] = {}
+    for scoring, grouping in planned:
+        group, spec = scoring.group, scoring.spec
+        if grouping is not None and grouping.run is not None:
+            result.cluster_runs.append(grouping.run)
+            result.clustering.extend(grouping.run.summary())
+            if write_clusters:
+                write_labels(con, group.frame, grouping.run, config.seed)
+            if config.chosen_clustering in grouping.run.labels:
+                labels_by_group[(group.team, group.role, spec.name)] = (
+                    group.frame, grouping.run.labels[config.chosen_clustering])
+        scoring.collect(result)
+    if states and labels_by_group:
+        result.states = execution_states(labels_by_group, policies, config)
+    return result
+
+
+def _clustered(pool: WorkerPool, scoring: _GroupScoring, config: LearnConfig, states: bool,
+               policies: dict[tuple[str, str, str], list[dict[str, Any]]], run: ClusteringRun) -> None:
+    """A team's clustering is in: its chosen labels are the execution states, whose partial policies fit next."""
+    if states and config.chosen_clustering in run.labels:
+        _submit_policies(pool, scoring, run.labels[config.chosen_clustering], config, policies)
+
+
+def _load_groups(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], config: LearnConfig,
+                 teams: list[str] | None, roles: tuple[str, ...], feature_sets: list[str], prior_run: int | None,
+                 result: LearnResult) -> list[tuple[ActionSpec, list[Group]]]:
+    """Each action's per-team datasets, with the next-action prior columns when a feature set asks for them."""
     loaded = []
     wants_prior = any(FeatureSet.parse(f).prior for f in feature_sets)
     result.meta["priors"] = []
@@ -239,33 +449,7 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                 with_prior.append(group)
             action_groups = with_prior
         loaded.append((spec, action_groups))
-    if total:
-        total(sum(count_steps(s, config, len(g), feature_sets, models) for s, g in loaded))
-    labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]] = {}
-    with BudgetRunner(budget) as runner:
-        for spec, action_groups in loaded:
-            if not action_groups:
-                result.records.append({"team": None, "role": None, "action": spec.name, "status": "skipped",
-                                       "error": f"{spec.dataset} has no rows" + (f" for teams {teams}" if teams
-                                                                                  else "")})
-            for group in action_groups:
-                if clustering:
-                    with limited_threads(config.threads):
-                        run = run_all(group.frame, clustering_columns(spec.parameters, group.frame.columns),
-                                      config.clustering_params, config.seed, config.max_fit_rows,
-                                      group.team, group.role, spec.name, ALGORITHMS)
-                    result.cluster_runs.append(run)
-                    result.clustering.extend(run.summary())
-                    if write_clusters:
-                        write_labels(con, group.frame, run, config.seed)
-                    if config.chosen_clustering in run.labels:
-                        labels_by_group[(group.team, group.role, spec.name)] = (
-                            group.frame, run.labels[config.chosen_clustering])
-                evaluate_group(group, spec, config, feature_sets, models, runner, progress, result)
-    if states and labels_by_group:
-        with limited_threads(config.threads):
-            result.states = execution_states(labels_by_group, config)
-    return result
+    return loaded
 
 
 def _has_log(con: duckdb.DuckDBPyConnection) -> bool:

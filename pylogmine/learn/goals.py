@@ -71,12 +71,14 @@ class GoalFeature:
     n_jobs: int | None = None
     scores_: dict[str, float] = field(default_factory=dict)
 
-    def fit_transform(self, labels: np.ndarray, X: np.ndarray) -> np.ndarray:
-        """Columns for the training rows: their true labels (Perfect) or cross-fitted predictions (AUTO)."""
+    def fit(self, labels: np.ndarray, X: np.ndarray) -> "GoalFeature":
+        """Fit on the training rows; their columns are their true labels (Perfect) or cross-fitted predictions
+        (AUTO), kept so that feature sets sharing this goal and these rows reuse one fit (`training_columns`)."""
         labels = np.asarray(labels).astype(str)
         self.categories_ = sorted(set(labels.tolist()))
         if self.mode == "perfect":
-            return one_hot(labels, self.categories_)
+            self.training_labels_ = labels
+            return self
         base = make_classifier(self.classifier, self.seed, self.n_jobs)
         if len(self.categories_) == 1:
             self.model_ = None
@@ -87,7 +89,12 @@ class GoalFeature:
                 warnings.simplefilter("ignore")
                 self.model_ = clone(base).fit(X, labels)
         self.scores_ = label_scores(labels, predicted)
-        return one_hot(predicted, self.categories_)
+        self.training_labels_ = predicted
+        return self
+
+    def training_columns(self) -> np.ndarray:
+        """The columns of the rows `fit` saw."""
+        return one_hot(self.training_labels_, self.categories_)
 
     def transform(self, labels: np.ndarray | None, X: np.ndarray) -> np.ndarray:
         """Columns for new rows. AUTO ignores `labels` entirely: that is the no-leakage guarantee."""
@@ -101,3 +108,12 @@ class GoalFeature:
         if self.model_ is None:
             return np.full(len(X), self.categories_[0], dtype=object)
         return np.asarray(self.model_.predict(X)).astype(str)
+
+
+def fit_goal(goal: GoalFeature, labels: np.ndarray, X: np.ndarray) -> GoalFeature | str:
+    """`goal.fit` as a job of the flow's worker pool: the fitted goal, or the error that stopped it (the feature
+    sets using it are then reported as skipped, with that reason)."""
+    try:
+        return goal.fit(labels, X)
+    except Exception as error:
+        return f"{type(error).__name__}: {error}"

@@ -26,6 +26,44 @@ FF_LABEL = "ff_label"
 PRIOR_PREFIX = "prior_"
 
 
+GoalKey = tuple[str, str, tuple[str, ...]]  # goal name, mode, state columns
+
+
+class TrainingFits:
+    """What the feature sets of one training split share, fitted once for all of them.
+
+    The flow scores up to nine feature sets per team that overlap: S+B, S+B+mirror and the S+B+goal sets encode the
+    same state columns, Cluster-Perfect and Cluster-AUTO cluster the same training rows, and an AUTO goal
+    classifier on the same state columns is the same fit whatever else a set holds. Each piece is keyed by what
+    determines it, so sharing changes no number. Bound to one training frame and one configuration.
+    """
+
+    def __init__(self, frame: pd.DataFrame, config: LearnConfig) -> None:
+        self.frame = frame
+        self.config = config
+        self.encoded: dict[tuple[str, ...], tuple[Encoder, np.ndarray]] = {}
+        self.clusterers: dict[tuple[str, ...], ParamClusterer] = {}
+        self.goals: dict[GoalKey, GoalFeature] = {}
+
+    def state(self, columns: list[str]) -> tuple[Encoder, np.ndarray]:
+        """The encoder of these columns, fitted on the training rows, and the rows' encoded matrix."""
+        key = tuple(columns)
+        if key not in self.encoded:
+            encoder = Encoder().fit(self.frame, columns)
+            self.encoded[key] = (encoder, encoder.transform(self.frame))
+        return self.encoded[key]
+
+    def clusterer(self, columns: list[str]) -> ParamClusterer:
+        """The domain's chosen clustering of the training rows' parameters (the Cluster-* labels)."""
+        key = tuple(columns)
+        if key not in self.clusterers:
+            cfg = self.config
+            algorithm = cfg.chosen_clustering
+            self.clusterers[key] = ParamClusterer(algorithm, cfg.clustering_params.get(algorithm, {}), cfg.seed,
+                                                  cfg.max_fit_rows).fit(self.frame[columns].to_numpy("float64"))
+        return self.clusterers[key]
+
+
 class FeaturePipeline:
     """Frame -> design matrix for one (action, task, feature set); every statistic comes from the training rows.
 
@@ -67,29 +105,45 @@ class FeaturePipeline:
         return self.clusterer_.predict(frame[self.cluster_columns_].to_numpy(dtype="float64")).astype(str)
 
     # -- fit / transform -----------------------------------------------------------------------
-    def fit_transform(self, frame: pd.DataFrame) -> np.ndarray:
-        cfg = self.config
+    def fit_state(self, frame: pd.DataFrame, shared: TrainingFits) -> np.ndarray:
+        """Step 1: the encoded state columns (S / order / B / prior) of the training rows."""
         self.columns_ = self._base_columns(frame)
-        self.encoder_ = Encoder().fit(frame, self.columns_)
-        X = self.encoder_.transform(frame)
-        blocks = [X]
-        self.goals_: list[GoalFeature] = []
+        self.encoder_, X = shared.state(self.columns_)
+        return X
+
+    def goal_plan(self, frame: pd.DataFrame, shared: TrainingFits) -> list[tuple[GoalKey, GoalFeature, np.ndarray]]:
+        """Step 2's goal features, unfitted, each with its training labels and its key in `shared.goals` (after
+        `fit_state`). The flow fits the AUTO ones in its worker pool before `fit_transform` takes them."""
+        cfg = self.config
+        plan: list[tuple[GoalFeature, np.ndarray]] = []
         if self.fs.ff:
             if FF_LABEL not in frame.columns:
                 raise ValueError(f"{self.spec.name}: FF features need fast-forward labels "
                                  f"({self.spec.goal_view or 'no goal view for this action'})")
-            goal = GoalFeature("FF", self.fs.ff, cfg.goal_classifier, cfg.cv_folds, cfg.seed, cfg.n_jobs)
-            blocks.append(goal.fit_transform(frame[FF_LABEL].to_numpy(), X))
-            self.goals_.append(goal)
+            plan.append((GoalFeature("FF", self.fs.ff, cfg.goal_classifier, cfg.cv_folds, cfg.seed, cfg.n_jobs),
+                         frame[FF_LABEL].to_numpy()))
         if self.fs.cluster:
             self.cluster_columns_ = clustering_columns(self.spec.parameters, frame.columns)
-            algorithm = cfg.chosen_clustering
-            self.clusterer_ = ParamClusterer(algorithm, cfg.clustering_params.get(algorithm, {}), cfg.seed,
-                                             cfg.max_fit_rows).fit(frame[self.cluster_columns_].to_numpy("float64"))
-            goal = GoalFeature("Cluster", self.fs.cluster, cfg.cluster_classifier, cfg.cv_folds, cfg.seed,
-                               cfg.n_jobs)
-            blocks.append(goal.fit_transform(self.clusterer_.labels_.astype(str), X))
-            self.goals_.append(goal)
+            self.clusterer_ = shared.clusterer(self.cluster_columns_)
+            plan.append((GoalFeature("Cluster", self.fs.cluster, cfg.cluster_classifier, cfg.cv_folds, cfg.seed,
+                                     cfg.n_jobs), self.clusterer_.labels_.astype(str)))
+        return [((goal.name, goal.mode, tuple(self.columns_)), goal, labels) for goal, labels in plan]
+
+    def fit_transform(self, frame: pd.DataFrame, shared: TrainingFits | None = None) -> np.ndarray:
+        """The training rows' design matrix. `shared` lends the fits other feature sets already made on the same
+        training rows (it must be bound to `frame` and this pipeline's configuration)."""
+        if shared is None:
+            shared = TrainingFits(frame, self.config)
+        elif shared.frame is not frame or shared.config is not self.config:
+            raise ValueError("the shared fits belong to another training frame or configuration")
+        X = self.fit_state(frame, shared)
+        blocks = [X]
+        self.goals_: list[GoalFeature] = []
+        for key, goal, labels in self.goal_plan(frame, shared):
+            if key not in shared.goals:
+                shared.goals[key] = goal.fit(labels, X)
+            self.goals_.append(shared.goals[key])
+            blocks.append(self.goals_[-1].training_columns())
         return np.hstack(blocks)
 
     def transform(self, frame: pd.DataFrame) -> np.ndarray:
