@@ -319,7 +319,8 @@ def _parse_players(con: duckdb.DuckDBPyConnection, version: int) -> None:
         shifted as (
             select line_no, t, case when t[11] = 'v' then 0 else 2 end as k from tokens
         )
-        select line_no, {_player_columns(version)} from shifted
+        select line_no, e.cycle, e.stopped, {_player_columns(version)}
+        from shifted inner join rcg_env as e using (line_no)
         """
     )
 
@@ -334,10 +335,8 @@ def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
     con.execute(
         f"""
         insert into agent_state by name
-        select $log_id as log_id, e.cycle, e.stopped,
-               case p.side when 'l' then $team_l else $team_r end as team, p.* exclude (line_no)
-        from {STAGE}.rcg_player as p
-        inner join {STAGE}.rcg_env as e using (line_no)
+        select $log_id as log_id, case side when 'l' then $team_l else $team_r end as team, * exclude (line_no)
+        from {STAGE}.rcg_player
         """,
         {**params, "team_l": team_l or "", "team_r": team_r or ""},
     )
