@@ -157,7 +157,7 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, l
             rest.result()
             insert_commands(con, log_id, team_l, team_r, stage("rcl_rest"))
         con.execute("commit")
-    except Exception:
+    except BaseException:  # an interrupt too: nothing of the match stays
         con.execute("rollback")
         raise
     return {k: v for k, v in (("rcg", rcg), ("rcl", rcl)) if v is not None}
