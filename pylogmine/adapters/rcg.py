@@ -2,7 +2,7 @@
 
 Every line is matched by a full regular expression in DuckDB (RE2, linear time) before any value is
 taken from it, so a malformed, truncated or foreign line is reported by number instead of being half
-read. Values are cast from the text exactly as the server printed them.
+read; values are then cast, by token position, from the text exactly as the server printed them.
 """
 
 from __future__ import annotations
