@@ -318,9 +318,13 @@ def _parse_players(con: duckdb.DuckDBPyConnection, version: int) -> None:
         ),
         shifted as (
             select line_no, t, case when t[11] = 'v' then 0 else 2 end as k from tokens
+        ),
+        players as (
+            -- typed before the join, so the token lists do not go through it
+            select line_no, {_player_columns(version)} from shifted
         )
-        select line_no, e.cycle, e.stopped, {_player_columns(version)}
-        from shifted inner join rcg_env as e using (line_no)
+        select line_no, e.cycle, e.stopped, p.* exclude (line_no)
+        from players as p inner join rcg_env as e using (line_no)
         """
     )
 
