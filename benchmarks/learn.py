@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 import pylogmine
 from pylogmine.domain import load_domain
-from pylogmine.learn import evaluate_group, load_config
+from pylogmine.learn import evaluate_groups, load_config
 from pylogmine.learn.budget import WorkerPool
 from pylogmine.learn.data import groups, load_dataset
 from pylogmine.learn.flow import LearnResult, best_by_team, run_learning
@@ -94,8 +94,7 @@ def sweep(cache: Path, budget: float | None, matches: int) -> None:
     result = LearnResult(meta={})
     started = time.perf_counter()
     with WorkerPool(config.workers, budget if budget is not None else config.sweep_time_budget) as pool:
-        for group in groups(frame):
-            evaluate_group(group, spec, config, ["S"], "all", pool=pool, result=result)
+        evaluate_groups(groups(frame), spec, config, ["S"], "all", pool=pool, result=result)
     total = time.perf_counter() - started
     fits = pd.DataFrame(result.timings)
     records = pd.DataFrame(result.records)
@@ -123,12 +122,9 @@ def check(cache: Path) -> None:
         started = time.perf_counter()
         frame = load_dataset(con, spec, config)
         print(f"kick dataset, {len(FULL + LEAGUE)} matches: {len(frame)} kicks in {time.perf_counter() - started:.1f} s")
-    result = LearnResult(meta={})
     started = time.perf_counter()
-    with WorkerPool(config.workers) as pool:
-        for group in groups(frame):
-            evaluate_group(group, spec, config, sets, "fast", pool=pool, result=result)
-            print(f"  {group.team}: {len(group.frame)} kicks, {time.perf_counter() - started:.0f} s", flush=True)
+    result = evaluate_groups(groups(frame), spec, config, sets, "fast")
+    print(f"  {len(result.records)} fits of {len(groups(frame))} teams in {time.perf_counter() - started:.0f} s")
     best = best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")[sets]
     best["n"] = [len(g.frame) for g in groups(frame)]
     best["B gain"] = best["S+B"] - best["S"]

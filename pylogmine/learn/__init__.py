@@ -8,8 +8,9 @@
 from .clustering import ALGORITHMS, ParamClusterer, run_all
 from .config import LearnConfig, load_config
 from .features import FeatureSet
-from .flow import LearnResult, best_by_team, evaluate_group, run_learning
+from .flow import LearnResult, best_by_team, evaluate_group, evaluate_groups, run_learning
 from .policy import ActionPolicy, FeaturePipeline
 
 __all__ = ["ALGORITHMS", "ActionPolicy", "FeaturePipeline", "FeatureSet", "LearnConfig", "LearnResult",
-           "ParamClusterer", "best_by_team", "evaluate_group", "load_config", "run_all", "run_learning"]
+           "ParamClusterer", "best_by_team", "evaluate_group", "evaluate_groups", "load_config", "run_all",
+           "run_learning"]

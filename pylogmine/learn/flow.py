@@ -332,19 +332,29 @@ def _submit_policies(pool: WorkerPool, scoring: _GroupScoring, labels: np.ndarra
 def evaluate_group(group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
                    models: str | Iterable[str] = "fast", pool: WorkerPool | None = None,
                    progress: Progress | None = None, result: LearnResult | None = None) -> LearnResult:
-    """Score every (task, feature set, model) on one team's dataset: fit on the 75 %, score on the 25 %.
+    """Score every (task, feature set, model) on one team's dataset: fit on the 75 %, score on the 25 %."""
+    return evaluate_groups([group], spec, config, feature_sets, models, pool, progress, result)
 
-    The fits run in `pool` (default: one worker per core, config.workers); the feature sets share their
-    training split's encoders and goal classifiers.
-    """
+
+def evaluate_groups(action_groups: Iterable[Group], spec: ActionSpec, config: LearnConfig,
+                    feature_sets: Iterable[str], models: str | Iterable[str] = "fast",
+                    pool: WorkerPool | None = None, progress: Progress | None = None,
+                    result: LearnResult | None = None) -> LearnResult:
+    """`evaluate_group` for several teams at once: their fits share the pool (default: one worker per core,
+    config.workers), so no core waits for one team's last fit before the next team starts. Records come in
+    team order. The feature sets of a team share its training split's encoders and goal classifiers."""
     result = result if result is not None else LearnResult(meta={})
+    feature_sets = list(feature_sets)
     with limited_threads(config.threads), ExitStack() as stack:
         if pool is None:
             pool = stack.enter_context(WorkerPool(config.workers))
-        scoring = _GroupScoring(group, spec, _for_pool(config, pool), feature_sets, models, progress)
-        scoring.submit(pool)
+        scorings = [_GroupScoring(group, spec, _for_pool(config, pool), feature_sets, models, progress)
+                    for group in action_groups]
+        for scoring in scorings:
+            scoring.submit(pool)
         pool.run()
-        scoring.collect(result)
+        for scoring in scorings:
+            scoring.collect(result)
     return result
 
 
