@@ -17,7 +17,7 @@ from typing import Any, Callable, TypeVar
 import duckdb
 
 from .adapters.rcg import RcgInfo, insert_rcg, parse_rcg
-from .adapters.rcl import RclInfo, insert_commands, insert_referee, parse_rcl, parse_rcl_rest, teams_from_stem
+from .adapters.rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
 from .adapters.source import LogFormatError, SourceText, file_kind, match_stem, read_source, stage
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
@@ -109,15 +109,14 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
         result.status = "replaced"
     # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
     con.execute("set preserve_insertion_order = false")
-    stages = kinds + (["rcl_rest"] if "rcl" in kinds else [])
-    for name in stages:
-        con.execute(f"attach ':memory:' as {stage(name)}")
+    for kind in kinds:
+        con.execute(f"attach ':memory:' as {stage(kind)}")
     try:
         with ThreadPoolExecutor(2) as pool:
             infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
     finally:
-        for name in stages:
-            con.execute(f"detach {stage(name)}")
+        for kind in kinds:
+            con.execute(f"detach {stage(kind)}")
         con.execute("reset preserve_insertion_order")
     for kind, info in infos.items():
         skipped = [*sources[kind].skipped, *info.skipped]
@@ -130,11 +129,8 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
 def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, log_id: str, stem: str,
                      files: dict[str, Path], sources: dict[str, SourceText], lenient: bool,
                      old_ids: list[str]) -> dict[str, RcgInfo | RclInfo]:
-    """Parse on the pool's two threads while this one writes what is ready, all in one transaction.
-
-    The rcg's rows are written while the rcl is parsed (the rcg's team line names the teams), and the
-    first half of the commands while the second half is parsed.
-    """
+    """Parse on the pool's two threads while this one writes what is ready, all in one transaction: the
+    rcg's rows are written while the rcl is parsed (the rcg's team line names the teams)."""
     rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in files else None
     rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in files else None
     rcg = rcg_job.result() if rcg_job else None
@@ -151,11 +147,7 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, l
         if rcg is not None and not early:
             insert_rcg(con, log_id, team_l, team_r)
         if rcl is not None:
-            rest = pool.submit(_on_stage, con, "rcl_rest", parse_rcl_rest, sources["rcl"], lenient, rcl)
-            insert_referee(con, log_id)
-            insert_commands(con, log_id, team_l, team_r, stage("rcl"))
-            rest.result()
-            insert_commands(con, log_id, team_l, team_r, stage("rcl_rest"))
+            insert_rcl(con, log_id, team_l, team_r)
         con.execute("commit")
     except BaseException:  # an interrupt too: nothing of the match stays
         con.execute("rollback")

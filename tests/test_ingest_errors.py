@@ -120,10 +120,10 @@ def test_nan_or_absurd_number_in_show(tmp_path: Path, rcg_lines: list[str], valu
 @pytest.mark.parametrize("command,message", [("(dash nan)", "NaN"), ("(kick 1e99 0)", "absurd parameter"),
                                              ("(kick 50)", "kick needs 2 numeric parameters"),
                                              ("(turn left)", "turn needs 1 numeric parameter")])
-@pytest.mark.parametrize("where", ["first half", "second half"])  # the two halves are parsed apart
+@pytest.mark.parametrize("where", ["early", "late"])
 def test_bad_command_parameters(tmp_path: Path, rcl_lines: list[str], command: str, message: str, where: str) -> None:
     lines = list(rcl_lines)
-    at = 200 if where == "first half" else len(lines) - 200
+    at = 200 if where == "early" else len(lines) - 200
     cycle = lines[at].split("\t")[0]
     lines.insert(at, f"{cycle}\tRecv HELIOS_base_7: {command}(done)")
     _assert_refused(tmp_path, [_write(tmp_path / "m.rcl", lines)], at + 1, message)
@@ -181,7 +181,7 @@ def test_lenient_skips_and_reports(tmp_path: Path, rcg_lines: list[str]) -> None
     assert out.returncode == 0 and "skipped 2 bad lines" in out.stderr
 
 
-def test_lenient_skips_bad_commands_in_both_halves(tmp_path: Path, rcl_lines: list[str]) -> None:
+def test_lenient_skips_bad_commands_and_keeps_the_rest(tmp_path: Path, rcl_lines: list[str]) -> None:
     lines = list(rcl_lines)
     late, early = len(lines) - 300, 300
     for at in (late, early):  # the later one first, so the earlier insert shifts it by one

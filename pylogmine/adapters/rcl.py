@@ -31,7 +31,6 @@ class RclInfo:
     first_cycle: int | None
     last_cycle: int | None
     skipped: list[tuple[int, str]]
-    half: int                        # the last line whose commands parse_rcl staged; parse_rcl_rest does the rest
 
 
 def _scan_commands(body: str) -> list[str] | None:
@@ -86,10 +85,9 @@ def _diagnose(line: str) -> tuple[str | None, list[str] | None]:
 
 
 def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RclInfo:
-    """Check every line, and stage the commands of the first half of them, typed, in rcl_command.
+    """Check every line and stage every command, typed, in rcl_command (rcl_line keeps the referee lines).
 
-    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse;
-    rcl_line keeps every line (the referee lines, and the second half for parse_rcl_rest).
+    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse.
     """
     skipped: list[tuple[int, str]] = []
     con.execute(
@@ -131,8 +129,7 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         "select min(split_part(line, ',', 1)::integer), max(split_part(line, ',', 1)::integer), count(*) from rcl_line"
     ).fetchone()
     count += len(bad)  # the file's lines, the skipped ones included
-    half = n_lines // 2
-    _parse_commands(con, 1, half)
+    _parse_commands(con)
     check_rcl(con, source, lenient, skipped)
     return RclInfo(
         line_count=count,
@@ -141,21 +138,12 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         first_cycle=first,
         last_cycle=last,
         skipped=skipped,
-        half=half,
     )
 
 
-def parse_rcl_rest(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool, info: RclInfo) -> None:
-    """Stage the commands of the lines after info.half, on a cursor whose default database is stage("rcl_rest"):
-    the caller writes the first half meanwhile, and a transaction sees a stage as it first read it."""
-    _parse_commands(con, info.half + 1, None)
-    check_rcl(con, source, lenient, info.skipped)
-
-
-def _parse_commands(con: duckdb.DuckDBPyConnection, first: int, last: int | None) -> None:
-    """rcl_command in the cursor's database, from the lines first..last (None: to the end) of the stage."""
+def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
     con.execute(
-        rf"""
+        r"""
         create or replace table rcl_command as
         with
         recv as (
@@ -173,8 +161,8 @@ def _parse_commands(con: duckdb.DuckDBPyConnection, first: int, last: int | None
                        case when name = 'Coach' then 'trainer'
                             when ends_with(name, '_Coach') then 'coach' else 'player' end as sender,
                        case when name <> 'Coach' then left(name, len(name) - strpos(reverse(name), '_')) end as team
-                from {STAGE}.rcl_line
-                where line_no between $first and $last and not contains(line, chr(9) || '(referee ')
+                from rcl_line
+                where not contains(line, chr(9) || '(referee ')
             )
         ),
         cut as (
@@ -188,7 +176,7 @@ def _parse_commands(con: duckdb.DuckDBPyConnection, first: int, last: int | None
                            then string_split(r.cmds[2:-2], ')(')
                        else list_transform(regexp_extract_all(r.cmds, $cmd), lambda c: c[2:-2])
                    end as commands
-            from recv as r left join {STAGE}.rcl_deep as d using (line_no)
+            from recv as r left join rcl_deep as d using (line_no)
         ),
         commands as (
             select * exclude (commands), unnest(commands) as inner_command,
@@ -213,25 +201,20 @@ def _parse_commands(con: duckdb.DuckDBPyConnection, first: int, last: int | None
                '(' || inner_command || ')' as raw
         from parts
         """,
-        {"cmd": CMD_RE, "first": first, "last": last if last is not None else 2**31 - 1},
+        {"cmd": CMD_RE},
     )
 
 
-def insert_commands(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None,
-                    database: str) -> None:
-    """Write the commands staged in `database` (either half's stage), inside the caller's transaction."""
+def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+    """Write the staged commands and referee lines (inside the caller's transaction)."""
     con.execute(
         f"""
         insert into agent_action by name
         select $log_id as log_id, case team when $team_l then 'l' when $team_r then 'r' end as side, *
-        from {database}.rcl_command
+        from {STAGE}.rcl_command
         """,
         {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or ""},
     )
-
-
-def insert_referee(con: duckdb.DuckDBPyConnection, log_id: str) -> None:
-    """Write the referee lines (inside the caller's transaction)."""
     con.execute(
         rf"""
         insert into referee_event
