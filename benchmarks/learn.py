@@ -1,11 +1,12 @@
 """Learning-flow figures (issue 7): speed of the fast flow and of the full sweep, and the real-data check.
 
-    python benchmarks/learn.py fast    # kick, fast models, Fig. 6-1's feature sets, the two full matches (4 teams)
+    python benchmarks/learn.py fast    # kick, fast models, Fig. 6-1's feature sets, the two full matches (3 teams)
     python benchmarks/learn.py sweep   # kick, the >= 30-estimator sweep on S, the two full matches, timed per model
     python benchmarks/learn.py check   # kick, full + league matches, per team best fast model: S, S+B, S+B+FF-*
 
 Databases are built once (ingest + views) under --cache (default: the system temp folder) and reused. Loading the
-dataset views (perception and beliefs computed on the fly) is timed apart from the learning itself.
+dataset views (perception and beliefs computed on the fly) is also timed on its own: the flow loads them again, and
+its time in all includes that. CPU time counts the flow's worker processes too.
 """
 
 from __future__ import annotations
