@@ -208,10 +208,13 @@ class WorkerPool:
         try:
             kind, value = worker.conn.recv()
         except (EOFError, OSError):  # the process died (killed from outside, out of memory): report, replace
+            worker.process.join(timeout=1)
             job, code = worker.job, worker.process.exitcode
             self._replace(worker)
-            if job is None:
-                raise RuntimeError(f"a fitting worker process exited while starting (exit code {code})")
+            if job is None:  # spawn runs the main script again in the child: unguarded top-level code fails there
+                raise RuntimeError(f"a fitting worker process exited while starting (exit code {code}); a script "
+                                   "that runs the flow needs `if __name__ == \"__main__\":` around its top-level "
+                                   "code, or workers=0 to fit in its own process")
             if job.fn is not fit_and_predict:
                 raise RuntimeError(f"the worker process running {job.fn.__qualname__} exited (exit code {code})")
             job.done(FitOutcome("failed", error=f"the worker process exited (exit code {code})",
