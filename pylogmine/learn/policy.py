@@ -213,13 +213,6 @@ class ActionPolicy(BaseEstimator):
         self.targets_ = targets
         return self
 
-    @classmethod
-    def from_fitted(cls, pipeline: FeaturePipeline, estimator: Any, targets: list[str], model: str,
-                    domain: dict[str, Any] | None = None) -> "ActionPolicy":
-        """Wrap a pipeline and model the flow already fitted (it fits one pipeline for several models)."""
-        policy = cls(pipeline.spec.name, pipeline.fs.name, model, pipeline.task.name, domain, pipeline.config.seed)
-        return policy._set_fitted(pipeline, estimator, targets)
-
     def predict(self, frame: pd.DataFrame) -> pd.DataFrame:
         with limited_threads(self.pipeline_.config.threads):
             X = self.pipeline_.transform(frame)
