@@ -22,11 +22,15 @@ def test_first_command_is_the_demo_and_second_the_tests() -> None:
     assert second in (ROOT / ".ci" / "run").read_text()
 
 
-def test_command_line_starts_without_loading_the_heavy_libraries() -> None:
+def test_command_line_starts_without_loading_the_heavy_libraries(tmp_path: Path) -> None:
     # `pylogmine ingest` must start fast: pandas, scikit-learn, matplotlib and sqlglot (the view renderer) load only
-    # in the commands that use them
-    heavy = ('pandas', 'sklearn', 'matplotlib', 'hdbscan', 'scipy', 'sqlglot', 'jinja2')
-    code = ("import sys; from pylogmine.cli import _register_commands; _register_commands(); "
+    # in the commands that use them, and parsing the options must not load pydantic (typer 0.29 coerces every
+    # parameter through it: 0.2 s)
+    heavy = ('pandas', 'sklearn', 'matplotlib', 'hdbscan', 'scipy', 'sqlglot', 'jinja2', 'pydantic')
+    db = tmp_path / "missing.duckdb"
+    code = ("import sys; from pylogmine.cli import main; sys.argv = ['pylogmine', 'info', '--db', sys.argv[1]]\n"
+            "try:\n    main()\nexcept SystemExit as exit:\n    assert exit.code == 1, exit.code\n"
             f"print(sorted(m for m in {heavy!r} if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code, str(db)], capture_output=True, text=True, check=True)
+    assert "no such database" in out.stderr
     assert out.stdout.strip() == "[]"
