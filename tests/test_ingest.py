@@ -112,6 +112,8 @@ def test_how_commands_are_cut(tmp_path: Path) -> None:
         "1,0\tRecv my_team_2: (dash 50) (turn 30)\n"
         "1,0\tRecv other_team_3: (kick 80 -20)(done) \n"
         '1,0\tRecv my_team_Coach: (say (freeform "(a (b (c (d (e)))))")) (done)\n'
+        "1,0\tRecv my_team_3: (turn  45)(change_view wide )(attentionto our 5)\n"
+        '1,0\tRecv my_team_4: (say "a b" )\n'
         "2,0\t(referee kick_off_l)\n"
     )
     with pylogmine.open() as ws:
@@ -133,8 +135,13 @@ def test_how_commands_are_cut(tmp_path: Path) -> None:
         (5, 0, "coach", "my_team", "l", None, "say", None, None, '(freeform "(a (b (c (d (e)))))")',
          '(say (freeform "(a (b (c (d (e)))))"))'),
         (5, 1, "coach", "my_team", "l", None, "done", None, None, None, "(done)"),
+        # extra spaces inside a command: the words are trimmed (the plain split would leave empty words)
+        (6, 0, "player", "my_team", "l", 3, "turn", 45.0, None, None, "(turn  45)"),
+        (6, 1, "player", "my_team", "l", 3, "change_view", None, None, "wide", "(change_view wide )"),
+        (6, 2, "player", "my_team", "l", 3, "attentionto", None, None, "our 5", "(attentionto our 5)"),
+        (7, 0, "player", "my_team", "l", 4, "say", None, None, "a b", '(say "a b" )'),
     ]
-    assert referee == [(6, 2, "kick_off_l", "kick_off_l")]
+    assert referee == [(8, 2, "kick_off_l", "kick_off_l")]
 
 
 def test_every_rcl_command_is_loaded(full: duckdb.DuckDBPyConnection) -> None:

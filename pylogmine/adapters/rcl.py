@@ -184,18 +184,22 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
             from cut
         ),
         parts as (
+            -- nearly every command has one space between its words, and then the words after its name are
+            -- its arguments; otherwise (and for say, whose text is taken whole) the rest is trimmed first
             select *,
-                   split_part(inner_command, ' ', 1) as action,
-                   trim(substr(inner_command, len(action) + 2)) as inner_text,
-                   string_split(inner_text, ' ') as t
+                   string_split(inner_command, ' ') as words,
+                   words[1] as action,
+                   case when action = 'say' then trim(substr(inner_command, len(action) + 2)) end as said,
+                   case when not contains(inner_command, '  ') and not ends_with(inner_command, ' ') then words[2:]
+                        else string_split(trim(substr(inner_command, len(action) + 2)), ' ') end as t
             from commands
         )
         select line_no, cmd_index::integer as cmd_index, cycle, stopped, sender, team, unum, action,
                try_cast(t[1] as double) as p1,
                case when p1 is not null then try_cast(t[2] as double) end as p2,
                case
-                   when action = 'say' and starts_with(inner_text, '"') and ends_with(inner_text, '"')
-                       then inner_text[2:-2]
+                   when starts_with(said, '"') and ends_with(said, '"') then said[2:-2]
+                   when len(t) <= (case when p1 is null then 0 when p2 is null then 1 else 2 end) then null
                    else nullif(array_to_string(t[(case when p1 is null then 0 when p2 is null then 1 else 2 end) + 1:], ' '), '')
                end as arg,
                '(' || inner_command || ')' as raw
