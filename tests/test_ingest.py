@@ -256,6 +256,27 @@ def test_same_match_twice_changes_nothing_and_replace_reloads(tmp_path: Path) ->
         assert plain.log_id == first.log_id and plain.status == "already loaded"
 
 
+def test_plain_gzip_and_glob_named_files_give_the_same_rows(tmp_path: Path) -> None:
+    # DuckDB reads a plain file itself, a gzip file's text comes as bytes, and a name that read_text would take for
+    # a glob pattern goes the bytes way too: the three must load the same rows
+    base = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
+    gz = [base.with_suffix(".rcg.gz"), base.with_suffix(".rcl.gz")]
+    plain = [tmp_path / f.name[:-3] for f in gz]
+    globbed = [tmp_path / f.name[:-3].replace("-vs-", "-vs[1]-") for f in gz]
+    for source, a, b in zip(gz, plain, globbed):
+        a.write_bytes(gzip.decompress(source.read_bytes()))
+        b.write_bytes(a.read_bytes())
+        (tmp_path / b.name.replace("[1]", "1")).write_text("what the pattern would read\n")
+    tables = ["env_state", "agent_state", "agent_action", "referee_event", "team_event", "player_type"]
+    loaded = []
+    for files in (gz, plain, globbed):
+        with pylogmine.open() as ws:
+            ws.ingest(files)
+            loaded.append({t: ws.con.execute(f"select * exclude (log_id) from {t} order by all").fetchall() for t in tables})
+    assert all(len(loaded[0][t]) > 0 for t in tables if t != "referee_event")
+    assert loaded[0] == loaded[1] == loaded[2]
+
+
 def test_jsonl_round_trip_gives_identical_rows(tmp_path: Path) -> None:
     from pylogmine.adapters.jsonl import export_jsonl
 

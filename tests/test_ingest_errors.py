@@ -135,18 +135,29 @@ def test_garbage_rcl_line(tmp_path: Path, rcl_lines: list[str]) -> None:
     _assert_refused(tmp_path, [_write(tmp_path / "m.rcl", lines)], 101, "not an rcl line")
 
 
-def test_non_utf8_bytes(tmp_path: Path, rcg_lines: list[str]) -> None:
-    path = tmp_path / "m.rcg"
+@pytest.mark.parametrize("gzipped", [False, True])  # DuckDB reads a plain file, and decodes a gzip file's bytes
+def test_non_utf8_bytes(tmp_path: Path, rcg_lines: list[str], gzipped: bool) -> None:
+    path = tmp_path / ("m.rcg.gz" if gzipped else "m.rcg")
     data = "\n".join(rcg_lines).encode()
     cut = data.index(b"\n(show 10 ") + 1
-    path.write_bytes(data[:cut] + b"(show 10 \xff\xfe" + data[cut + 9:])
+    bad = data[:cut] + b"(show 10 \xff\xfe" + data[cut + 9:]
+    path.write_bytes(gzip.compress(bad) if gzipped else bad)
     line = data[:cut].count(b"\n") + 1
     _assert_refused(tmp_path, [path], line, "not UTF-8")
 
 
-def test_empty_file(tmp_path: Path) -> None:
+def test_nul_byte_deep_in_the_file(tmp_path: Path, rcl_lines: list[str]) -> None:
     path = tmp_path / "m.rcl"
-    path.write_text("")
+    lines = list(rcl_lines)
+    lines[500] = lines[500][:10] + "\x00" + lines[500][10:]
+    _write(path, lines)
+    _assert_refused(tmp_path, [path], 501, "NUL byte")
+
+
+@pytest.mark.parametrize("text", ["", " \n\n\t\n"])
+def test_empty_file(tmp_path: Path, text: str) -> None:
+    path = tmp_path / "m.rcl"
+    path.write_text(text)
     _assert_refused(tmp_path, [path], None, "empty file")
 
 

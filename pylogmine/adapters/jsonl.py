@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import duckdb
 
-from .source import LogFormatError, read_source
+from .source import LogFormatError, read_source, stage_lines
 
 if TYPE_CHECKING:
     from ..ingest import IngestResult
@@ -93,17 +93,8 @@ def ingest_jsonl(con: duckdb.DuckDBPyConnection, stem: str, path: Path, replace:
     from ..ingest import TABLES, IngestResult
 
     source = read_source(path)
-    con.execute(
-        """
-        create or replace temp table _jsonl_line as
-        with split as (select string_split(?, chr(10)) as lines)
-        select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
-        """,
-        [source.text],
-    )
+    stage_lines(con, source, "_jsonl_line", temp=True)
     try:
-        last = con.execute("select max(line_no) from _jsonl_line").fetchone()[0]
-        con.execute("delete from _jsonl_line where line_no = ? and line = ''", [last])
         bad = con.execute(
             """
             select line_no, case

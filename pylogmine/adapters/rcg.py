@@ -13,7 +13,7 @@ from typing import Any
 
 import duckdb
 
-from .source import LogFormatError, SourceText, report_bad_lines, stage
+from .source import LogFormatError, SourceText, report_bad_lines, stage, stage_lines
 
 STAGE = stage("rcg")
 
@@ -49,7 +49,7 @@ class RcgInfo:
 
 
 def _version(source: SourceText) -> int:
-    head = source.text[:16].split("\n", 1)[0].strip()
+    head = source.head[:16].split("\n", 1)[0].strip()
     if head in ("ULG4", "ULG5", "ULG6"):
         return int(head[3])
     if head.startswith("ULG"):
@@ -66,17 +66,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     """
     version = _version(source)
     skipped: list[tuple[int, str]] = []
-    con.execute(
-        """
-        create or replace table rcg_line as
-        with split as (select string_split(?, chr(10)) as lines)
-        select unnest(range(1, len(lines) + 1)) as line_no, unnest(lines) as line from split
-        """,
-        [source.text],
-    )
-    n_lines = con.execute("select max(line_no) from rcg_line").fetchone()[0]
-    # a final newline leaves one empty last element: that is not a line
-    con.execute("delete from rcg_line where line_no = ? and line = ''", [n_lines])
+    stage_lines(con, source, "rcg_line")
 
     kinds = " or ".join(f"starts_with(line, '{p}')" for p in KNOWN_PREFIXES)
     bad = con.execute(

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import duckdb
 
-from .source import LogFormatError, SourceText, report_bad_lines, stage
+from .source import LogFormatError, SourceText, report_bad_lines, stage, stage_lines
 
 STAGE = stage("rcl")
 
@@ -90,16 +90,7 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse.
     """
     skipped: list[tuple[int, str]] = []
-    con.execute(
-        """
-        create or replace table rcl_line as
-        with split as (select string_split(?, chr(10)) as lines)
-        select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
-        """,
-        [source.text],
-    )
-    n_lines = con.execute("select max(line_no) from rcl_line").fetchone()[0]
-    con.execute("delete from rcl_line where line_no = ? and line = ''", [n_lines])
+    stage_lines(con, source, "rcl_line")
     refused = con.execute(
         "select line_no, line from rcl_line where not regexp_full_match(line, $re) order by line_no", {"re": LINE_RE}
     ).fetchall()

@@ -1,7 +1,8 @@
 """Reading a log file's text: gzip or plain, strictly UTF-8, with errors that name the file and line.
 
-The whole text is read once in Python (zlib and the UTF-8 decoder are C) and handed to DuckDB as one
-string; every per-line step after that is set-based SQL.
+Python reads the bytes once to hash them (and inflates gzip); DuckDB takes the text from there, reading a
+plain file itself, checks it is UTF-8 and splits it into numbered lines. Every per-line step after that is
+set-based SQL.
 """
 
 from __future__ import annotations
@@ -9,7 +10,10 @@ from __future__ import annotations
 import hashlib
 import zlib
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+
+import duckdb
 
 
 def stage(kind: str) -> str:
@@ -36,9 +40,16 @@ class LogFormatError(ValueError):
 @dataclass(frozen=True)
 class SourceText:
     path: Path
-    text: str
     digest: str
+    head: str                        # the start of the text (an rcg's version line)
+    size: int                        # bytes of text (after gunzip)
+    data: bytes | None = None        # a gzip file's text; None: DuckDB reads the plain file itself
     skipped: tuple[tuple[int, str], ...] = ()   # lenient mode: the cut-off end of a truncated gzip file
+
+    @cached_property
+    def text(self) -> str:
+        """The whole text in Python, only to explain a bad file (DuckDB has checked it is UTF-8)."""
+        return (self.path.read_bytes() if self.data is None else self.data).decode("utf-8", "replace")
 
 
 class TruncatedGzip(LogFormatError):
@@ -64,7 +75,7 @@ def _gunzip(path: Path, data: bytes) -> bytes:
 
 
 def read_source(path: Path, lenient: bool = False) -> SourceText:
-    """Decompress (if gzip) and decode a log file; refuse empty files and non-UTF-8 bytes.
+    """Read and hash a log file (inflating gzip); refuse empty files and NUL bytes.
 
     Lenient mode loads a truncated gzip file up to its last complete line and reports the cut.
     """
@@ -73,24 +84,59 @@ def read_source(path: Path, lenient: bool = False) -> SourceText:
     except OSError as error:
         raise LogFormatError(path, None, f"cannot read file ({error.strerror})") from error
     skipped: tuple[tuple[int, str], ...] = ()
-    if data[:2] == b"\x1f\x8b":
+    gzipped = data[:2] == b"\x1f\x8b"
+    if gzipped:
         try:
             data = _gunzip(path, data)
         except TruncatedGzip as cut:
             if not lenient:
                 raise
             data, skipped = cut.complete, ((cut.line, cut.reason),)
-    if not data.strip():
+    if not data[:4096].strip() and not data.strip():
         raise LogFormatError(path, None, "empty file")
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise LogFormatError(path, data.count(b"\n", 0, nul) + 1, "binary data (NUL byte) in a text log")
+    # DuckDB reads a plain file itself unless its name would be taken for a glob pattern
+    keep = gzipped or any(c in str(path) for c in "*?[")
+    return SourceText(path, hashlib.blake2b(data, digest_size=16).hexdigest(), data[:256].decode("utf-8", "replace"),
+                      len(data), data if keep else None, skipped)
+
+
+def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, temp: bool = False) -> None:
+    """`table` (line_no, line): the file's lines, numbered from 1, without the empty string after a final newline.
+
+    The text reaches DuckDB as a file (read_text) or as bytes that DuckDB decodes, and is split from a
+    one-row table: a 20 MB string parameter would be folded as a constant, which costs 5x the split.
+    """
+    kind = "temp table" if temp else "table"
+    text = f"{table}_text"
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
-        raise LogFormatError(path, line, f"not UTF-8 text (byte 0x{data[error.start]:02x})") from error
-    if "\x00" in text:
-        line = text.count("\n", 0, text.index("\x00")) + 1
-        raise LogFormatError(path, line, "binary data (NUL byte) in a text log")
-    return SourceText(path, text, hashlib.blake2b(data, digest_size=16).hexdigest(), skipped)
+        if source.data is None:
+            con.execute(f"create or replace {kind} {text} as select content, size from read_text($path)",
+                        {"path": str(source.path.absolute())})
+        else:
+            con.execute(f"create or replace {kind} {text} as select decode($data) as content, {source.size} as size",
+                        {"data": source.data})
+    except duckdb.Error as error:  # DuckDB says the text is not UTF-8, Python says where
+        raw = source.path.read_bytes() if source.data is None else source.data
+        try:
+            raw.decode("utf-8")
+        except UnicodeDecodeError as bad:
+            line = raw.count(b"\n", 0, bad.start) + 1
+            raise LogFormatError(source.path, line, f"not UTF-8 text (byte 0x{raw[bad.start]:02x})") from bad
+        raise LogFormatError(source.path, None, f"cannot read the text ({error})") from error
+    if con.execute(f"select size from {text}").fetchall() != [(source.size,)]:
+        raise LogFormatError(source.path, None, "the file changed while it was read")
+    con.execute(
+        f"""
+        create or replace {kind} {table} as
+        with split as (select string_split(content, chr(10)) as lines from {text})
+        select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
+        """
+    )
+    con.execute(f"drop table {text}")
+    con.execute(f"delete from {table} where line_no = (select max(line_no) from {table}) and line = ''")
 
 
 def match_stem(path: Path) -> str:
