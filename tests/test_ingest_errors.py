@@ -7,10 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import duckdb
 import pytest
 
 import pylogmine
-from pylogmine.adapters.source import LogFormatError
+from pylogmine.adapters.source import LogFormatError, read_source, stage_lines
 from conftest import ROBOCUP
 
 SMALL = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
@@ -267,3 +268,13 @@ def test_cli_refuses_a_newer_or_foreign_database_cleanly(tmp_path: Path) -> None
 def test_unknown_view_name_is_an_error() -> None:
     with pylogmine.open() as ws, pytest.raises(KeyError, match="no view named kick_outcom"):
         ws.build_views(["kick_outcom"])
+
+
+def test_a_file_that_grows_while_it_is_read(tmp_path: Path, rcl_lines: list[str]) -> None:
+    # the log of a game still running: the text DuckDB reads must be the text that was hashed
+    path = _write(tmp_path / "live.rcl", rcl_lines[:100])
+    source = read_source(path)
+    with path.open("a") as handle:
+        handle.write("\n" + rcl_lines[100])
+    with pytest.raises(LogFormatError, match="changed while it was read"):
+        stage_lines(duckdb.connect(), source, "rcl_line")

@@ -106,18 +106,29 @@ def read_source(path: Path, lenient: bool = False) -> SourceText:
 def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, temp: bool = False) -> None:
     """`table` (line_no, line): the file's lines, numbered from 1, without the empty string after a final newline.
 
-    The text reaches DuckDB as a file (read_text) or as bytes that DuckDB decodes, and is split from a
-    one-row table: a 20 MB string parameter would be folded as a constant, which costs 5x the split.
+    DuckDB reads a plain file itself and checks it is UTF-8, far faster than taking a 20 MB string from Python;
+    a gzip file's text comes as bytes, decoded into a one-row table first (split from a parameter, the text
+    would be folded as a constant, which costs 3x the split).
     """
     kind = "temp table" if temp else "table"
-    text = f"{table}_text"
+    staged = f"{table}_text"
     try:
         if source.data is None:
-            con.execute(f"create or replace {kind} {text} as select content, size from read_text($path)",
-                        {"path": str(source.path.absolute())})
+            # the size check catches a file that grew since it was hashed (the log of a game still running)
+            text = ("(select content from read_text($path) where case when size = $size then true "
+                    "else error('the file changed while it was read') end)")
+            params = {"path": str(source.path.absolute()), "size": source.size}
         else:
-            con.execute(f"create or replace {kind} {text} as select decode($data) as content, {source.size} as size",
-                        {"data": source.data})
+            con.execute(f"create or replace {kind} {staged} as select decode($data) as content", {"data": source.data})
+            text, params = staged, {}
+        con.execute(
+            f"""
+            create or replace {kind} {table} as
+            with split as (select string_split(content, chr(10)) as lines from {text})
+            select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
+            """,
+            params,
+        )
     except duckdb.Error as error:  # DuckDB says the text is not UTF-8, Python says where
         raw = source.path.read_bytes() if source.data is None else source.data
         try:
@@ -126,16 +137,9 @@ def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, 
             line = raw.count(b"\n", 0, bad.start) + 1
             raise LogFormatError(source.path, line, f"not UTF-8 text (byte 0x{raw[bad.start]:02x})") from bad
         raise LogFormatError(source.path, None, f"cannot read the text ({error})") from error
-    if con.execute(f"select size from {text}").fetchall() != [(source.size,)]:
-        raise LogFormatError(source.path, None, "the file changed while it was read")
-    con.execute(
-        f"""
-        create or replace {kind} {table} as
-        with split as (select string_split(content, chr(10)) as lines from {text})
-        select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
-        """
-    )
-    con.execute(f"drop table {text}")
+    finally:
+        if source.data is not None:
+            con.execute(f"drop table if exists {staged}")
     con.execute(f"delete from {table} where line_no = (select max(line_no) from {table}) and line = ''")
 
 
