@@ -215,7 +215,10 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
         insert into referee_event
         select $log_id, line_no, split_part(line, ',', 1)::integer, split_part(split_part(line, ',', 2), chr(9), 1)::integer,
                event, regexp_replace(event, '_\d+$', '')
-        from (select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event from {STAGE}.rcl_line)
+        from (
+            select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event
+            from {STAGE}.rcl_line where contains(line, chr(9) || '(referee ')
+        )
         where event <> ''
         """,
         {"log_id": log_id},
