@@ -117,6 +117,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         final_team = dict(zip(keys, teams))
     first, last, count = con.execute("select min(cycle), max(cycle), count(*) from rcg_env").fetchone()
     _parse_players(con, version)
+    con.execute("drop table rcg_line")  # every line is parsed: its memory goes to the next steps (page faults are dear)
     check_rcg(con, source, lenient, skipped)
     return RcgInfo(
         version=version,

@@ -85,7 +85,7 @@ def _diagnose(line: str) -> tuple[str | None, list[str] | None]:
 
 
 def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RclInfo:
-    """Check every line and stage every command, typed, in rcl_command (rcl_line keeps the referee lines).
+    """Check every line and stage every command, typed, in rcl_command (and rcl_referee the referee's).
 
     Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse.
     """
@@ -121,6 +121,8 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     ).fetchone()
     count += len(bad)  # the file's lines, the skipped ones included
     _parse_commands(con)
+    _parse_referee(con)
+    con.execute("drop table rcl_line")  # every line is parsed: its memory goes to the next steps (page faults are dear)
     check_rcl(con, source, lenient, skipped)
     return RclInfo(
         line_count=count,
@@ -200,6 +202,22 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
     )
 
 
+def _parse_referee(con: duckdb.DuckDBPyConnection) -> None:
+    con.execute(
+        r"""
+        create or replace table rcl_referee as
+        select line_no, split_part(line, ',', 1)::integer as cycle,
+               split_part(split_part(line, ',', 2), chr(9), 1)::integer as stopped,
+               event, regexp_replace(event, '_\d+$', '') as playmode
+        from (
+            select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event
+            from rcl_line where contains(line, chr(9) || '(referee ')
+        )
+        where event <> ''
+        """
+    )
+
+
 def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
     """Write the staged commands and referee lines (inside the caller's transaction)."""
     con.execute(
@@ -210,19 +228,7 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
         """,
         {"log_id": log_id, "team_l": team_l or "", "team_r": team_r or ""},
     )
-    con.execute(
-        rf"""
-        insert into referee_event
-        select $log_id, line_no, split_part(line, ',', 1)::integer, split_part(split_part(line, ',', 2), chr(9), 1)::integer,
-               event, regexp_replace(event, '_\d+$', '')
-        from (
-            select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event
-            from {STAGE}.rcl_line where contains(line, chr(9) || '(referee ')
-        )
-        where event <> ''
-        """,
-        {"log_id": log_id},
-    )
+    con.execute(f"insert into referee_event select $log_id, * from {STAGE}.rcl_referee", {"log_id": log_id})
 
 
 def check_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
