@@ -2,6 +2,8 @@
 
 Prints seconds for the whole CLI call (start-up included), for the uncompressed pair and for the .gz
 pair, each as a ratio to `cat` (`zcat` for .gz) of the same files, and the peak RSS of the ingest process.
+The host's speed drifts by up to a third over minutes, so it also times a fixed CPU loop on both cores
+before and after, and prints the ingest time as a multiple of it: that ratio is what compares across runs.
 Usage: python benchmarks/ingest.py [STEM]   (default: the first full match in ../shared/data/robocup/full)
 """
 
@@ -43,8 +45,16 @@ def ingest_time(files: list[Path], work: Path, repeat: int = 3) -> float:
     return best
 
 
+def reference_loop() -> float:
+    """Seconds for a fixed pure-Python loop run on both cores at once (the slower of the two)."""
+    code = "import time; t = time.perf_counter(); sum(i * i for i in range(10**7)); print(time.perf_counter() - t)"
+    runs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    return max(float(run.communicate()[0]) for run in runs)
+
+
 def main() -> None:
     base = Path(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT
+    before = reference_loop()
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         gz = [base.with_suffix(".rcg.gz"), base.with_suffix(".rcl.gz")]
@@ -54,10 +64,15 @@ def main() -> None:
             out.write_bytes(gzip.decompress(f.read_bytes()))
             plain.append(out)
         mb = sum(p.stat().st_size for p in plain) / 1e6
+        times: dict[str, float] = {}
         for label, files in (("plain", plain), ("gz", gz)):
             cat = timed(["zcat" if label == "gz" else "cat", *map(str, files)])
             seconds = ingest_time(files, work)
+            times[label] = seconds
             print(f"{label:5s} {mb:.1f} MB: ingest {seconds:.2f} s (whole CLI call), cat {cat:.3f} s, ratio {seconds / cat:.0f}x")
+    loop = (before + reference_loop()) / 2
+    print(f"reference loop {loop:.2f} s (before {before:.2f}): ingest = {times['plain'] / loop:.2f}x it plain, "
+          f"{times['gz'] / loop:.2f}x gz")
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     print(f"peak RSS of an ingest process: {rss:.0f} MB (target < 2048 MB); target <= 1.5 s for the plain pair")
 

@@ -16,7 +16,6 @@ import duckdb
 from .resources import migrations_dir
 
 STORAGE_COMPATIBILITY = "v1.5.0"
-ROW_GROUP_SIZE = 16384
 _MIGRATION_NAME = re.compile(r"^(\d{4})_([a-z0-9_]+)\.sql$")
 
 
@@ -47,22 +46,22 @@ def migrations() -> list[Migration]:
 def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.DuckDBPyConnection:
     """Open (or create) a database and migrate it to the current schema.
 
-    The file is attached with small row groups: DuckDB scans a table in parallel by row group (122,880 rows
-    by default), and a match's per-player tables have ~150k rows, so the default would leave one of the two
-    cores idle in every perception, goal and counting view.
+    Row groups keep DuckDB's default size (122,880 rows): 16k-row groups made ingest ~10% slower (more
+    compression work) and measured no faster in the perception, goal, dataset or counting views.
     """
     con = duckdb.connect(":memory:")
     name = "memory"
     if path is not None:
         path = Path(path)
         name = re.sub(r"\W", "_", path.stem) or "db"
-        options = [f"row_group_size {ROW_GROUP_SIZE}"]
+        options = []
         if read_only:
             options.append("read_only")
         elif not path.exists():
             options.append(f"storage_version '{STORAGE_COMPATIBILITY}'")
         literal = str(path).replace("'", "''")
-        con.execute(f"attach '{literal}' as \"{name}\" ({', '.join(options)})")
+        suffix = f" ({', '.join(options)})" if options else ""
+        con.execute(f"attach '{literal}' as \"{name}\"{suffix}")
         con.execute(f'use "{name}"')
     if not read_only:
         migrate(con)
