@@ -6,37 +6,18 @@ with
 agent_state as (select * from {{ ref('agent_state') }}),
 env_state as (select * from {{ ref('env_state') }}),
 player_type as (select * from {{ ref('player_type') }}),
+own_frame as (select * from {{ ref('own_frame') }}),
 perception as (select * from {{ ref('perception') }}),
 match_param as (select * from {{ ref('match_param') }}),
 
 own as (
     select
-        a.log_id,
-        a.cycle,
-        a.stopped,
-        a.side,
-        a.unum,
-        a.is_goalie,
-        e.playmode,
-        case a.side when 'l' then 1.0 else -1.0 end as flip,
-        case a.side when 'l' then a.body else a.body + 180.0 end as body_own,
-        a.x as gx,
-        a.y as gy,
-        a.vx as gvx,
-        a.vy as gvy,
-        a.neck,
-        a.stamina,
-        e.ball_x as gball_x,
-        e.ball_y as gball_y,
-        e.ball_vx as gball_vx,
-        e.ball_vy as gball_vy,
+        o.*,
         coalesce(t.kickable_margin, 0.7) + coalesce(t.player_size, 0.3) + m.ball_size as kickable_area,
         m.goal_width,
-    from agent_state as a
-    inner join env_state as e using (log_id, cycle, stopped)
+    from own_frame as o
     inner join match_param as m using (log_id)
-    left join player_type as t on t.log_id = a.log_id and t.id = a.player_type
-    where a.is_alive
+    left join player_type as t on t.log_id = o.log_id and t.id = o.player_type
 ),
 
 -- every player's distance to its nearest opponent at each show: how closely it is marked
@@ -131,19 +112,19 @@ final as (
         o.unum,
         o.is_goalie,
         o.playmode,
-        o.flip * o.gx as x,
-        o.flip * o.gy as y,
-        o.flip * o.gvx as vx,
-        o.flip * o.gvy as vy,
-        o.body_own - 360.0 * floor((o.body_own + 180.0) / 360.0) as body,
+        o.x,
+        o.y,
+        o.vx,
+        o.vy,
+        o.body,
         o.neck,
-        o.body_own + o.neck - 360.0 * floor((o.body_own + o.neck + 180.0) / 360.0) as face,
+        o.face,
         o.stamina,
         o.kickable_area,
-        o.flip * o.gball_x as ball_x,
-        o.flip * o.gball_y as ball_y,
-        o.flip * o.gball_vx as ball_vx,
-        o.flip * o.gball_vy as ball_vy,
+        o.ball_x,
+        o.ball_y,
+        o.ball_vx,
+        o.ball_vy,
         s.ball_visible,
         s.nearest_opponent_dist,
         s.nearest_teammate_dist,

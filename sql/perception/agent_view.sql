@@ -8,38 +8,8 @@
 {%- set kinds = [('teammate', 'tm'), ('opponent', 'op')] %}
 with
 
-agent_state as (select * from {{ ref('agent_state') }}),
-env_state as (select * from {{ ref('env_state') }}),
+own_frame as (select * from {{ ref('own_frame') }}),
 perception as (select * from {{ ref('perception') }}),
-
-own as (
-    select
-        a.log_id,
-        a.cycle,
-        a.stopped,
-        a.side,
-        a.unum,
-        case a.side when 'l' then 1.0 else -1.0 end as flip,
-        case a.side when 'l' then a.body else a.body + 180.0 end as body_own,
-        a.x,
-        a.y,
-        a.vx,
-        a.vy,
-        a.neck,
-        a.player_type,
-        a.view_quality,
-        a.view_width,
-        a.stamina,
-        a.effort,
-        a.recovery,
-        a.attention_side,
-        a.attention_unum,
-        a.is_goalie,
-        e.playmode,
-    from agent_state as a
-    inner join env_state as e using (log_id, cycle, stopped)
-    where a.is_alive
-),
 
 own_state as (
     select
@@ -48,14 +18,14 @@ own_state as (
         stopped,
         side,
         unum,
-        flip * x as s_x,
-        flip * y as s_y,
-        flip * vx as s_vx,
-        flip * vy as s_vy,
-        sqrt(vx * vx + vy * vy) as s_speed,
-        body_own - 360.0 * floor((body_own + 180.0) / 360.0) as s_body,
+        x as s_x,
+        y as s_y,
+        vx as s_vx,
+        vy as s_vy,
+        speed as s_speed,
+        body as s_body,
         neck as s_neck,
-        body_own + neck - 360.0 * floor((body_own + neck + 180.0) / 360.0) as s_face,
+        face as s_face,
         player_type as s_player_type,
         view_quality as s_view_quality,
         view_width as s_view_width,
@@ -73,7 +43,7 @@ own_state as (
                 || case when right(playmode, 1) = side then '_own' else '_opp' end
             else playmode
         end as s_playmode_rel,
-    from own
+    from own_frame
 ),
 
 -- ball and goals, and the perceived players: two narrow reads of perception (each is scanned, not materialised)
