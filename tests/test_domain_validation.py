@@ -65,29 +65,33 @@ def test_refused_expression_names_file_and_entry(tmp_path: Path, name: str) -> N
     assert reason in message
 
 
-def test_refused_in_perceived_rule_and_landmarks(tmp_path: Path) -> None:
-    path = _edited(tmp_path, 'perceived = "visible and p_team_known > 0"', "perceived = \"read_csv('x')\"")
-    with pytest.raises(DomainError, match="agent_view.perceived.*read_csv"):
-        load_domain(path)
-    path = _edited(tmp_path, 'own_goal_top = [-52.5, "-goal_width / 2"]', 'own_goal_top = [-52.5, "ball_x"]')
-    with pytest.raises(DomainError, match="landmarks.points.own_goal_top.*unknown column 'ball_x'"):
-        load_domain(path)
+# edits outside the belief expressions: (text in the default domain file, its replacement, what the error says)
+BAD_EDITS = {
+    "perceived rule": ('perceived = "visible and p_team_known > 0"', "perceived = \"read_csv('x')\"",
+                       "agent_view.perceived.*read_csv"),
+    "landmark point": ('own_goal_top = [-52.5, "-goal_width / 2"]', 'own_goal_top = [-52.5, "ball_x"]',
+                       "landmarks.points.own_goal_top.*unknown column 'ball_x'"),
+    "number": ("visible_distance = 3.0", 'visible_distance = "3; drop table log"',
+               "perception.visible_distance must be a number"),
+    "name used twice": ('name = "ball_dist_top_line"', 'name = "ball_dist_bottom_line"', "used twice"),
+    "belief type": ('type = "float"', 'type = "vector"', "type must be one of"),
+    "parameter name": ('{ name = "p1", meaning = "power", column = "p1"', '{ name = "power", meaning = "power", column = "p1"',
+                       "named p1 or p2"),
+    # values that templates paste as they are must not carry SQL
+    "parameter default": ("angle = true, default = 0.0 }",
+                          "angle = true, default = \"(select count(*) from read_csv('/etc/passwd'))\" }",
+                          "default must be a number"),
+    "view width name": ("narrow = 60.0", "\"x' || (select 1) || '\" = 60.0", "width names are lower-case identifiers"),
+    "landmark number": ("pitch_half_length = 52.5", 'pitch_half_length = "50 + 2.5"',
+                        "landmarks.pitch_half_length must be a number"),
+}
 
 
-def test_numbers_and_names_are_checked(tmp_path: Path) -> None:
-    path = _edited(tmp_path, "visible_distance = 3.0", 'visible_distance = "3; drop table log"')
-    with pytest.raises(DomainError, match="perception.visible_distance must be a number"):
-        load_domain(path)
-    path = _edited(tmp_path, 'name = "ball_dist_top_line"', 'name = "ball_dist_bottom_line"')
-    with pytest.raises(DomainError, match="used twice"):
-        load_domain(path)
-    path = _edited(tmp_path, 'type = "float"', 'type = "vector"')
-    with pytest.raises(DomainError, match="type must be one of"):
-        load_domain(path)
-    path = _edited(tmp_path, '{ name = "p1", meaning = "power", column = "p1"',
-                   '{ name = "power", meaning = "power", column = "p1"')
-    with pytest.raises(DomainError, match="named p1 or p2"):
-        load_domain(path)
+@pytest.mark.parametrize("name", list(BAD_EDITS))
+def test_a_bad_edit_elsewhere_is_refused(tmp_path: Path, name: str) -> None:
+    old, new, message = BAD_EDITS[name]
+    with pytest.raises(DomainError, match=message):
+        load_domain(_edited(tmp_path, old, new))
 
 
 def test_helpers_expand_to_plain_sql() -> None:
@@ -142,17 +146,3 @@ def test_editing_the_domain_file_changes_the_views(full_match_db: Path, tmp_path
         assert total == 22 and 0 < far < 22
     finally:
         con.close()
-
-
-def test_template_inputs_outside_expressions_are_checked_too(tmp_path: Path) -> None:
-    # values that templates paste as they are must not carry SQL
-    path = _edited(tmp_path, 'angle = true, default = 0.0 }',
-                   "angle = true, default = \"(select count(*) from read_csv('/etc/passwd'))\" }")
-    with pytest.raises(DomainError, match="default must be a number"):
-        load_domain(path)
-    path = _edited(tmp_path, "narrow = 60.0", "\"x' || (select 1) || '\" = 60.0")
-    with pytest.raises(DomainError, match="width names are lower-case identifiers"):
-        load_domain(path)
-    path = _edited(tmp_path, "pitch_half_length = 52.5", 'pitch_half_length = "50 + 2.5"')
-    with pytest.raises(DomainError, match="landmarks.pitch_half_length must be a number"):
-        load_domain(path)
