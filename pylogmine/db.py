@@ -47,7 +47,7 @@ def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.D
     """Open (or create) a database and migrate it to the current schema.
 
     Row groups keep DuckDB's default size (122,880 rows): 16k-row groups made ingest ~10% slower (more
-    compression work) and measured no faster in the perception, goal, dataset or counting views.
+    compression work) and measured no faster in the perception, goal, dataset and action_symbol views.
     """
     con = duckdb.connect(":memory:")
     name = "memory"

@@ -108,7 +108,7 @@ def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, 
 
     DuckDB reads a plain file itself and checks it is UTF-8, far faster than taking a 20 MB string from Python;
     a gzip file's text comes as bytes, decoded into a one-row table first (split from a parameter, the text
-    would be folded as a constant, which costs 3x the split).
+    would be folded as a constant, which costs 3-6x the split).
     """
     kind = "temp table" if temp else "table"
     staged = f"{table}_text"
