@@ -130,10 +130,19 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, l
                      files: dict[str, Path], sources: dict[str, SourceText], lenient: bool,
                      old_ids: list[str]) -> dict[str, RcgInfo | RclInfo]:
     """Parse on the pool's two threads while this one writes what is ready, all in one transaction: the
-    rcg's rows are written while the rcl is parsed (the rcg's team line names the teams)."""
-    rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in files else None
-    rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in files else None
-    rcg = rcg_job.result() if rcg_job else None
+    rcg's rows are written while the rcl is parsed (the rcg's team line names the teams).
+
+    While both files are parsed, each query gets half of DuckDB's threads: two queries on all of them would
+    fight over the cores (~5% more CPU on two); the writes get them all back.
+    """
+    threads = con.execute("select current_setting('threads')").fetchone()[0]
+    con.execute(f"set threads = {max(1, threads // 2)}")
+    try:
+        rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in files else None
+        rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in files else None
+        rcg = rcg_job.result() if rcg_job else None
+    finally:
+        con.execute(f"set threads = {threads}")
     con.execute("begin transaction")
     try:
         for old in old_ids:

@@ -278,3 +278,16 @@ def test_a_file_that_grows_while_it_is_read(tmp_path: Path, rcl_lines: list[str]
         handle.write("\n" + rcl_lines[100])
     with pytest.raises(LogFormatError, match="changed while it was read"):
         stage_lines(duckdb.connect(), source, "rcl_line")
+
+
+def test_ingest_gives_back_the_thread_setting(tmp_path: Path, rcl_lines: list[str]) -> None:
+    # the two files are parsed on half the threads each; the setting the user chose comes back, also after a failure
+    bad = list(rcl_lines)
+    bad.insert(100, "this is not a command log line")
+    with pylogmine.open() as ws:
+        ws.con.execute("set threads = 3")
+        ws.ingest([SMALL.with_suffix(".rcg.gz"), SMALL.with_suffix(".rcl.gz")])
+        assert ws.con.execute("select current_setting('threads')").fetchone()[0] == 3
+        with pytest.raises(LogFormatError):
+            ws.ingest([_write(tmp_path / "m.rcl", bad)])
+        assert ws.con.execute("select current_setting('threads')").fetchone()[0] == 3
