@@ -61,15 +61,16 @@ def group_by_match(paths: list[Path]) -> dict[str, dict[str, Path]]:
 def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: bool = False,
                  lenient: bool = False) -> list[IngestResult]:
     results = []
-    for stem, files in group_by_match(paths).items():
-        if "jsonl" in files:
-            if len(files) > 1:
-                raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
-            from .adapters.jsonl import ingest_jsonl
+    with ThreadPoolExecutor(2) as pool:  # a match's two files are read, then parsed, side by side
+        for stem, files in group_by_match(paths).items():
+            if "jsonl" in files:
+                if len(files) > 1:
+                    raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
+                from .adapters.jsonl import ingest_jsonl
 
-            results.append(ingest_jsonl(con, stem, files["jsonl"], replace=replace))
-        else:
-            results.append(ingest_match(con, stem, files, replace=replace, lenient=lenient))
+                results.append(ingest_jsonl(con, stem, files["jsonl"], replace=replace))
+            else:
+                results.append(ingest_match(con, pool, stem, files, replace=replace, lenient=lenient))
     return results
 
 
@@ -83,12 +84,11 @@ def _on_stage(con: duckdb.DuckDBPyConnection, name: str, parse: Callable[..., T]
         cursor.close()
 
 
-def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Path], replace: bool = False,
-                 lenient: bool = False) -> IngestResult:
-    """Load one match (an rcg, an rcl, or both) in one transaction."""
+def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, stem: str, files: dict[str, Path],
+                 replace: bool = False, lenient: bool = False) -> IngestResult:
+    """Load one match (an rcg, an rcl, or both) in one transaction, using the pool's two threads."""
     kinds = sorted(files)
-    with ThreadPoolExecutor(len(kinds)) as pool:  # zlib and blake2b let go of the GIL
-        sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient), kinds)))
+    sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient), kinds)))  # zlib, blake2b free the GIL
     log_id = hashlib.blake2b("|".join(f"{k}:{s.digest}" for k, s in sorted(sources.items())).encode(),
                              digest_size=8).hexdigest()
     result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()],
@@ -112,8 +112,7 @@ def ingest_match(con: duckdb.DuckDBPyConnection, stem: str, files: dict[str, Pat
     for kind in kinds:
         con.execute(f"attach ':memory:' as {stage(kind)}")
     try:
-        with ThreadPoolExecutor(2) as pool:
-            infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
+        infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
     finally:
         for kind in kinds:
             con.execute(f"detach {stage(kind)}")

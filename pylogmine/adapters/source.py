@@ -46,10 +46,13 @@ class SourceText:
     data: bytes | None = None        # a gzip file's text; None: DuckDB reads the plain file itself
     skipped: tuple[tuple[int, str], ...] = ()   # lenient mode: the cut-off end of a truncated gzip file
 
+    def raw(self) -> bytes:
+        """The text's bytes in Python, only to explain a bad file."""
+        return self.path.read_bytes() if self.data is None else self.data
+
     @cached_property
     def text(self) -> str:
-        """The whole text in Python, only to explain a bad file (DuckDB has checked it is UTF-8)."""
-        return (self.path.read_bytes() if self.data is None else self.data).decode("utf-8", "replace")
+        return self.raw().decode("utf-8", "replace")  # DuckDB has checked it is UTF-8
 
 
 class TruncatedGzip(LogFormatError):
@@ -130,7 +133,7 @@ def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, 
             params,
         )
     except duckdb.Error as error:  # DuckDB says the text is not UTF-8, Python says where
-        raw = source.path.read_bytes() if source.data is None else source.data
+        raw = source.raw()
         try:
             raw.decode("utf-8")
         except UnicodeDecodeError as bad:
