@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import duckdb
 
-from .source import LogFormatError, SourceText, report_bad_lines, stage, stage_lines
+from .source import SourceText, report_bad_lines, stage, stage_lines
 
 STAGE = stage("rcl")
 
