@@ -3,7 +3,7 @@
     python benchmarks/features.py [--match STEM] [--db FILE] [--repeat N]
 
 Ingests the match into a fresh database (not timed), creates the views, then materialises the chain once per
-repeat (pylogmine.cli.render.materialize: each view is computed from the temp table of the one before) and prints
+repeat (pylogmine.build.materialize: each view is computed from the temp table of the one before) and prints
 per-view seconds, rows and columns, and the best total. Target: <= 10 s on the 2-core development machine.
 """
 
@@ -19,7 +19,7 @@ import tempfile
 import time
 
 import pylogmine
-from pylogmine.cli.render import FEATURE_VIEWS, drop_materialised, materialize
+from pylogmine.build import FEATURE_VIEWS, drop_materialised, materialize
 
 DEFAULT_MATCH = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
 

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 import pylogmine
 from pylogmine.domain import load_domain
 from pylogmine.learn import evaluate_groups, load_config
-from pylogmine.learn.budget import WorkerPool
+from pylogmine.learn.pool import WorkerPool
 from pylogmine.learn.data import groups, load_dataset
 from pylogmine.learn.flow import LearnResult, best_by_team, run_learning
 

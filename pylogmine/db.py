@@ -13,14 +13,11 @@ from pathlib import Path
 
 import duckdb
 
+from .errors import SchemaError
 from .resources import migrations_dir
 
 STORAGE_COMPATIBILITY = "v1.5.0"
 _MIGRATION_NAME = re.compile(r"^(\d{4})_([a-z0-9_]+)\.sql$")
-
-
-class SchemaError(RuntimeError):
-    """The database was written by a newer pylogmine, or its schema history is inconsistent."""
 
 
 @dataclass(frozen=True)

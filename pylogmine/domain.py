@@ -27,13 +27,10 @@ else:  # pragma: no cover
 import sqlglot
 from sqlglot import exp
 
+from .errors import DomainError
 from .resources import domains_dir
 
 DEFAULT_DOMAIN = "robocup"
-
-
-class DomainError(ValueError):
-    """A domain file that cannot be used; the message names the file and the entry."""
 
 
 def domain_path(domain: str | Path | None = None) -> Path:
@@ -478,7 +475,7 @@ def load_domain(domain: str | Path | None = None) -> dict[str, Any]:
     _check_numbers(data, path)
     data["compiled"] = _compile(data, path)
     if "symbols" in data:  # sequence counting (sql/sequences, issue 5)
-        from .mining.symbols import compile_symbols
+        from .sequences.symbols import compile_symbols
 
         data["symbols_sql"] = compile_symbols(data, path)
     if "goals" in data:  # fast-forward goal rules (sql/goals, issue 4)

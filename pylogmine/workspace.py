@@ -71,8 +71,8 @@ class Workspace:
 
         The run is stored in the tables pattern_run and pattern; the frame is its patterns, most frequent first.
         """
-        from .mining.database import mine_workspace
-        from .mining.engine import MiningParams
+        from .sequences.counting import MiningParams
+        from .sequences.from_database import mine_workspace
 
         params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
         return mine_workspace(self, params, team=team).patterns

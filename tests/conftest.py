@@ -41,7 +41,7 @@ def features_con(full_match_db: Path, tmp_path_factory: pytest.TempPathFactory):
 
     import duckdb
 
-    from pylogmine.cli.render import materialize
+    from pylogmine.build import materialize
 
     path = tmp_path_factory.mktemp("features") / "features.duckdb"
     shutil.copy(full_match_db, path)

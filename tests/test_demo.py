@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory: pytest.TempPathFactory):
-    from pylogmine.synth.demo import run_demo
+    from pylogmine.pipeline import run_demo
 
     return run_demo(tmp_path_factory.mktemp("demo"), matches=2, seed=0)
 

@@ -278,7 +278,7 @@ def test_plain_gzip_and_glob_named_files_give_the_same_rows(tmp_path: Path) -> N
 
 
 def test_jsonl_round_trip_gives_identical_rows(tmp_path: Path) -> None:
-    from pylogmine.adapters.jsonl import export_jsonl
+    from pylogmine.ingest.jsonl import export_jsonl
 
     base = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
     original = tmp_path / "original.duckdb"

@@ -11,7 +11,7 @@ import duckdb
 import pytest
 
 import pylogmine
-from pylogmine.adapters.source import LogFormatError, read_source, stage_lines
+from pylogmine.ingest.source import LogFormatError, read_source, stage_lines
 from conftest import ROBOCUP
 
 SMALL = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"

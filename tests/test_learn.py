@@ -187,7 +187,7 @@ def test_classifiers_on_bins_are_scored_like_regressors(frame, config):
 
 
 def test_failures_and_timeouts_are_reported(frame, config):
-    from pylogmine.learn.budget import WorkerPool
+    from pylogmine.learn.pool import WorkerPool
 
     spec = config.action("kick")
     with WorkerPool(1, budget=0.05) as pool:  # 100 trees cannot be fitted in 50 ms; the worker is restarted after it
@@ -251,7 +251,7 @@ def test_same_seed_same_records(frame, config):
 def test_worker_pool_and_shared_fits_change_no_number(frame, config):
     """Fits in two worker processes, finishing in whatever order, write the records of the in-process run; and
     the feature sets sharing one encoder and one FF-AUTO classifier score as each one alone does."""
-    from pylogmine.learn.budget import WorkerPool
+    from pylogmine.learn.pool import WorkerPool
 
     spec = config.action("kick")
     sets = ["S+B", "S+B+FF-AUTO", "S+B+mirror+FF-AUTO", "S+B+Cluster-Perfect"]

@@ -13,7 +13,8 @@ import pytest
 import sqlglot
 
 from pylogmine import views
-from pylogmine.cli.render import FEATURE_VIEWS, to_dialect
+from pylogmine.build import FEATURE_VIEWS
+from pylogmine.dialects import to_dialect
 from pylogmine.domain import load_domain
 
 MINE = [

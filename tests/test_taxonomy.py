@@ -17,9 +17,9 @@ import pytest
 
 import pylogmine
 from pylogmine.domain import DomainError, load_domain
-from pylogmine.mining.database import export_connection
-from pylogmine.mining.files import find_cycle
-from pylogmine.mining.session import render_with
+from pylogmine.sequences.from_database import export_connection
+from pylogmine.sequences.formats import find_cycle
+from pylogmine.sequences.session import render_with
 from pylogmine.resources import domains_dir
 
 FULL_RCL = "robocup/full/20261212192240-HELIOS_base_2-vs-HeliosB_1.rcl.gz"

@@ -35,6 +35,7 @@ def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None
     import duckdb
 
     import pylogmine
+
     from ..db import SchemaError
 
     if must_exist and not db.exists():

@@ -29,9 +29,15 @@ def demo(
     teams: int = typer.Option(2, "--teams", min=2, max=4, help="teams in the league (2 to 4 planted policies)"),
 ) -> None:
     """Generate a small synthetic league with planted truth, run every stage on it, and show what it recovered."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
-    from ..synth.demo import STAGES, run_demo
+    from ..pipeline import STAGES, run_demo
 
     if cycles % 2:
         cycles += 1

@@ -18,7 +18,7 @@ def export_jsonl(
     plain: bool = typer.Option(False, "--plain", help="write .jsonl instead of .jsonl.gz"),
 ) -> None:
     """Write each match as one JSON object per line (TimeStamp, RecordType, fields)."""
-    from ..adapters.jsonl import export_jsonl as export
+    from ..ingest.jsonl import export_jsonl as export
 
     with open_workspace(db) as ws:
         logs = ws.con.execute("select log_id, stem from log order by stem").fetchall()

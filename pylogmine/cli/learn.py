@@ -35,7 +35,13 @@ def learn(
                                                                           "one per core; 0: fit in this process)"),
 ) -> None:
     """Fit and score action-parameter models per team; write results.json and report.html."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
     from ..learn.flow import best_by_team
     from ..report import write_report

@@ -29,8 +29,8 @@ def mine(
     threads: Optional[int] = typer.Option(None, "--threads", help="DuckDB threads (default: all cores)"),
 ) -> None:
     """Count every frequent generalised pattern of length 2..max-len, DESQ-exact, in DuckDB."""
-    from ..mining.engine import MiningParams
-    from ..mining.files import InputError
+    from ..sequences.counting import MiningParams
+    from ..sequences.formats import InputError
 
     params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
     try:
@@ -48,14 +48,14 @@ def mine(
                 raise fail("file mode needs --out")
             if team is not None:
                 raise fail("--team selects players of a database; file mode has none")
-            from ..mining.files_mode import mine_files
+            from ..sequences.from_files import mine_files
 
             result = mine_files(sequences, taxonomy, params, threads=threads)
             result.write(out)
             stats = result.stats
             where = str(out)
         else:
-            from ..mining.database import mine_database
+            from ..sequences.from_database import mine_database
 
             assert db is not None
             if not db.exists():
@@ -86,9 +86,8 @@ def export_sequences(
     team: Optional[str] = typer.Option(None, "--team", help="only this team's players"),
 ) -> None:
     """Write the action_symbol sequences and their taxonomy in the LASH/DESQ input format."""
-    from ..mining.database import export_database
-
-    from ..mining.files import InputError
+    from ..sequences.formats import InputError
+    from ..sequences.from_database import export_database
 
     if not db.exists():
         raise fail(f"{db}: no such database")

@@ -8,7 +8,13 @@
 from .clustering import ALGORITHMS, ParamClusterer, run_all
 from .config import LearnConfig, load_config
 from .features import FeatureSet
-from .flow import LearnResult, best_by_team, evaluate_group, evaluate_groups, run_learning
+from .flow import (
+           LearnResult,
+           best_by_team,
+           evaluate_group,
+           evaluate_groups,
+           run_learning,
+)
 from .policy import ActionPolicy, FeaturePipeline
 
 __all__ = ["ALGORITHMS", "ActionPolicy", "FeaturePipeline", "FeatureSet", "LearnConfig", "LearnResult",

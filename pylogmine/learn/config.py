@@ -83,7 +83,7 @@ class LearnConfig:
     max_fit_rows: int = 1000
     n_jobs: int = -1  # threads inside one fit when the flow fits in this process (workers = 0)
     threads: int = 1
-    workers: int | None = None  # processes fitting side by side (pylogmine.learn.budget); None: one per core
+    workers: int | None = None  # processes fitting side by side (pylogmine.learn.pool); None: one per core
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:

@@ -18,18 +18,30 @@ from typing import Any, Callable, Iterable
 import duckdb
 import numpy as np
 import pandas as pd
-from sklearn.metrics import (explained_variance_score, mean_absolute_error, mean_squared_error, r2_score)
+from sklearn.metrics import (
+    explained_variance_score,
+    mean_absolute_error,
+    mean_squared_error,
+    r2_score,
+)
 
 from .. import __version__
-from .budget import FitOutcome, WorkerPool
-from .clustering import (ALGORITHMS, ClusterOutcome, ClusteringRun, clustering_columns, clustering_run, fit_algorithm,
-                         write_labels)
+from .clustering import (
+    ALGORITHMS,
+    ClusteringRun,
+    ClusterOutcome,
+    clustering_columns,
+    clustering_run,
+    fit_algorithm,
+    write_labels,
+)
 from .config import ActionSpec, LearnConfig, Task, load_config
 from .data import Group, groups, load_dataset, split_indices
 from .features import FeatureSet
 from .goals import GoalFeature, fit_goal, label_scores
 from .models import CLASSIFIERS, limited_threads, model_kind, sweep_models
 from .policy import FF_LABEL, PRIOR_PREFIX, FeaturePipeline, GoalKey, TrainingFits
+from .pool import FitOutcome, WorkerPool
 from .prior import attach_prior
 from .states import PartialPolicies, execution_states
 

@@ -13,8 +13,19 @@ import warnings
 from typing import Any, Callable
 
 import numpy as np
-from sklearn import ensemble, gaussian_process, kernel_ridge, linear_model, naive_bayes, neighbors, neural_network
-from sklearn import cross_decomposition, svm, tree, dummy
+from sklearn import (
+    cross_decomposition,
+    dummy,
+    ensemble,
+    gaussian_process,
+    kernel_ridge,
+    linear_model,
+    naive_bayes,
+    neighbors,
+    neural_network,
+    svm,
+    tree,
+)
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.multioutput import MultiOutputRegressor
 from sklearn.utils import get_tags

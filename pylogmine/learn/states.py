@@ -13,11 +13,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .budget import FitOutcome
 from .config import LearnConfig
 from .data import split_indices
 from .features import FeatureSet
 from .policy import FeaturePipeline
+from .pool import FitOutcome
 
 STATE_FEATURES = "S+B"
 

@@ -41,7 +41,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 import scipy.sparse as sp
-from scipy.optimize import LinearConstraint, milp, Bounds
+from scipy.optimize import Bounds, LinearConstraint, milp
 
 GREEDY_BOUND = 1.0 - 1.0 / math.e
 MODIFIED_GREEDY_BOUND = (1.0 - 1.0 / math.e) / 2.0

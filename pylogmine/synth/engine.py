@@ -30,7 +30,13 @@ from .geometry import (
     wrap180,
 )
 from .params import PlayerType, ServerParams
-from .policies import GoaliePolicy, KickDecision, KickGeometry, TeamPolicy, nearest_teammate
+from .policies import (
+    GoaliePolicy,
+    KickDecision,
+    KickGeometry,
+    TeamPolicy,
+    nearest_teammate,
+)
 
 # command counters, in the order of the show's (c ...) block
 KICK, DASH, TURN, CATCH, MOVE, TURN_NECK, CHANGE_VIEW, SAY, TACKLE, POINTTO, ATTENTIONTO, CHANGE_FOCUS = range(12)

@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 import duckdb
 import numpy as np
 
-from .engine import Counter, MiningParams, MiningStats
-from .files import Vocabulary, read_sequences, read_taxonomy, write_patterns
+from .counting import MiningParams, MiningStats, PatternCounter
+from .formats import Vocabulary, read_sequences, read_taxonomy, write_patterns
 from .session import closure_sql, mining_connection
 
 if TYPE_CHECKING:
@@ -81,7 +81,7 @@ def mine_files(
     params.check()
     with mining_connection(threads=threads) as con:
         n_nodes, n_sequences = load_files(con, sequences, taxonomy)
-        counter = Counter(con, n_nodes, params)
+        counter = PatternCounter(con, n_nodes, params)
         stats = counter.run()
         # empty lines are sequences too, though they have no rows in _mine_seq
         stats.n_sequences = n_sequences

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from pylogmine.mining.engine import MiningParams
-from pylogmine.mining.files_mode import mine_files
+from pylogmine.sequences.counting import MiningParams
+from pylogmine.sequences.from_files import mine_files
 
 # Table 7.1: the ground words and their counts (the 15 other case mixes appear 0 times).
 TABLE_7_1 = {"the": 3000, "The": 2000, "tHe": 2, "thE": 5, "tHE": 7}

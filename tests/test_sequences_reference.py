@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from pylogmine.mining.engine import MiningParams
-from pylogmine.mining.files import InputError, read_patterns
-from pylogmine.mining.files_mode import mine_files
+from pylogmine.sequences.counting import MiningParams
+from pylogmine.sequences.formats import InputError, read_patterns
+from pylogmine.sequences.from_files import mine_files
 
 
 def random_dag(rng: random.Random, n_leaves: int) -> tuple[list[str], dict[str, set[str]]]:

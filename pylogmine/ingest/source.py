@@ -15,6 +15,8 @@ from pathlib import Path
 
 import duckdb
 
+from ..errors import LogFormatError
+
 
 def stage(kind: str) -> str:
     """Where parsed rows of one file kind wait, typed and checked, until one transaction writes the match.
@@ -24,17 +26,6 @@ def stage(kind: str) -> str:
     the rcg's rows are written while the rcl's are still being made.
     """
     return f"pylogmine_{kind}_stage"
-
-
-class LogFormatError(ValueError):
-    """A log file that cannot be loaded as it is; the message names the file and the line."""
-
-    def __init__(self, path: Path | str, line: int | None, reason: str) -> None:
-        self.path = Path(path)
-        self.line = line
-        self.reason = reason
-        where = f"{self.path}:{line}" if line is not None else f"{self.path}"
-        super().__init__(f"{where}: {reason}")
 
 
 @dataclass(frozen=True)

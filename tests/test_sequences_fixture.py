@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from pylogmine.mining.engine import MiningParams
-from pylogmine.mining.files import read_patterns
-from pylogmine.mining.files_mode import mine_files
+from pylogmine.sequences.counting import MiningParams
+from pylogmine.sequences.formats import read_patterns
+from pylogmine.sequences.from_files import mine_files
 
 
 @pytest.mark.parametrize(

@@ -20,7 +20,7 @@ import duckdb
 from .source import LogFormatError, read_source, stage_lines
 
 if TYPE_CHECKING:
-    from ..ingest import IngestResult
+    from .load import IngestResult
 
 STEP_MS = 100
 RECORD_TABLES = {
@@ -90,7 +90,7 @@ def export_jsonl(con: duckdb.DuckDBPyConnection, log_id: str, out: Path) -> int:
 
 def ingest_jsonl(con: duckdb.DuckDBPyConnection, stem: str, path: Path, replace: bool = False) -> "IngestResult":
     """Load one JSONL match in one transaction; errors name the file and line."""
-    from ..ingest import TABLES, IngestResult
+    from .load import TABLES, IngestResult
 
     source = read_source(path)
     stage_lines(con, source, "_jsonl_line", temp=True)

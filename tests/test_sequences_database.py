@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 import pylogmine
-from pylogmine.mining.database import export_connection, mine_workspace
-from pylogmine.mining.engine import MiningParams
-from pylogmine.mining.files import InputError, read_patterns
-from pylogmine.mining.files_mode import mine_files
+from pylogmine.sequences.from_database import export_connection, mine_workspace
+from pylogmine.sequences.counting import MiningParams
+from pylogmine.sequences.formats import InputError, read_patterns
+from pylogmine.sequences.from_files import mine_files
 
 REAL_2018 = "robocup/real/20180504161434-MT2018_2-vs-YuShan2018_0.rcl.gz"
 SMALL = "robocup/real/20200428141309-HELIOS_base_2-vs-null"

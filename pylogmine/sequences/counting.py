@@ -78,7 +78,7 @@ class MiningStats:
         return sum(self.patterns_by_length.values())
 
 
-class Counter:
+class PatternCounter:
     """Counts the patterns of encoded sequences already loaded into a DuckDB connection.
 
     Input (temporary tables the caller fills, ids 1..n_nodes):

@@ -22,8 +22,8 @@ import duckdb
 import pandas as pd
 
 from .. import views
-from .engine import Counter, MiningParams, MiningStats
-from .files import InputError, find_cycle, open_text_out, write_patterns
+from .counting import MiningParams, MiningStats, PatternCounter
+from .formats import InputError, find_cycle, open_text_out, write_patterns
 from .session import closure_sql, render_with, tuned
 
 if TYPE_CHECKING:
@@ -178,7 +178,7 @@ def mine_connection(
     with tuned(con, threads):
         _select(con, domain, team)
         n_nodes = _load(con)
-        counter = Counter(con, n_nodes, params)
+        counter = PatternCounter(con, n_nodes, params)
         stats = counter.run()
         con.execute(
             f"""

@@ -16,10 +16,7 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-
-class InputError(ValueError):
-    """A sequence or taxonomy file that cannot be read; the message names the file and the line."""
-
+from ..errors import InputError
 
 _GZIP_MAGIC = b"\x1f\x8b"
 #: Whitespace that may not appear inside an item (checked per line before the slower per-item test).

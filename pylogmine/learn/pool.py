@@ -65,7 +65,9 @@ def default_workers() -> int:
 
 
 def _serve(conn: Connection) -> None:
-    from .models import limited_threads  # import scikit-learn before saying ready: not part of any budget
+    from .models import (
+        limited_threads,  # import scikit-learn before saying ready: not part of any budget
+    )
 
     limited_threads(1)  # the worker's lifetime; a threadpool_limits object applies on creation
     conn.send(("ready", None))

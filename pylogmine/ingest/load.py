@@ -16,17 +16,21 @@ from typing import Any, Callable, TypeVar
 
 import duckdb
 
-from .adapters.rcg import RcgInfo, insert_rcg, parse_rcg
-from .adapters.rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
-from .adapters.source import LogFormatError, SourceText, file_kind, match_stem, read_source, stage
+from ..errors import IngestError
+from .rcg import RcgInfo, insert_rcg, parse_rcg
+from .rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
+from .source import (
+    LogFormatError,
+    SourceText,
+    file_kind,
+    match_stem,
+    read_source,
+    stage,
+)
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
 
 T = TypeVar("T")
-
-
-class IngestError(ValueError):
-    """A request that would load one match twice or contradict what is loaded."""
 
 
 @dataclass
@@ -66,7 +70,7 @@ def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: boo
             if "jsonl" in files:
                 if len(files) > 1:
                     raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
-                from .adapters.jsonl import ingest_jsonl
+                from .jsonl import ingest_jsonl
 
                 results.append(ingest_jsonl(con, stem, files["jsonl"], replace=replace))
             else:

@@ -1,1 +1,0 @@
-"""Readers that turn one domain's log files into the raw tables (rcg, rcl, jsonl)."""

@@ -1,0 +1,45 @@
+"""Every error pylogmine raises for a user's input derives from PylogmineError.
+
+The command line catches this one class and prints its message as one line (exit 1); anything else is a bug
+and keeps its traceback. Each subclass names what was wrong; the message names the file and line or entry.
+The old bases (ValueError, RuntimeError) stay for code that caught those.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class PylogmineError(Exception):
+    """A user's input, file or request that pylogmine refuses; the message is one line that says why."""
+
+
+class LogFormatError(PylogmineError, ValueError):
+    """A log file that cannot be loaded as it is; the message names the file and the line."""
+
+    def __init__(self, path: Path | str, line: int | None, reason: str) -> None:
+        self.path = Path(path)
+        self.line = line
+        self.reason = reason
+        where = f"{self.path}:{line}" if line is not None else f"{self.path}"
+        super().__init__(f"{where}: {reason}")
+
+
+class IngestError(PylogmineError, ValueError):
+    """A request that would load one match twice or contradict what is loaded."""
+
+
+class DomainError(PylogmineError, ValueError):
+    """A domain file that cannot be used; the message names the file and the entry."""
+
+
+class InputError(PylogmineError, ValueError):
+    """A sequence, taxonomy or pattern file that cannot be read; the message names the file and the line."""
+
+
+class SchemaError(PylogmineError, RuntimeError):
+    """The database was written by a newer pylogmine, or its schema history is inconsistent."""
+
+
+class ViewError(PylogmineError, ValueError):
+    """A view that cannot be rendered or created, or is not there; the message names the view."""
