@@ -5,6 +5,7 @@ one place, so a view ported to another engine computes what it computes in DuckD
 """
 
 from __future__ import annotations
+from .errors import OptionError
 
 DIALECTS = ("duckdb", "spark", "trino")
 
@@ -20,7 +21,7 @@ def to_dialect(sql: str, dialect: str) -> str:
     if dialect == "duckdb":
         return sql
     if dialect not in DIALECTS:
-        raise ValueError(f"unknown dialect {dialect!r}; choose one of {', '.join(DIALECTS)}")
+        raise OptionError(f"unknown dialect {dialect!r}; choose one of {', '.join(DIALECTS)}")
     import sqlglot
     from sqlglot import exp
 

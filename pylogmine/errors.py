@@ -43,3 +43,21 @@ class SchemaError(PylogmineError, RuntimeError):
 
 class ViewError(PylogmineError, ValueError):
     """A view that cannot be rendered or created, or is not there; the message names the view."""
+
+
+class OptionError(PylogmineError, ValueError):
+    """Options or parameters that cannot be honoured together (a value out of range, an unknown choice)."""
+
+
+class NotFoundError(PylogmineError, KeyError):
+    """A name (view, action, team, model, run) that is not there; the message lists what is.
+
+    A KeyError for callers that look names up, but printed as its message: KeyError's own str() quotes it.
+    """
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class RunError(PylogmineError, RuntimeError):
+    """A run that cannot finish as asked: no solution within its limits, a worker that could not start."""

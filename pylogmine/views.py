@@ -18,6 +18,7 @@ import jinja2
 import sqlglot
 
 from .resources import sql_dir
+from .errors import NotFoundError, ViewError
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ def render(name: str, domain: dict[str, Any], **params: Any) -> RenderedView:
     """Render one view's SQL with its references resolved to plain names."""
     files = catalog()
     if name not in files:
-        raise KeyError(f"no view named {name!r}; known: {', '.join(sorted(files))}")
+        raise NotFoundError(f"no view named {name!r}; known: {', '.join(sorted(files))}")
     refs: list[str] = []
 
     def ref(target: str) -> str:
@@ -80,7 +81,7 @@ def render_all(domain: dict[str, Any], names: Iterable[str] | None = None) -> li
     wanted = list(files) if names is None else list(names)
     unknown = sorted(set(wanted) - set(files))
     if unknown:
-        raise KeyError(f"no view named {', '.join(unknown)}; known: {', '.join(sorted(files))}")
+        raise NotFoundError(f"no view named {', '.join(unknown)}; known: {', '.join(sorted(files))}")
     rendered: dict[str, RenderedView] = {}
     pending = list(wanted)
     while pending:
@@ -113,7 +114,7 @@ def check(view: RenderedView) -> None:
     try:
         sqlglot.parse(_statement(view), read="duckdb")
     except sqlglot.errors.ParseError as error:
-        raise ValueError(f"view {view.name} does not parse: {error}") from error
+        raise ViewError(f"view {view.name} does not parse: {error}") from error
 
 
 def create_views(
@@ -128,7 +129,7 @@ def create_views(
             try:
                 con.execute(_statement(view))
             except duckdb.Error as error:
-                raise ValueError(f"view {view.name} ({catalog()[view.name].path}): {error}") from error
+                raise ViewError(f"view {view.name} ({catalog()[view.name].path}): {error}") from error
         con.execute(
             "insert or replace into rendered_view select unnest(?), unnest(?), ?, current_timestamp",
             [[v.name for v in views], [v.sql for v in views], sqlglot.__version__],

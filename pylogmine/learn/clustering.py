@@ -19,6 +19,7 @@ from sklearn import cluster, mixture
 from sklearn.neighbors import KNeighborsClassifier
 
 from .models import limited_threads
+from ..errors import NotFoundError, OptionError
 
 ALGORITHMS = ("MiniBatchKMeans", "AffinityPropagation", "MeanShift", "Ward", "AgglomerativeClustering", "DBSCAN",
               "HDBSCAN", "OPTICS", "Birch", "GaussianMixture")
@@ -56,7 +57,7 @@ def _estimator(algorithm: str, params: dict[str, Any], seed: int) -> Any:
         return cluster.Birch(**params)
     if algorithm == "GaussianMixture":
         return mixture.GaussianMixture(random_state=seed, **params)
-    raise KeyError(f"unknown clustering algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
+    raise NotFoundError(f"unknown clustering algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}")
 
 
 @dataclass
@@ -75,7 +76,7 @@ class ParamClusterer:
     def fit(self, values: np.ndarray) -> "ParamClusterer":
         values = np.asarray(values, dtype="float64").reshape(len(values), -1)
         if len(values) < 2:
-            raise ValueError("fewer than two rows to cluster")
+            raise OptionError("fewer than two rows to cluster")
         fit_rows = values
         if self.algorithm in QUADRATIC and len(values) > self.max_fit_rows:
             pick = np.random.default_rng(self.seed).choice(len(values), self.max_fit_rows, replace=False)

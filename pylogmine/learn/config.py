@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any
+from ..errors import DomainError, NotFoundError
 
 # Appendix B of the thesis: the clustering algorithms and the parameters it reports. A domain file's
 # [clustering.params.<name>] replaces an entry key by key.
@@ -87,14 +88,14 @@ class LearnConfig:
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:
-            raise KeyError(f"no action {name!r} in the domain's [learning.actions]; known: {', '.join(self.actions)}")
+            raise NotFoundError(f"no action {name!r} in the domain's [learning.actions]; known: {', '.join(self.actions)}")
         return self.actions[name]
 
 
 def _task(entry: dict[str, Any]) -> Task:
     kind = entry.get("kind", "regression")
     if kind not in ("regression", "classification"):
-        raise ValueError(f"[learning.actions] task {entry!r}: kind must be regression or classification")
+        raise DomainError(f"[learning.actions] task {entry!r}: kind must be regression or classification")
     return Task(str(entry.get("name") or "+".join(entry["targets"])), tuple(entry["targets"]), kind)
 
 
@@ -116,7 +117,7 @@ def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
     params = {name: dict(values) for name, values in APPENDIX_B.items()}
     for name, values in clustering.get("params", {}).items():
         if name not in params:
-            raise ValueError(f"{domain.get('_path', 'domain')}: [clustering.params.{name}] is not one of "
+            raise DomainError(f"{domain.get('_path', 'domain')}: [clustering.params.{name}] is not one of "
                              f"{', '.join(APPENDIX_B)}")
         params[name].update(values)
     settings: dict[str, Any] = {
@@ -134,5 +135,5 @@ def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
             settings[key] = tuple(learning[key])
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if settings["chosen_clustering"] not in params:
-        raise ValueError(f"[clustering] chosen = {settings['chosen_clustering']!r} is not one of {', '.join(params)}")
+        raise DomainError(f"[clustering] chosen = {settings['chosen_clustering']!r} is not one of {', '.join(params)}")
     return LearnConfig(**settings)

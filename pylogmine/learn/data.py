@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .config import ActionSpec, LearnConfig
+from ..errors import ViewError
 
 KEYS = ["log_id", "cycle", "stopped", "side", "unum"]
 
@@ -64,7 +65,7 @@ def load_dataset(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: Learn
                  teams: list[str] | None = None) -> pd.DataFrame:
     """All learning rows of an action (optionally some teams), in a fixed order."""
     if not relation_exists(con, spec.dataset):
-        raise LookupError(f"the database has no view {spec.dataset}: run `pylogmine features` (issue 3) first")
+        raise ViewError(f"the database has no view {spec.dataset}: run `pylogmine features` first")
     sql, params = dataset_sql(con, spec, config, teams)
     con.execute("set enable_progress_bar = false")  # the flow draws its own progress bar
     frame = con.execute(sql, params).df()

@@ -14,6 +14,7 @@ from typing import Iterable
 
 import numpy as np
 import pandas as pd
+from ..errors import OptionError
 
 STATE_PREFIX, ORDER_PREFIX, BELIEF_PREFIX = "s_", "ord_", "b_"
 GOAL_PARTS = ("FF-Perfect", "FF-AUTO", "Cluster-Perfect", "Cluster-AUTO")
@@ -38,13 +39,13 @@ class FeatureSet:
         parts = [p.strip() for p in name.split("+") if p.strip()]
         unknown = [p for p in parts if p not in PARTS]
         if unknown or not parts:
-            raise ValueError(f"feature set {name!r}: unknown part(s) {unknown}; parts are {', '.join(PARTS)}")
+            raise OptionError(f"feature set {name!r}: unknown part(s) {unknown}; parts are {', '.join(PARTS)}")
         if len(set(parts)) != len(parts):
-            raise ValueError(f"feature set {name!r} repeats a part")
+            raise OptionError(f"feature set {name!r} repeats a part")
         if "FF-Perfect" in parts and "FF-AUTO" in parts or "Cluster-Perfect" in parts and "Cluster-AUTO" in parts:
-            raise ValueError(f"feature set {name!r}: a goal feature is either Perfect or AUTO")
+            raise OptionError(f"feature set {name!r}: a goal feature is either Perfect or AUTO")
         if not {"S", "order", "B"} & set(parts):
-            raise ValueError(f"feature set {name!r} has no state features (S, order or B)")
+            raise OptionError(f"feature set {name!r} has no state features (S, order or B)")
         ff = "perfect" if "FF-Perfect" in parts else "auto" if "FF-AUTO" in parts else None
         cluster = "perfect" if "Cluster-Perfect" in parts else "auto" if "Cluster-AUTO" in parts else None
         return cls("+".join(parts), "S" in parts, "order" in parts, "B" in parts, "mirror" in parts,

@@ -30,6 +30,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.multioutput import MultiOutputRegressor
 from sklearn.utils import get_tags
 from threadpoolctl import threadpool_limits
+from ..errors import NotFoundError
 
 
 def limited_threads(threads: int = 1) -> threadpool_limits:
@@ -109,7 +110,7 @@ def _seeded(estimator: BaseEstimator, seed: int, n_jobs: int | None) -> BaseEsti
 def make_classifier(name: str, seed: int = 0, n_jobs: int | None = None) -> BaseEstimator:
     """A label classifier by name, default hyper-parameters, seeded."""
     if name not in CLASSIFIERS:
-        raise KeyError(f"unknown classifier {name!r}; known: {', '.join(CLASSIFIERS)}")
+        raise NotFoundError(f"unknown classifier {name!r}; known: {', '.join(CLASSIFIERS)}")
     return _seeded(CLASSIFIERS[name](), seed, n_jobs)
 
 
@@ -159,7 +160,7 @@ def model_kind(name: str) -> str:
         return "regressor"
     if name in CLASSIFIERS:
         return "classifier"
-    raise KeyError(f"unknown model {name!r}")
+    raise NotFoundError(f"unknown model {name!r}")
 
 
 def discretised_name(base: str, steps: tuple[float, ...]) -> str:
@@ -176,7 +177,7 @@ def make_model(name: str, n_targets: int, seed: int = 0, n_jobs: int | None = No
     if name in CLASSIFIERS:
         return make_classifier(name, seed, n_jobs)
     if name not in SWEEP_REGRESSORS:
-        raise KeyError(f"unknown model {name!r}; regressors: {', '.join(SWEEP_REGRESSORS)}")
+        raise NotFoundError(f"unknown model {name!r}; regressors: {', '.join(SWEEP_REGRESSORS)}")
     estimator = _seeded(SWEEP_REGRESSORS[name](), seed, n_jobs)
     if n_targets > 1 and not get_tags(estimator).target_tags.multi_output:
         return MultiOutputRegressor(estimator)

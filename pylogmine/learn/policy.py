@@ -21,6 +21,7 @@ from .config import ActionSpec, LearnConfig, Task, load_config
 from .features import Encoder, FeatureSet, select_columns, target_columns
 from .goals import GoalFeature
 from .models import fit_predict, limited_threads, make_model
+from ..errors import InputError, NotFoundError, OptionError
 
 FF_LABEL = "ff_label"
 PRIOR_PREFIX = "prior_"
@@ -94,11 +95,11 @@ class FeaturePipeline:
         if self.fs.prior:
             prior = [c for c in frame.columns if c.startswith(PRIOR_PREFIX)]
             if not prior:
-                raise ValueError("feature set uses `prior` but the frame has no prior_ columns (Part II's "
+                raise OptionError("feature set uses `prior` but the frame has no prior_ columns (Part II's "
                                  "next-action prior)")
             columns += prior
         if not columns:
-            raise ValueError(f"feature set {self.fs.name!r} selects no columns of the dataset")
+            raise OptionError(f"feature set {self.fs.name!r} selects no columns of the dataset")
         return columns
 
     def _cluster_labels(self, frame: pd.DataFrame) -> np.ndarray:
@@ -118,7 +119,7 @@ class FeaturePipeline:
         plan: list[tuple[GoalFeature, np.ndarray]] = []
         if self.fs.ff:
             if FF_LABEL not in frame.columns:
-                raise ValueError(f"{self.spec.name}: FF features need fast-forward labels "
+                raise OptionError(f"{self.spec.name}: FF features need fast-forward labels "
                                  f"({self.spec.goal_view or 'no goal view for this action'})")
             plan.append((GoalFeature("FF", self.fs.ff, cfg.goal_classifier, cfg.cv_folds, cfg.seed, cfg.n_jobs),
                          frame[FF_LABEL].to_numpy()))
@@ -193,7 +194,7 @@ class ActionPolicy(BaseEstimator):
         for task in spec.tasks:
             if task.name == self.task:
                 return task
-        raise KeyError(f"{spec.name} has no task {self.task!r}; tasks: {', '.join(t.name for t in spec.tasks)}")
+        raise NotFoundError(f"{spec.name} has no task {self.task!r}; tasks: {', '.join(t.name for t in spec.tasks)}")
 
     def fit(self, frame: pd.DataFrame, y: None = None) -> "ActionPolicy":
         config = self._config()
@@ -233,5 +234,5 @@ class ActionPolicy(BaseEstimator):
         with Path(path).open("rb") as handle:
             policy = pickle.load(handle)
         if not isinstance(policy, cls):
-            raise TypeError(f"{path} does not hold an ActionPolicy")
+            raise InputError(f"{path} does not hold an ActionPolicy")
         return policy

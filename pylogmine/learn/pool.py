@@ -28,6 +28,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Callable
 
 import numpy as np
+from ..errors import RunError
 
 
 @dataclass
@@ -214,7 +215,7 @@ class WorkerPool:
             job, code = worker.job, worker.process.exitcode
             self._replace(worker)
             if job is None:  # spawn runs the main script again in the child: unguarded top-level code fails there
-                raise RuntimeError(f"a fitting worker process exited while starting (exit code {code}); a script "
+                raise RunError(f"a fitting worker process exited while starting (exit code {code}); a script "
                                    "that runs the flow needs `if __name__ == \"__main__\":` around its top-level "
                                    "code, or workers=0 to fit in its own process")
             if job.fn is not fit_and_predict:

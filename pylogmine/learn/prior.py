@@ -15,6 +15,7 @@ import duckdb
 import pandas as pd
 
 from .data import relation_exists
+from ..errors import NotFoundError
 
 
 def latest_run(con: duckdb.DuckDBPyConnection, team: str) -> int | None:
@@ -32,7 +33,7 @@ def attach_prior(con: duckdb.DuckDBPyConnection, frame: pd.DataFrame, action: st
 
     run_id = run_id if run_id is not None else latest_run(con, team)
     if run_id is None:
-        raise LookupError(f"no stored summary run for team {team!r}: run `pylogmine summarize` (or "
+        raise NotFoundError(f"no stored summary run for team {team!r}: run `pylogmine summarize` (or "
                           f"Workspace.summarize) first")
     length = con.execute("select length from summary_run where run_id = ?", [run_id]).fetchone()[0]
     lags = ", ".join(f"lag(symbol, {k}) over w as h{k}" for k in range(length - 1, 0, -1))

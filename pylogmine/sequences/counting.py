@@ -32,6 +32,7 @@ import time
 from dataclasses import dataclass, field
 
 import duckdb
+from ..errors import OptionError
 
 #: A row's sequence set is a block of WORDS 64-bit words (columns b0..), i.e. 64 * WORDS consecutive sequences.
 #: Wider blocks mean fewer rows per pattern (the aggregates' cost is per row) but more bytes per row.
@@ -51,15 +52,15 @@ class MiningParams:
     def check(self) -> None:
         """Refuse settings the semantics do not define, with a message a CLI user can act on."""
         if self.min_support < 1:
-            raise ValueError(f"min support must be at least 1, got {self.min_support}")
+            raise OptionError(f"min support must be at least 1, got {self.min_support}")
         if self.gap < 0:
-            raise ValueError(f"gap must be 0 or more, got {self.gap}")
+            raise OptionError(f"gap must be 0 or more, got {self.gap}")
         if self.max_len < 2:
-            raise ValueError(f"max length must be at least 2 (patterns have 2 or more items), got {self.max_len}")
+            raise OptionError(f"max length must be at least 2 (patterns have 2 or more items), got {self.max_len}")
         if self.occurrences and self.gap != 0:
             # Freq counts fixed windows of k consecutive items; with gaps one window would count once per embedding,
             # which is neither the thesis' D nor anti-monotone, so the apriori pruning would be wrong.
-            raise ValueError("--occurrences counts windows of consecutive items: it needs --gap 0")
+            raise OptionError("--occurrences counts windows of consecutive items: it needs --gap 0")
 
 
 @dataclass
@@ -99,7 +100,7 @@ class PatternCounter:
         elif width <= 128:
             self.key_type = "uhugeint"
         else:
-            raise ValueError(
+            raise OptionError(
                 f"{n_nodes} taxonomy nodes need {self.bits} bits per item; patterns of length {params.max_len} "
                 "do not fit 128 bits"
             )

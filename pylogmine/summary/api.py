@@ -14,6 +14,7 @@ import duckdb
 import pandas as pd
 
 from . import integrated, select, store
+from ..errors import OptionError
 
 METHODS = ("greedy", "knapsack", "exact")
 
@@ -79,7 +80,7 @@ def choose(
 ) -> select.Selection:
     """Run one selection method; with ``gap`` also solve the MILP on the same candidates and attach it."""
     if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}: {', '.join(METHODS)}")
+        raise OptionError(f"unknown method {method!r}: {', '.join(METHODS)}")
     if min_accuracy is not None:
         if method == "exact":
             return select.exact_cover(cands, min_accuracy, time_limit=time_limit)
@@ -89,7 +90,7 @@ def choose(
             sel.optimum, sel.optimum_is_exact = float(len(opt.chosen)), opt.optimum_is_exact
         return sel
     if k is None and budget is None:
-        raise ValueError("give k (a number of tuples), a budget, or min_accuracy")
+        raise OptionError("give k (a number of tuples), a budget, or min_accuracy")
     if method == "exact":
         if budget is None:
             return select.exact(cands, k=k, time_limit=time_limit)

@@ -28,6 +28,7 @@ import duckdb
 import numpy as np
 
 from .select import GREEDY_BOUND, Selection, exact_gain
+from ..errors import OptionError
 
 
 @dataclass
@@ -58,7 +59,7 @@ class _Lattice:
         lengths = set(int(x) for x in ground["length"])
         if len(lengths) != 1:
             con.execute("drop table lattice_ground")
-            raise ValueError(f"integrated counting needs elements of one length, run {run_id} has {sorted(lengths)}")
+            raise OptionError(f"integrated counting needs elements of one length, run {run_id} has {sorted(lengths)}")
         self.length = lengths.pop()
         self.freq = ground["freq"].astype(np.int64)
         self.n = int(self.freq.sum())

@@ -23,6 +23,7 @@ from typing import Iterable, Sequence
 
 import duckdb
 import pandas as pd
+from ..errors import OptionError
 
 
 @dataclass
@@ -51,7 +52,7 @@ class NextActionPrior:
             self.tuples.append(_Tuple(items[:-1], items[-1], float(count), n_leaves))
         lengths = {len(t.prefix) for t in self.tuples}
         if len(lengths) > 1:
-            raise ValueError(f"a prior needs tuples of one length, got prefixes of {sorted(lengths)}")
+            raise OptionError(f"a prior needs tuples of one length, got prefixes of {sorted(lengths)}")
         self.prefix_length = lengths.pop() if lengths else 0
         self._cache: dict[tuple[str, ...], list[tuple[str, float]] | None] = {}
 
@@ -185,6 +186,6 @@ def evaluate(prior: NextActionPrior, train: Iterable[str], test: Iterable[str]) 
         hits["ngram1"] += truth in ranked[:1]
         hits["ngram3"] += truth in ranked[:3]
     if n == 0:
-        raise ValueError("no held-out windows")
+        raise OptionError("no held-out windows")
     return PriorEvaluation(n, covered / n, hits["prior1"] / n, hits["prior3"] / n, hits["base1"] / n,
                            hits["base3"] / n, hits["ngram1"] / n, hits["ngram3"] / n)

@@ -42,6 +42,7 @@ import numpy as np
 import pandas as pd
 import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
+from ..errors import RunError
 
 GREEDY_BOUND = 1.0 - 1.0 / math.e
 MODIFIED_GREEDY_BOUND = (1.0 - 1.0 / math.e) / 2.0
@@ -403,7 +404,7 @@ def exact(
     res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
                options={"time_limit": remaining, "mip_rel_gap": 1e-9, "disp": False})
     if res.x is None and not incumbent:
-        raise RuntimeError(f"MILP found no solution: {res.message}")
+        raise RunError(f"MILP found no solution: {res.message}")
     chosen = [int(keep[j]) for j in range(n_x) if res.x[j] > 0.5] if res.x is not None else []
     if not chosen or cands.value(chosen) < cands.value(incumbent):
         chosen = list(incumbent) if incumbent and res.status != 0 else chosen
@@ -445,7 +446,7 @@ def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0
     if res.x is None:
         greedy_sel = cover(cands, min_accuracy)
         if res.status == 2 or not greedy_sel.extra["reached"]:
-            raise RuntimeError(f"no summary reaches accuracy {min_accuracy}: {res.message}")
+            raise RunError(f"no summary reaches accuracy {min_accuracy}: {res.message}")
         chosen = greedy_sel.chosen  # stopped before an incumbent: the greedy cover is the best known
     else:
         chosen = [j for j in range(n_x) if res.x[j] > 0.5]

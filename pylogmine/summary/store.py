@@ -23,6 +23,7 @@ import scipy.sparse as sp
 
 from .. import db, views
 from .select import Candidates
+from ..errors import InputError, NotFoundError, OptionError
 
 STAGE = "summary"
 
@@ -75,7 +76,7 @@ def read_taxonomy(path: str | Path) -> list[tuple[str, str]]:
     for number, line in enumerate(_lines(path), 1):
         parts = line.split(" ")
         if len(parts) != 2:
-            raise ValueError(f"{path}:{number}: expected 'child parent', got {line!r}")
+            raise InputError(f"{path}:{number}: expected 'child parent', got {line!r}")
         edges.append((parts[0], parts[1]))
     return edges
 
@@ -91,7 +92,7 @@ def read_summary(path: str | Path) -> list[tuple[str, float]]:
                 continue
             parts = line.rstrip("\n").split("\t")
             if len(parts) != 2:
-                raise ValueError(f"{path}:{number}: expected 'pattern<TAB>count', got {line!r}")
+                raise InputError(f"{path}:{number}: expected 'pattern<TAB>count', got {line!r}")
             tuples.append((" ".join(parts[0].split()), float(parts[1])))
     return tuples
 
@@ -212,7 +213,7 @@ def measures(con: duckdb.DuckDBPyConnection, run_id: int) -> dict[str, Any]:
         [run_id],
     ).fetchall()
     if not row:
-        raise ValueError(f"run {run_id} has no dataset")
+        raise NotFoundError(f"run {run_id} has no dataset")
     k, n, compactness, coverage, rc, acc = row[0]
     return {"compactness": float(compactness), "coverage": int(coverage), "relative_coverage": float(rc),
             "accuracy": float(acc), "k": int(k), "n": int(n)}
@@ -300,4 +301,4 @@ def pattern_costs(patterns: list[str], cost: str) -> np.ndarray:
         return np.array([len(p.split(" ")) for p in patterns], dtype=float)
     if cost == "specific":
         return np.array([1 + sum("?" not in item for item in p.split(" ")) for p in patterns], dtype=float)
-    raise ValueError(f"unknown cost {cost!r}: unit, length or specific")
+    raise OptionError(f"unknown cost {cost!r}: unit, length or specific")

@@ -16,6 +16,7 @@ from typing import Any
 from .. import views
 from ..workspace import Workspace
 from . import api, store
+from ..errors import NotFoundError
 
 
 def prepare_run(ws: Workspace, team: str, length: int, log_id: str | None = None) -> int:
@@ -30,7 +31,7 @@ def prepare_run(ws: Workspace, team: str, length: int, log_id: str | None = None
     if n == 0:
         teams = ws.con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
         ws.con.execute("delete from summary_run where run_id = ?", [run_id])
-        raise ValueError(
+        raise NotFoundError(
             f"team {team!r} has no window of {length} symbols"
             + (f"; teams: {', '.join(t for (t,) in teams)}" if teams else " (ingest an rcl first)")
         )

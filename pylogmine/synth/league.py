@@ -13,6 +13,7 @@ from .engine import Match, MatchSpec
 from .params import ServerParams
 from .policies import INTENT_LABELS, POLICIES, TeamPolicy
 from .writer import write_lines
+from ..errors import OptionError
 
 #: The league's teams: (name, planted policy style). Names contain `_`, as real team names often do.
 TEAM_POOL: tuple[tuple[str, str], ...] = (
@@ -49,7 +50,7 @@ def _policy(style: str, params: dict[str, float] | None = None) -> TeamPolicy:
     try:
         return POLICIES[style](params)
     except KeyError:
-        raise ValueError(f"unknown policy style {style!r}; known: {', '.join(POLICIES)}") from None
+        raise OptionError(f"unknown policy style {style!r}; known: {', '.join(POLICIES)}") from None
 
 
 def generate_match(out_dir: str | Path, seed: int, team_l: str = "Power_A", team_r: str = "Dribble_B",
@@ -62,14 +63,14 @@ def generate_match(out_dir: str | Path, seed: int, team_l: str = "Power_A", team
     Styles default to the pool's style for a pool team name. The same arguments always give the same bytes.
     """
     if version not in (5, 6):
-        raise ValueError("version must be 5 or 6 (ULG5 / ULG6)")
+        raise OptionError("version must be 5 or 6 (ULG5 / ULG6)")
     if cycles < 2 or cycles % 2:
-        raise ValueError("cycles must be an even number >= 2 (two halves)")
+        raise OptionError("cycles must be an even number >= 2 (two halves)")
     pool = dict(TEAM_POOL)
     style_l = style_l or pool.get(team_l)
     style_r = style_r or pool.get(team_r)
     if style_l is None or style_r is None:
-        raise ValueError("give style_l/style_r for teams outside the pool")
+        raise OptionError("give style_l/style_r for teams outside the pool")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     spec = MatchSpec(team_l, team_r, _policy(style_l, params_l), _policy(style_r, params_r), seed=seed,
@@ -112,7 +113,7 @@ def league_fixtures(n_matches: int, n_teams: int) -> list[tuple[int, int]]:
     """Pairings (left, right) as indexes into TEAM_POOL: a round robin, sides alternating, so every team plays
     on both sides (the right team's own frame is the field rotated by 180 degrees)."""
     if not 2 <= n_teams <= len(TEAM_POOL):
-        raise ValueError(f"a league has 2 to {len(TEAM_POOL)} teams")
+        raise OptionError(f"a league has 2 to {len(TEAM_POOL)} teams")
     pairs = [(a, b) for a in range(n_teams) for b in range(a + 1, n_teams)]
     out: list[tuple[int, int]] = []
     i = 0
