@@ -45,7 +45,7 @@ def team_windows(db_path: Path, files: list[Path], team: str, length: int):
     try:
         if not ws.sql("select count(*) as n from log")["n"][0]:
             ws.ingest(files)
-        run_id = windows.prepare_run(ws, team, length)
+        run_id = windows.prepare_run(ws.con, ws.domain, team, length)
         elements = [s for (s,) in ws.con.execute("select seq from summary_element where run_id = ?",
                                                  [run_id]).fetchall()]
         closure = ws.con.execute("select item, ancestor, distance from taxonomy_closure").df()

@@ -12,6 +12,8 @@ from typing import Iterable, Optional
 
 import duckdb
 
+from . import db
+
 #: The views `features` materialises by default, in dependency order: the chain the learning flow reads.
 FEATURE_VIEWS: tuple[str, ...] = (
     "perception",
@@ -51,10 +53,8 @@ def materialize(
     done: list[Materialised] = []
     catalog = con.execute("select current_database()").fetchone()[0]
     # Row order carries no meaning in these tables; not preserving it lets DuckDB write them in parallel.
-    preserve = con.execute("select current_setting('preserve_insertion_order')").fetchone()[0]
-    con.execute("set preserve_insertion_order = false")
-    try:
-        target = f'"{catalog}"."{into_schema}"' if into_schema is not None else None
+    with db.settings(con, preserve_insertion_order=False):
+        target = f"{db.identifier(catalog, dotted=False)}.{db.identifier(into_schema, dotted=False)}" if into_schema is not None else None
         if target is not None:
             con.execute(f"create schema if not exists {target}")
         for name in names:
@@ -66,8 +66,6 @@ def materialize(
             rows = con.execute(f'select count(*) from temp."{name}"').fetchone()[0]
             columns = len(con.execute(f'select * from temp."{name}" limit 0').description)
             done.append(Materialised(name, rows, columns, seconds, cpu))
-    finally:
-        con.execute(f"set preserve_insertion_order = {'true' if preserve else 'false'}")
     return done
 
 

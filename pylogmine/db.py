@@ -1,23 +1,170 @@
-"""Connecting to a pylogmine database and bringing its schema up to date.
+"""Connecting to a pylogmine database, the settings every connection runs under, and its schema.
 
 Files are written with storage_compatibility_version 'v1.5.0' so the duckdb CLI from PyPI (1.5.x) opens
 them; the migrations in migrations/ run in order, each in one transaction, and `schema_version` records
 which ran so an old file is migrated forward and a newer one is refused instead of misread.
+
+Every connection is opened the same way (`duckdb_connection`): DuckDB never installs or loads an extension
+by itself (a `--db md:x` or `s3://...` would otherwise reach the network), its memory is capped
+(`memory_limit`: PYLOGMINE_MEMORY_LIMIT, default half the machine's memory and at most 8 GB) and it spills
+into a private folder of the system temp directory that is removed when the process exits (DuckDB's default
+is `.tmp` in the working directory). Code that changes a setting for one step does it with `settings(...)`,
+which puts back what it changed, also after a failure.
 """
 
 from __future__ import annotations
 
+import atexit
+import os
 import re
+import shutil
+import tempfile
+import weakref
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterator
 
 import duckdb
 
-from .errors import SchemaError
+from .errors import DatabaseError, OptionError, SchemaError
 from .resources import migrations_dir
 
 STORAGE_COMPATIBILITY = "v1.5.0"
 _MIGRATION_NAME = re.compile(r"^(\d{4})_([a-z0-9_]+)\.sql$")
+
+#: the environment variable that overrides the default memory cap of every connection, e.g. "2GB"
+MEMORY_LIMIT_ENV = "PYLOGMINE_MEMORY_LIMIT"
+#: the default cap: half the machine's memory, at most this
+MAX_DEFAULT_MEMORY = 8 * 1024**3
+_MEMORY = re.compile(r"^\s*\d+(\.\d+)?\s*(b|kb|mb|gb|tb|kib|mib|gib|tib)\s*$", re.IGNORECASE)
+_SETTING_NAME = re.compile(r"^[a-z_]+$")
+_IDENTIFIER = re.compile(r"^\w+$")
+#: a location with a scheme (md:, s3://, https://, ...) needs an extension and the network: never a pylogmine file
+_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]+:")
+_OTHER_FORMATS = {".sqlite", ".sqlite3", ".db3", ".parquet", ".csv", ".json", ".jsonl"}
+#: bytes 8-11 of every DuckDB database file
+_DUCKDB_MAGIC = b"DUCK"
+_memory_override: str | None = None
+_spill_folder: Path | None = None
+#: every connection this process opened and has not dropped: what Ctrl-C interrupts
+_open: "weakref.WeakSet[duckdb.DuckDBPyConnection]" = weakref.WeakSet()
+
+
+def set_memory_limit(limit: str | None) -> None:
+    """Cap the memory of the connections opened from now on (None: back to the environment or the default)."""
+    global _memory_override
+    if limit is not None and not _MEMORY.match(limit):
+        raise OptionError(f"memory limit {limit!r}: give a size such as 2GB or 512MB")
+    _memory_override = limit
+
+
+def memory_limit() -> str:
+    """The memory cap for a new connection, as DuckDB reads it."""
+    chosen = _memory_override or os.environ.get(MEMORY_LIMIT_ENV)
+    if chosen:
+        if not _MEMORY.match(chosen):
+            raise OptionError(f"{MEMORY_LIMIT_ENV}={chosen!r}: give a size such as 2GB or 512MB")
+        return chosen.strip()
+    try:
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        physical = 2 * MAX_DEFAULT_MEMORY
+    return f"{min(MAX_DEFAULT_MEMORY, physical // 2) // 1024**2}MB"
+
+
+def spill_folder() -> Path:
+    """This process's folder for DuckDB's spill files, in the system temp directory, removed at exit."""
+    global _spill_folder
+    if _spill_folder is None or not _spill_folder.is_dir():
+        _spill_folder = Path(tempfile.mkdtemp(prefix="pylogmine-spill-"))
+        atexit.register(shutil.rmtree, _spill_folder, True)
+    return _spill_folder
+
+
+def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.DuckDBPyConnection:
+    """A DuckDB connection with pylogmine's base settings (no extension autoload, memory cap, spill folder)."""
+    base: dict[str, object] = {
+        "autoinstall_known_extensions": False,
+        "autoload_known_extensions": False,
+        "memory_limit": memory_limit(),
+        "temp_directory": str(spill_folder()),
+    }
+    base.update(config)
+    con = duckdb.connect(database, config=base)
+    _open.add(con)
+    con.execute("set enable_progress_bar = false")  # commands draw their own progress; stdout may be JSON or CSV
+    return con
+
+
+def interrupt_all() -> None:
+    """Stop the query each open connection is running (Ctrl-C: DuckDB does not watch for it itself)."""
+    for con in list(_open):
+        try:
+            con.interrupt()
+        except duckdb.Error:  # closed meanwhile
+            pass
+
+
+def _literal(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return "'" + str(value).replace("'", "''") + "'"
+
+
+@contextmanager
+def settings(con: duckdb.DuckDBPyConnection, **values: object) -> Iterator[duckdb.DuckDBPyConnection]:
+    """Set DuckDB settings for the block and put back what each was, also when the block fails.
+
+    A value of None leaves that setting alone, so callers pass optional options (``threads=threads``) as they are.
+    """
+    before: dict[str, object] = {}
+    try:
+        for name, value in values.items():
+            if value is None:
+                continue
+            if not _SETTING_NAME.match(name):
+                raise ValueError(f"not a DuckDB setting name: {name!r}")
+            before[name] = con.execute(f"select current_setting('{name}')").fetchone()[0]
+            con.execute(f"set {name} = {_literal(value)}")
+        yield con
+    finally:
+        for name, value in reversed(list(before.items())):
+            con.execute(f"set {name} = {_literal(value)}")
+
+
+def identifier(name: str, what: str = "name", dotted: bool = True) -> str:
+    """A user's table, view or schema name as a quoted SQL identifier; a name with a part that is not a plain
+    identifier (letters, digits, underscores; with `dotted`, dots between schema and table) is refused, never
+    pasted into SQL."""
+    parts = str(name).split(".") if dotted else [str(name)]
+    if not all(_IDENTIFIER.match(part) for part in parts):
+        dots = " (and dots between a schema and a table)" if dotted else ""
+        raise OptionError(f"{what} {name!r}: use letters, digits and underscores{dots}")
+    return ".".join(f'"{part}"' for part in parts)
+
+
+def check_location(path: str | Path) -> Path:
+    """Refuse, before DuckDB sees it, a location that is not a local DuckDB file: a URL or an other format."""
+    text = str(path)
+    if _SCHEME.match(text) and not re.match(r"^[A-Za-z]:[\\/]", text):
+        raise DatabaseError(f"{text}: a database is a local .duckdb file, not a URL or a remote location")
+    path = Path(path)
+    if path.suffix.lower() in _OTHER_FORMATS:
+        raise DatabaseError(f"{path}: a database is a DuckDB file, not {path.suffix} (give a .duckdb path)")
+    if path.is_dir():
+        raise DatabaseError(f"{path}: is a folder, not a database file")
+    if path.is_file() and path.stat().st_size > 0:
+        try:
+            with path.open("rb") as handle:
+                head = handle.read(12)
+        except OSError as error:
+            raise DatabaseError(f"{path}: {error.strerror or error}") from error
+        if head[8:12] != _DUCKDB_MAGIC:
+            raise DatabaseError(f"{path}: not a DuckDB database")
+    return path
 
 
 @dataclass(frozen=True)
@@ -46,23 +193,49 @@ def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.D
     Row groups keep DuckDB's default size (122,880 rows): 16k-row groups made ingest ~10% slower (more
     compression work) and measured no faster in the perception, goal, dataset and action_symbol views.
     """
-    con = duckdb.connect(":memory:")
+    if path is not None and str(path) == ":memory:":
+        path = None
+    if path is not None:
+        path = check_location(path)
+        if not read_only and path.exists() and not os.access(path, os.W_OK):
+            raise DatabaseError(f"{path}: the database is read-only (this command writes to it)")
+    con = duckdb_connection()
     name = "memory"
     if path is not None:
-        path = Path(path)
         name = re.sub(r"\W", "_", path.stem) or "db"
         options = []
         if read_only:
             options.append("read_only")
         elif not path.exists():
             options.append(f"storage_version '{STORAGE_COMPATIBILITY}'")
-        literal = str(path).replace("'", "''")
         suffix = f" ({', '.join(options)})" if options else ""
-        con.execute(f"attach '{literal}' as \"{name}\"{suffix}")
+        try:
+            con.execute(f"attach {_literal(str(path))} as \"{name}\"{suffix}")
+        except duckdb.Error as error:
+            con.close()
+            raise DatabaseError(f"{path}: {_first_line(error)}") from error
         con.execute(f'use "{name}"')
-    if not read_only:
+    if read_only:
+        check_version(con)
+    else:
         migrate(con)
+    con.complete()  # a fetchone() above leaves its result open, and DuckDB 2 then refuses con.sql(...)
     return con
+
+
+def _first_line(error: BaseException) -> str:
+    """DuckDB's message without its type prefix and the lines it adds under it."""
+    text = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+    return re.sub(r"^(IO|Binder|Catalog|Invalid Input|Conversion|Parser|Permission) Error: ", "", text)
+
+
+def check_version(con: duckdb.DuckDBPyConnection) -> None:
+    """A database opened read-only cannot be migrated: refuse one whose schema is not this pylogmine's."""
+    known, version = len(migrations()), current_version(con)
+    if version != known:
+        newer = "newer than this pylogmine knows: upgrade pylogmine" if version > known else "older: open it " \
+            "once writable (any pylogmine command that writes) to migrate it"
+        raise SchemaError(f"this database has schema version {version} and this pylogmine {known} ({newer})")
 
 
 def current_version(con: duckdb.DuckDBPyConnection) -> int:

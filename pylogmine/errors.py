@@ -41,6 +41,10 @@ class SchemaError(PylogmineError, RuntimeError):
     """The database was written by a newer pylogmine, or its schema history is inconsistent."""
 
 
+class DatabaseError(PylogmineError, RuntimeError):
+    """A database that cannot be opened as asked: not a DuckDB file, a URL, locked, or read-only for a write."""
+
+
 class ViewError(PylogmineError, ValueError):
     """A view that cannot be rendered or created, or is not there; the message names the view."""
 

@@ -21,9 +21,10 @@ if TYPE_CHECKING:
 class Workspace:
     """Matches in a DuckDB file (or in memory), with the domain's views on top."""
 
-    def __init__(self, path: str | Path | None = None, domain: str | Path | None = None) -> None:
+    def __init__(self, path: str | Path | None = None, domain: str | Path | None = None,
+                 read_only: bool = False) -> None:
         self.path = Path(path) if path is not None else None
-        self.con: duckdb.DuckDBPyConnection = db.connect(self.path)
+        self.con: duckdb.DuckDBPyConnection = db.connect(self.path, read_only=read_only)
         self._domain_file = domain
         self._domain: dict[str, Any] | None = None
         if domain is not None:  # a file the user chose: refuse a bad one now, not at its first use
@@ -45,8 +46,8 @@ class Workspace:
         return self.con.execute(query, list(params) if params is not None else None).df()
 
     def table(self, name: str) -> "pd.DataFrame":
-        """A whole table or view as a DataFrame."""
-        return self.con.execute(f'select * from "{name}"').df()
+        """A whole table or view as a DataFrame (``schema.name`` for one outside the main schema)."""
+        return self.con.execute(f"select * from {db.identifier(name, 'table')}").df()
 
     def build_views(self, names: Iterable[str] | None = None) -> list[str]:
         """Create the domain's views (default: all) in the database."""
@@ -72,10 +73,10 @@ class Workspace:
         The run is stored in the tables pattern_run and pattern; the frame is its patterns, most frequent first.
         """
         from .sequences.counting import MiningParams
-        from .sequences.from_database import mine_workspace
+        from .sequences.from_database import mine_connection
 
         params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
-        return mine_workspace(self, params, team=team).patterns
+        return mine_connection(self.con, self.domain, params, team=team).patterns
 
     # -- summaries -------------------------------------------------------------------------------
     def summarize(self, team: str, length: int, k: int | None = None, **options: Any) -> "pd.DataFrame":
@@ -84,9 +85,9 @@ class Workspace:
         Stored in summary_run / summary_element / summary_tuple (``select * from summary_measure``); the
         frame is the summary, one row per tuple in the order chosen, with its measures in ``frame.attrs``.
         """
-        from .summary.windows import summarize_workspace
+        from .summary.windows import summarize_connection
 
-        result = summarize_workspace(self, team, length, k=k, **options)
+        result = summarize_connection(self.con, self.domain, team, length, k=k, **options)
         frame = result.summary
         frame.attrs.update(result.report())
         return frame
@@ -115,7 +116,9 @@ class Workspace:
         self.close()
 
 
-def open(path: str | Path | None = None, domain: str | Path | None = None) -> Workspace:  # noqa: A001
-    """Open a workspace on a .duckdb file (created if missing), or in memory when no path is given."""
-    return Workspace(path, domain)
+def open(path: str | Path | None = None, domain: str | Path | None = None,  # noqa: A001
+         read_only: bool = False) -> Workspace:
+    """Open a workspace on a .duckdb file (created if missing), or in memory when no path is given; read_only
+    opens an existing file without writing to it (another process may hold it, or the file is not writable)."""
+    return Workspace(path, domain, read_only)
 

@@ -1,7 +1,15 @@
-"""Shared fixtures: the read-only match logs beside the checkout, and databases built from them once."""
+"""Shared fixtures: the read-only match logs beside the checkout, databases built from them once, and a small
+generated league for tests that need no real log.
+
+Marks (registered in pyproject.toml): `real` for a test that reads ../shared/data (found from its fixtures and
+its own code: see `_reads_real_data`), skipped with the reason when that folder is absent; `slow` for the tests
+of SLOW_MODULES; `core` for every other test. `pytest -m core` is the quick loop; `pytest -m "not real"` runs
+on a checkout without the data.
+"""
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
 
 import pytest
@@ -10,12 +18,70 @@ SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 ROBOCUP = SHARED_DATA / "robocup"
 FULL_MATCH = ROBOCUP / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
 
+#: names by which a test or fixture reaches ../shared/data
+REAL_DATA_NAMES = ("SHARED_DATA", "ROBOCUP", "FULL_MATCH", "shared_data", "full_match_db", "features_con")
+#: modules whose tests run a whole pipeline or many fits (minutes of CPU on a shared machine)
+SLOW_MODULES = {"test_demo", "test_learn_real"}
+
+
+def _source(obj: object) -> str:
+    try:
+        return inspect.getsource(obj)  # type: ignore[arg-type]
+    except (OSError, TypeError):
+        return ""
+
+
+def _reads_real_data(item: pytest.Item) -> bool:
+    """Whether the test, or a fixture it uses (directly or through other fixtures), names the shared data."""
+    if any(name in REAL_DATA_NAMES for name in getattr(item, "fixturenames", ())):
+        return True
+    functions = [getattr(item, "function", None)]
+    info = getattr(item, "_fixtureinfo", None)
+    if info is not None:
+        functions += [d.func for defs in info.name2fixturedefs.values() for d in defs]
+    return any(name in _source(f) for f in functions if f is not None for name in REAL_DATA_NAMES)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    missing = not SHARED_DATA.is_dir()
+    skip = pytest.mark.skip(reason=f"needs the shared match logs in {SHARED_DATA} (not present)")
+    for item in items:
+        if _reads_real_data(item):
+            item.add_marker(pytest.mark.real)
+            if missing:
+                item.add_marker(skip)
+        if item.module is not None and item.module.__name__.rpartition(".")[2] in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)
+        if not any(item.iter_markers("real")) and not any(item.iter_markers("slow")):
+            item.add_marker(pytest.mark.core)
+
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
-        raise RuntimeError(f"the shared data folder {SHARED_DATA} is missing")
+        pytest.skip(f"needs the shared match logs in {SHARED_DATA} (not present)")
     return SHARED_DATA
+
+
+@pytest.fixture(scope="session")
+def synthetic_league(tmp_path_factory: pytest.TempPathFactory):
+    """A small generated league (pylogmine.synth, seed 0): two 1200-cycle matches between two planted policies,
+    ULG6 then ULG5 with sides swapped, each an rcg, an rcl and its truth file. For tests that need a real-looking
+    match but no real log; read-only (copy before changing)."""
+    from pylogmine.synth.league import generate_league
+
+    return generate_league(tmp_path_factory.mktemp("synthetic_league"), n_matches=2, seed=0, cycles=1200)
+
+
+@pytest.fixture(scope="session")
+def synthetic_league_db(synthetic_league, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """synthetic_league ingested into one database (raw tables only). Open it read-only, or copy it."""
+    import pylogmine
+
+    path = tmp_path_factory.mktemp("synthetic_db") / "league.duckdb"
+    with pylogmine.open(path) as ws:
+        ws.ingest([f for m in synthetic_league for f in (m.rcg, m.rcl)])
+    return path
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import pylogmine
-from pylogmine.sequences.from_database import export_connection, mine_workspace
+from pylogmine.sequences.from_database import export_connection, mine_connection
 from pylogmine.sequences.counting import MiningParams
 from pylogmine.sequences.formats import InputError, read_patterns
 from pylogmine.sequences.from_files import mine_files
@@ -33,7 +33,7 @@ def test_real_2018_figures(real_2018_db: Path, tmp_path: Path) -> None:
     shutil.copy(real_2018_db, copy)
     with pylogmine.open(copy) as ws:
         written = export_connection(ws.con, ws.domain, tmp_path / "r2018")
-        run = mine_workspace(ws, MiningParams(100, 1, 3))
+        run = mine_connection(ws.con, ws.domain, MiningParams(100, 1, 3))
         stored = ws.sql("select * from pattern_run where run_id = ?", [run.run_id]).iloc[0]
         in_table = ws.sql("select count(*) as n from pattern where run_id = ?", [run.run_id])["n"][0]
     assert (written.n_sequences, written.n_items, written.n_edges) == (1891, 303380, 1264)

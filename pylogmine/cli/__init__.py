@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+import sys
 
 from .app import app
 
@@ -15,5 +16,9 @@ def _register_commands() -> None:
 
 
 def main() -> None:
-    _register_commands()
-    app()
+    try:
+        _register_commands()
+        app()
+    except KeyboardInterrupt:  # before a command runs (while its modules import): the same one line
+        print("interrupted", file=sys.stderr)
+        raise SystemExit(130) from None

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .app import app, console, fail, open_workspace
+from .app import app, err_console, fail, open_workspace, out_folder, print_plain
 
 
 @app.command("export-jsonl")
@@ -18,15 +18,23 @@ def export_jsonl(
     plain: bool = typer.Option(False, "--plain", help="write .jsonl instead of .jsonl.gz"),
 ) -> None:
     """Write each match as one JSON object per line (TimeStamp, RecordType, fields)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     from ..ingest.jsonl import export_jsonl as export
 
-    with open_workspace(db) as ws:
+    out_folder(out)
+    with open_workspace(db, writes=False) as ws:
         logs = ws.con.execute("select log_id, stem from log order by stem").fetchall()
         if match:
             logs = [(i, s) for i, s in logs if i in match or s in match]
             if not logs:
                 raise fail(f"no match {', '.join(match)} in {db}")
-        for log_id, stem in logs:
-            path = out / f"{stem}.jsonl{'' if plain else '.gz'}"
-            n = export(ws.con, log_id, path)
-            console.print(f"{path}: {n:,} records", highlight=False)
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=err_console, transient=True) as progress:
+            bar = progress.add_task("export-jsonl", total=len(logs))
+            for log_id, stem in logs:
+                path = out / f"{stem}.jsonl{'' if plain else '.gz'}"
+                progress.update(bar, description=f"writing {path.name}")
+                n = export(ws.con, log_id, path)
+                progress.advance(bar)
+                print_plain(f"{path}: {n:,} records")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from .app import app, console, err_console, fail, open_workspace
+from .app import app, open_workspace, print_plain
 
 DB_OPTION = typer.Option(..., "--db", help="DuckDB database file (created if missing)")
 
@@ -19,18 +19,13 @@ def ingest(
     lenient: bool = typer.Option(False, "--lenient", help="skip malformed lines (and report them) instead of failing"),
 ) -> None:
     """Load match logs, one transaction per match."""
-    from ..ingest import IngestError, LogFormatError
-
     with open_workspace(db, must_exist=False) as ws:
-        try:
-            results = ws.ingest(files, replace=replace, lenient=lenient)
-        except (LogFormatError, IngestError) as error:
-            raise fail(str(error))
+        results = ws.ingest(files, replace=replace, lenient=lenient)
     for r in results:
         missing = f" (no {' and no '.join(r.missing)})" if r.missing else ""
         rows = ", ".join(f"{t} {n:,}" for t, n in r.rows.items() if t != "log")
-        console.print(f"[bold]{r.stem}[/] {r.status}{missing}: {rows}", highlight=False)
+        print_plain(f"{r.stem} {r.status}{missing}: {rows}")
         if r.skipped_lines:
-            err_console.print(f"  skipped {len(r.skipped_lines)} bad lines, first:", highlight=False)
+            print_plain(f"  skipped {len(r.skipped_lines)} bad lines, first:", stderr=True)
             for path, line, reason in r.skipped_lines[:5]:
-                err_console.print(f"    {path}:{line}: {reason}", highlight=False)
+                print_plain(f"    {path}:{line}: {reason}", stderr=True)

@@ -1,4 +1,4 @@
-"""`pylogmine learn`: the thesis' Part I flow on a database's dataset views (issue 7)."""
+"""`pylogmine learn`: the thesis' Part I flow on a database's dataset views."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .app import app, console, err_console, fail, open_workspace
+from .app import SEED, app, err_console, fail, open_workspace, out_folder, print_plain
 
 
 @app.command()
@@ -22,7 +22,8 @@ def learn(
                                      "Cluster-Perfect, Cluster-AUTO (default: the domain's list, thesis Fig. 6-1)"),
     models: str = typer.Option("fast", "--models", help="fast (HistGradientBoosting, ExtraTrees, RandomForest), all "
                                                         "(the >= 30-estimator sweep) or a comma-separated list"),
-    seed: Optional[int] = typer.Option(None, "--seed", help="split, sampling and model seed (default: domain's)"),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0, max=SEED, help="split, sampling and model seed "
+                                                                         "(default: domain's)"),
     domain: Optional[Path] = typer.Option(None, "--domain", help="domain file (default: robocup)"),
     goalie: bool = typer.Option(False, "--goalie", help="also learn each team's goalie as its own dataset"),
     time_budget: Optional[float] = typer.Option(None, "--time-budget", help="seconds per fit before a model is "
@@ -31,8 +32,9 @@ def learn(
     no_write: bool = typer.Option(False, "--no-write", help="do not write cluster labels to the database"),
     prior_run: Optional[int] = typer.Option(None, "--prior-run", help="summary run whose next-action prior the "
                                                                        "`prior` feature sets use (default: latest)"),
-    workers: Optional[int] = typer.Option(None, "--workers", min=0, help="processes fitting side by side (default: "
-                                                                          "one per core; 0: fit in this process)"),
+    workers: Optional[int] = typer.Option(None, "--workers", min=0, help="processes fitting side by side (default "
+                                                                          "and most: one per core; 0: fit in this "
+                                                                          "process)"),
 ) -> None:
     """Fit and score action-parameter models per team; write results.json and report.html."""
     from rich.progress import (
@@ -46,6 +48,7 @@ def learn(
     from ..learn.flow import best_by_team
     from ..report import write_report
 
+    out_folder(out)
     with open_workspace(db, domain=domain) as ws:
         known = list(ws.domain.get("learning", {}).get("actions", {}))
         actions = known if action == "all" else [a.strip() for a in action.split(",") if a.strip()]
@@ -56,24 +59,21 @@ def learn(
             m.strip() for m in models.split(",") if m.strip()]
         sets = [f.strip() for f in feature_sets.split(",") if f.strip()] if feature_sets else None
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=err_console, transient=False) as progress:
+                      console=err_console, transient=True) as progress:
             bar = progress.add_task("loading datasets", total=None)
-            try:
-                result = ws.learn(
-                    actions=actions, teams=team or None, feature_sets=sets, models=chosen_models, seed=seed,
-                    roles=("outfield", "goalie") if goalie else ("outfield",), states=not no_states,
-                    write_clusters=not no_write, time_budget=time_budget, prior_run=prior_run, workers=workers,
-                    progress=lambda n, text: progress.update(bar, advance=n, description=text[:60]),
-                    total=lambda n: progress.update(bar, total=n, description="fitting"),
-                )
-            except (KeyError, LookupError, ValueError) as error:
-                raise fail(str(error).strip("'\""))
+            result = ws.learn(
+                actions=actions, teams=team or None, feature_sets=sets, models=chosen_models, seed=seed,
+                roles=("outfield", "goalie") if goalie else ("outfield",), states=not no_states,
+                write_clusters=not no_write, time_budget=time_budget, prior_run=prior_run, workers=workers,
+                progress=lambda n, text: progress.update(bar, advance=n, description=text[:60]),
+                total=lambda n: progress.update(bar, total=n, description="fitting"),
+            )
         result.write(out)
         report = write_report(result, out)
     best = best_by_team(result.records)
     if not best.empty:
         key = best.pivot_table(index=["action", "task", "feature_set"], columns="team", values="r2")
-        console.print(key.round(3).to_string(), highlight=False)
+        print_plain(key.round(3).to_string())
     failed = sum(1 for r in result.records if r.get("status") != "ok")
-    err_console.print(f"{len(result.records)} records ({failed} failed, timed out or skipped) -> "
-                      f"{out / 'results.json'}, {report}", highlight=False, soft_wrap=True)
+    print_plain(f"{len(result.records)} records ({failed} failed, timed out or skipped) -> "
+                f"{out / 'results.json'}, {report}", stderr=True)

@@ -13,10 +13,13 @@ from typing import Optional
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
 from ..build import FEATURE_VIEWS, materialize
 from ..dialects import DIALECTS, to_dialect
-from .app import app, console, fail, open_workspace
+from .app import app, choices, console, fail, open_workspace
+
+Dialect = choices("Dialect", DIALECTS)
 
 # sqlglot, the renderer and the domain checker are imported by the commands that use them: every other
 # command (ingest above all) would pay ~0.1 s of start-up for them
@@ -25,21 +28,16 @@ from .app import app, console, fail, open_workspace
 @app.command()
 def render(
     view: str = typer.Argument(..., help="view name, e.g. perception, agent_view, belief, kick_dataset"),
-    dialect: str = typer.Option("duckdb", "--dialect", help="duckdb, spark or trino"),
+    dialect: Dialect = typer.Option("duckdb", "--dialect", help="the SQL dialect to print"),
     domain: Optional[Path] = typer.Option(None, "--domain", help="domain file (default: robocup)"),
 ) -> None:
     """Print the SQL of one view, rendered from the domain file."""
     from .. import views
-    from ..domain import DomainError, load_domain
+    from ..domain import load_domain
 
-    if dialect not in DIALECTS:
-        raise fail(f"unknown dialect {dialect!r}; choose one of {', '.join(DIALECTS)}")
-    try:
-        rendered = views.render(view, load_domain(domain))
-        views.check(rendered)
-    except (KeyError, DomainError, ValueError) as error:
-        raise fail(str(error.args[0] if isinstance(error, KeyError) else error))
-    print(to_dialect(rendered.sql, dialect))
+    rendered = views.render(view, load_domain(domain))
+    views.check(rendered)
+    print(to_dialect(rendered.sql, dialect.value))
 
 
 @app.command()
@@ -52,25 +50,23 @@ def features(
     ),
 ) -> None:
     """Create the feature views and store perception, agent_view, belief and the datasets as tables in SCHEMA."""
+    from .. import db as database
     from .. import views
-    from ..domain import DomainError
 
-    try:
-        with open_workspace(db, domain=domain) as ws:
-            names = list(FEATURE_VIEWS)
-            if view:
-                unknown = [v for v in view if v not in views.catalog()]
-                if unknown:
-                    raise fail(f"no view named {', '.join(unknown)}")
-                needed = {v.name for v in views.render_all(ws.domain, view)}
-                names = [n for n in names if n in needed] + [v for v in view if v not in names]
-            ws.build_views(names)
-            started = time.perf_counter()
-            done = materialize(ws.con, names, into_schema=schema)
-            total = time.perf_counter() - started
-    except DomainError as error:
-        raise fail(str(error))
-    table = Table(title=f"{db} -> schema {schema}")
+    database.identifier(schema, "schema", dotted=False)  # refused before the database is opened, never pasted into SQL
+    with open_workspace(db, domain=domain) as ws:
+        names = list(FEATURE_VIEWS)
+        if view:
+            unknown = [v for v in view if v not in views.catalog()]
+            if unknown:
+                raise fail(f"no view named {', '.join(unknown)}")
+            needed = {v.name for v in views.render_all(ws.domain, view)}
+            names = [n for n in names if n in needed] + [v for v in view if v not in names]
+        ws.build_views(names)
+        started = time.perf_counter()
+        done = materialize(ws.con, names, into_schema=schema)
+        total = time.perf_counter() - started
+    table = Table(title=Text(f"{db} -> schema {schema}"))
     for column in ("view", "rows", "columns", "seconds"):
         table.add_column(column, justify="left" if column == "view" else "right")
     for m in done:

@@ -1,13 +1,14 @@
-"""`pylogmine mine` and `pylogmine export-sequences`: generalised sequence counting (thesis ch. 7-8.1, issue 5)."""
+"""`pylogmine mine` and `pylogmine export-sequences`: generalised sequence counting (thesis ch. 7-8.1)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from .app import app, console, err_console, fail
+from .app import app, fail, print_plain
 
 
 @app.command()
@@ -25,18 +26,15 @@ def mine(
     closed: bool = typer.Option(
         False, "--closed", help="drop a pattern when a child on one position has the same support"
     ),
-    out: Optional[Path] = typer.Option(None, "--out", help="write `items<TAB>support` lines here (.gz to compress)"),
-    threads: Optional[int] = typer.Option(None, "--threads", help="DuckDB threads (default: all cores)"),
+    out: Optional[Path] = typer.Option(None, "--patterns", "--out",
+                                       help="write `items<TAB>support` lines to this file (.gz to compress)"),
+    threads: Optional[int] = typer.Option(None, "--threads", min=1, help="DuckDB threads (default: all cores)"),
 ) -> None:
     """Count every frequent generalised pattern of length 2..max-len, DESQ-exact, in DuckDB."""
     from ..sequences.counting import MiningParams
-    from ..sequences.formats import InputError
 
     params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
-    try:
-        params.check()
-    except ValueError as error:
-        raise fail(str(error))
+    params.check()
     file_mode = sequences is not None or taxonomy is not None
     if file_mode == (db is not None):
         raise fail("give either --sequences and --taxonomy (file mode) or --db (database mode)")
@@ -45,7 +43,7 @@ def mine(
             if sequences is None or taxonomy is None:
                 raise fail("file mode needs both --sequences and --taxonomy")
             if out is None:
-                raise fail("file mode needs --out")
+                raise fail("file mode needs --patterns FILE")
             if team is not None:
                 raise fail("--team selects players of a database; file mode has none")
             from ..sequences.from_files import mine_files
@@ -66,40 +64,27 @@ def mine(
             if out is not None:
                 run.write(out)
                 where += f", and {out}"
-    except InputError as error:
-        raise fail(str(error))
     except OSError as error:
         raise fail(f"{error.filename or out}: {error.strerror or error}")
     lengths = ", ".join(f"length {k}: {n:,}" for k, n in sorted(stats.patterns_by_length.items()))
-    err_console.print(
-        f"{stats.n_sequences:,} sequences, {stats.n_items:,} items, {stats.n_nodes:,} taxonomy nodes; "
-        f"{stats.n_patterns:,} patterns ({lengths}) in {stats.seconds:.2f} s -> {where}",
-        highlight=False,
-        soft_wrap=True,
-    )
+    print_plain(f"{stats.n_sequences:,} sequences, {stats.n_items:,} items, {stats.n_nodes:,} taxonomy nodes; "
+                f"{stats.n_patterns:,} patterns ({lengths}) in {stats.seconds:.2f} s -> {where}", stderr=True)
 
 
 @app.command("export-sequences")
 def export_sequences(
     db: Path = typer.Option(..., "--db", help="DuckDB database file"),
-    out: Path = typer.Option(..., "--out", help="prefix: writes PREFIX.seq and PREFIX.tax"),
+    out: Path = typer.Option(..., "--prefix", "--out", help="writes PREFIX.seq and PREFIX.tax"),
     team: Optional[str] = typer.Option(None, "--team", help="only this team's players"),
 ) -> None:
     """Write the action_symbol sequences and their taxonomy in the LASH/DESQ input format."""
-    from ..sequences.formats import InputError
     from ..sequences.from_database import export_database
 
     if not db.exists():
         raise fail(f"{db}: no such database")
     try:
-        written = export_database(db, out, team=team)
-    except InputError as error:
-        raise fail(str(error))
+        written = export_database(db, out, team=team, read_only=not os.access(db, os.W_OK))
     except OSError as error:
         raise fail(f"{error.filename or out}: {error.strerror or error}")
-    console.print(
-        f"{written.seq_path}: {written.n_sequences:,} sequences, {written.n_items:,} items; "
-        f"{written.tax_path}: {written.n_edges:,} edges",
-        highlight=False,
-        soft_wrap=True,
-    )
+    print_plain(f"{written.seq_path}: {written.n_sequences:,} sequences, {written.n_items:,} items; "
+                f"{written.tax_path}: {written.n_edges:,} edges")

@@ -8,11 +8,15 @@ from typing import Optional
 
 import typer
 
-from .app import app, console, fail
+from .app import app, choices, fail
+
+Method = choices("Method", ("greedy", "knapsack", "exact"))
+Cost = choices("Cost", ("unit", "length", "specific"))
 
 
 def _print(payload: dict) -> None:
-    console.print_json(json.dumps(payload))
+    """The measures as JSON on stdout, printed as they are (a pattern may hold any characters)."""
+    print(json.dumps(payload, indent=2))
 
 
 @app.command("score-summary")
@@ -29,8 +33,8 @@ def score_summary(
 
     try:
         _print(api.score_files(summary, sequences, taxonomy, length))
-    except (OSError, ValueError) as error:
-        raise fail(str(error))
+    except OSError as error:
+        raise fail(f"{error.filename or summary}: {error.strerror or error}")
 
 
 @app.command("summarize")
@@ -38,24 +42,26 @@ def summarize(
     sequences: Optional[Path] = typer.Option(None, "--sequences", help="dataset D: one element per line"),
     taxonomy: Optional[Path] = typer.Option(None, "--taxonomy", help="taxonomy: `child parent` per line"),
     k: Optional[int] = typer.Option(None, "--k", min=1, help="at most this many tuples (top-K summary)"),
-    method: str = typer.Option("greedy", "--method", help="greedy | knapsack | exact"),
+    method: Method = typer.Option("greedy", "--method", help="how the summary is chosen"),
     min_accuracy: Optional[float] = typer.Option(
         None, "--min-accuracy", min=0.0, max=1.0, help="instead of --k: the smallest summary with this accuracy"
     ),
-    out: Optional[Path] = typer.Option(None, "--out", help="write the summary here: `pattern<TAB>Freq` per line"),
+    out: Optional[Path] = typer.Option(None, "--summary", "--out",
+                                       help="write the summary to this file: `pattern<TAB>Freq` per line"),
     length: Optional[int] = typer.Option(
         None, "--length", min=1, help="elements of D are windows of this many consecutive items (required with --db)"
     ),
     db: Optional[Path] = typer.Option(None, "--db", help="a pylogmine database: summarise a team's own windows"),
     team: Optional[str] = typer.Option(None, "--team", help="with --db: the team name (or side l / r)"),
     log: Optional[str] = typer.Option(None, "--log", help="with --db: the log id (default: the only one)"),
-    cost: str = typer.Option("unit", "--cost", help="knapsack cost of a tuple: unit | length | specific"),
+    cost: Cost = typer.Option("unit", "--cost", help="knapsack cost of a tuple"),
     budget: Optional[float] = typer.Option(None, "--budget", help="knapsack budget (default: --k)"),
     candidates: Optional[int] = typer.Option(
         None, "--candidates", min=1, help="only the N most frequent generalised patterns are candidates"
     ),
     min_freq: int = typer.Option(1, "--min-freq", min=1, help="candidates need Freq(s, D) at least this"),
-    gap: bool = typer.Option(False, "--gap", help="also solve the exact MILP on the same candidates and report the gap"),
+    gap: bool = typer.Option(False, "--optimality-gap", "--gap",
+                             help="also solve the exact MILP on the same candidates and report the gap"),
     time_limit: float = typer.Option(60.0, "--time-limit", help="seconds for the MILP"),
 ) -> None:
     """Choose a summary of D (top-K, knapsack, exact, or minimal for an accuracy), write it and print its measures."""
@@ -65,21 +71,23 @@ def summarize(
         raise fail("--min-accuracy chooses the smallest summary: give it without --k or --budget")
     if min_accuracy is None and k is None and budget is None:
         raise fail("give --k (or --budget) for a top-K summary, or --min-accuracy for the smallest one")
-    options = dict(k=k, method=method, min_accuracy=min_accuracy, budget=budget, cost=cost,
+    options = dict(k=k, method=method.value, min_accuracy=min_accuracy, budget=budget, cost=cost.value,
                    candidates=candidates, min_freq=min_freq, gap=gap, time_limit=time_limit)
-    try:
-        if db is not None:
-            if length is None or team is None:
-                raise fail("--db needs --team and --length")
-            from ..summary import windows
+    if db is not None:
+        if length is None or team is None:
+            raise fail("--db needs --team and --length")
+        from ..summary import windows
 
-            result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
-        else:
-            if sequences is None or taxonomy is None:
-                raise fail("give --sequences and --taxonomy, or --db with --team and --length")
+        if not db.exists():
+            raise fail(f"{db}: no such database")
+        result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
+    else:
+        if sequences is None or taxonomy is None:
+            raise fail("give --sequences and --taxonomy, or --db with --team and --length")
+        try:
             result = api.summarize_files(sequences, taxonomy, length=length, **options)
-    except (OSError, ValueError, RuntimeError) as error:
-        raise fail(str(error))
+        except OSError as error:
+            raise fail(f"{error.filename or sequences}: {error.strerror or error}")
     if out is not None:
         from ..summary import store
 

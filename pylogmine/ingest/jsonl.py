@@ -13,14 +13,11 @@ from __future__ import annotations
 import gzip
 import hashlib
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import duckdb
 
+from .result import TABLES, IngestResult
 from .source import LogFormatError, read_source, stage_lines
-
-if TYPE_CHECKING:
-    from .load import IngestResult
 
 STEP_MS = 100
 RECORD_TABLES = {
@@ -88,9 +85,8 @@ def export_jsonl(con: duckdb.DuckDBPyConnection, log_id: str, out: Path) -> int:
     return len(lines)
 
 
-def ingest_jsonl(con: duckdb.DuckDBPyConnection, stem: str, path: Path, replace: bool = False) -> "IngestResult":
+def ingest_jsonl(con: duckdb.DuckDBPyConnection, stem: str, path: Path, replace: bool = False) -> IngestResult:
     """Load one JSONL match in one transaction; errors name the file and line."""
-    from .load import TABLES, IngestResult
 
     source = read_source(path)
     stage_lines(con, source, "_jsonl_line", temp=True)

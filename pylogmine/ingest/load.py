@@ -10,15 +10,17 @@ from __future__ import annotations
 import hashlib
 import json
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, TypeVar
 
 import duckdb
 
+from .. import db
 from ..errors import IngestError
+from .jsonl import ingest_jsonl
 from .rcg import RcgInfo, insert_rcg, parse_rcg
 from .rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
+from .result import TABLES, IngestResult
 from .source import (
     LogFormatError,
     SourceText,
@@ -28,22 +30,7 @@ from .source import (
     stage,
 )
 
-TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
-
 T = TypeVar("T")
-
-
-@dataclass
-class IngestResult:
-    """What happened to one match."""
-
-    stem: str
-    log_id: str
-    status: str                       # 'loaded', 'replaced' or 'already loaded'
-    files: list[str]
-    missing: list[str]                # 'rcg' and/or 'rcl' when a match has only one of them
-    rows: dict[str, int] = field(default_factory=dict)
-    skipped_lines: list[tuple[str, int, str]] = field(default_factory=list)
 
 
 def group_by_match(paths: list[Path]) -> dict[str, dict[str, Path]]:
@@ -70,7 +57,6 @@ def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: boo
             if "jsonl" in files:
                 if len(files) > 1:
                     raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
-                from .jsonl import ingest_jsonl
 
                 results.append(ingest_jsonl(con, stem, files["jsonl"], replace=replace))
             else:
@@ -112,15 +98,14 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, stem:
     if others:
         result.status = "replaced"
     # rows carry their own order (line_no, cycle, stopped): let DuckDB insert them in parallel
-    con.execute("set preserve_insertion_order = false")
-    for kind in kinds:
-        con.execute(f"attach ':memory:' as {stage(kind)}")
-    try:
-        infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
-    finally:
+    with db.settings(con, preserve_insertion_order=False):
         for kind in kinds:
-            con.execute(f"detach {stage(kind)}")
-        con.execute("reset preserve_insertion_order")
+            con.execute(f"attach ':memory:' as {stage(kind)}")
+        try:
+            infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
+        finally:
+            for kind in kinds:
+                con.execute(f"detach {stage(kind)}")
     for kind, info in infos.items():
         skipped = [*sources[kind].skipped, *info.skipped]
         result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
@@ -139,13 +124,10 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, l
     fight over the cores (~5% more CPU on two); the writes get them all back.
     """
     threads = con.execute("select current_setting('threads')").fetchone()[0]
-    con.execute(f"set threads = {max(1, threads // 2)}")
-    try:
+    with db.settings(con, threads=max(1, threads // 2)):
         rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in files else None
         rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in files else None
         rcg = rcg_job.result() if rcg_job else None
-    finally:
-        con.execute(f"set threads = {threads}")
     con.execute("begin transaction")
     try:
         for old in old_ids:

@@ -67,7 +67,6 @@ def load_dataset(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: Learn
     if not relation_exists(con, spec.dataset):
         raise ViewError(f"the database has no view {spec.dataset}: run `pylogmine features` first")
     sql, params = dataset_sql(con, spec, config, teams)
-    con.execute("set enable_progress_bar = false")  # the flow draws its own progress bar
     frame = con.execute(sql, params).df()
     if "ff_label" in frame.columns:
         frame["ff_label"] = frame["ff_label"].fillna("none").astype(str)

@@ -18,14 +18,9 @@ from typing import Any, Callable, Iterable
 import duckdb
 import numpy as np
 import pandas as pd
-from sklearn.metrics import (
-    explained_variance_score,
-    mean_absolute_error,
-    mean_squared_error,
-    r2_score,
-)
 
-from .. import __version__
+from ..version import __version__
+from ..errors import NotFoundError
 from .clustering import (
     ALGORITHMS,
     ClusteringRun,
@@ -43,25 +38,10 @@ from .models import CLASSIFIERS, limited_threads, model_kind, sweep_models
 from .policy import FF_LABEL, PRIOR_PREFIX, FeaturePipeline, GoalKey, TrainingFits
 from .pool import FitOutcome, WorkerPool
 from .prior import attach_prior
+from .scores import regression_scores
 from .states import PartialPolicies, execution_states
 
 Progress = Callable[[int, str], None]
-
-
-def regression_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, Any]:
-    """MSE, RMSE, MAE, explained variance and R^2 (thesis Figs 3-2 to 3-5), averaged over the targets; R^2 per
-    target too, since P1 (power) and P2 (direction) are learned very differently."""
-    y_true = np.asarray(y_true, dtype="float64").reshape(len(y_true), -1)
-    y_pred = np.asarray(y_pred, dtype="float64").reshape(len(y_pred), -1)
-    mse = float(mean_squared_error(y_true, y_pred))
-    return {
-        "r2": float(r2_score(y_true, y_pred)),
-        "explained_variance": float(explained_variance_score(y_true, y_pred)),
-        "mse": mse,
-        "rmse": math.sqrt(mse),
-        "mae": float(mean_absolute_error(y_true, y_pred)),
-        "r2_per_target": [float(v) for v in r2_score(y_true, y_pred, multioutput="raw_values")],
-    }
 
 
 def models_for(task: Task, spec: ActionSpec, config: LearnConfig, models: str | Iterable[str]) -> list[str]:
@@ -471,6 +451,12 @@ def _load_groups(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], config
                 with_prior.append(group)
             action_groups = with_prior
         loaded.append((spec, action_groups))
+    found = {group.team for _spec, action_groups in loaded for group in action_groups}
+    if teams and not set(teams) & found:  # before any fit: a misspelt team is an error, not an empty report
+        known = sorted({t for spec in specs for (t,) in con.execute(
+            f'select distinct team from "{spec.dataset}" where team is not null').fetchall()})
+        raise NotFoundError(f"no {', '.join(s.dataset for s in specs)} rows for team {', '.join(teams)}; "
+                            f"teams: {', '.join(known) or 'none'}")
     return loaded
 
 

@@ -133,7 +133,7 @@ class WorkerPool:
     """
 
     def __init__(self, workers: int | None = None, budget: float | None = None) -> None:
-        workers = default_workers() if workers is None else workers
+        workers = default_workers() if workers is None else min(workers, default_workers())  # more would only queue
         self.budget = budget
         self.workers = max(workers, 1) if budget is not None else max(workers, 0)
         self._queue: list[_Job] = []

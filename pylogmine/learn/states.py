@@ -18,6 +18,7 @@ from .data import split_indices
 from .features import FeatureSet
 from .policy import FeaturePipeline
 from .pool import FitOutcome
+from .scores import regression_scores
 
 STATE_FEATURES = "S+B"
 
@@ -100,8 +101,6 @@ class PartialPolicies:
 
     def rows(self, outcomes: dict[str, FitOutcome]) -> list[dict[str, Any]]:
         """The per-state rows, once every fit in `fits` has its outcome."""
-        from .flow import regression_scores
-
         if self.task is None:
             return []
         single = outcomes.get("single")

@@ -16,18 +16,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import duckdb
 import pandas as pd
 
-from .. import views
+from .. import db, views
 from .counting import MiningParams, MiningStats, PatternCounter
 from .formats import InputError, find_cycle, open_text_out, write_patterns
 from .session import closure_sql, render_with, tuned
-
-if TYPE_CHECKING:
-    from ..workspace import Workspace
 
 SEQUENCE_VIEWS = ["action_symbol", "taxonomy_edge", "taxonomy_closure"]
 
@@ -199,18 +196,16 @@ def mine_connection(
     return DatabaseRun(run_id, stats, patterns)
 
 
-def mine_workspace(ws: "Workspace", params: MiningParams, team: str | None = None,
-                   threads: int | None = None) -> DatabaseRun:
-    return mine_connection(ws.con, ws.domain, params, team=team, threads=threads)
-
-
 def mine_database(path: str | Path, params: MiningParams, team: str | None = None,
                   threads: int | None = None) -> DatabaseRun:
     """`pylogmine mine --db`: open the database with its default domain and count."""
-    import pylogmine
+    from ..domain import load_domain
 
-    with pylogmine.open(path) as ws:
-        return mine_workspace(ws, params, team=team, threads=threads)
+    con = db.connect(path)
+    try:
+        return mine_connection(con, load_domain(), params, team=team, threads=threads)
+    finally:
+        con.close()
 
 
 def export_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], prefix: str | Path,
@@ -235,9 +230,13 @@ def export_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], pr
     return Exported(seq_path, tax_path, len(lines), int(n_items), len(edges))
 
 
-def export_database(path: str | Path, prefix: str | Path, team: str | None = None) -> Exported:
-    """`pylogmine export-sequences`."""
-    import pylogmine
+def export_database(path: str | Path, prefix: str | Path, team: str | None = None,
+                    read_only: bool = False) -> Exported:
+    """`pylogmine export-sequences` (it only reads: `read_only` for a file this process may not write)."""
+    from ..domain import load_domain
 
-    with pylogmine.open(path) as ws:
-        return export_connection(ws.con, ws.domain, prefix, team=team)
+    con = db.connect(path, read_only=read_only)
+    try:
+        return export_connection(con, load_domain(), prefix, team=team)
+    finally:
+        con.close()

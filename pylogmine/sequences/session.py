@@ -2,41 +2,27 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any, Iterator
 
 import duckdb
 
-from .. import views
+from .. import db, views
 
 #: DuckDB's own memory cap for a counting run: with Python's share it keeps the whole command under 4 GB RSS, and
 #: past it DuckDB spills to disk instead of failing.
 MEMORY_LIMIT = "3GB"
 
 
-def tune(con: duckdb.DuckDBPyConnection, threads: int | None = None) -> None:
-    """Settings that make the bulk aggregates fast: insertion order is never needed (results are sorted)."""
-    con.execute("set preserve_insertion_order = false")
-    con.execute("set enable_progress_bar = false")
-    if threads is not None:
-        con.execute(f"set threads = {int(threads)}")
-
-
 @contextmanager
 def tuned(con: duckdb.DuckDBPyConnection, threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
-    """`tune` a user's connection for one counting or export; afterwards drop its work tables and reset it."""
-    tune(con, threads)
-    try:
-        yield con
-    finally:
-        drop_work_tables(con)
-        con.execute("reset preserve_insertion_order")
-        con.execute("reset enable_progress_bar")
-        if threads is not None:
-            con.execute("reset threads")
+    """Settings that make the bulk aggregates fast (insertion order is never needed: results are sorted) for one
+    counting or export on a user's connection; afterwards drop its work tables and put the settings back."""
+    with db.settings(con, preserve_insertion_order=False, threads=threads):
+        try:
+            yield con
+        finally:
+            drop_work_tables(con)
 
 
 def drop_work_tables(con: duckdb.DuckDBPyConnection) -> None:
@@ -51,11 +37,10 @@ def drop_work_tables(con: duckdb.DuckDBPyConnection) -> None:
 @contextmanager
 def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
     """A private in-memory database for file mode, spilling to a temporary folder if it must."""
-    spill = Path(tempfile.gettempdir()) / f"pylogmine-mine-{os.getpid()}"
-    con = duckdb.connect(":memory:", config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(spill)})
+    con = db.duckdb_connection(memory_limit=MEMORY_LIMIT)
     try:
-        tune(con, threads)
-        yield con
+        with tuned(con, threads):
+            yield con
     finally:
         con.close()
 

@@ -118,7 +118,6 @@ def windows(sequences: Iterable[str], length: int | None) -> list[str]:
 def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str] = ()) -> duckdb.DuckDBPyConnection:
     """An in-memory database with the taxonomy closure as a table and the summary views on top."""
     con = db.connect(None)
-    con.execute("set enable_progress_bar = false")
     con.execute("create table taxonomy_closure (item varchar, ancestor varchar, distance integer)")
     set_taxonomy(con, edges, extra_items)
     create_summary_views(con)
@@ -128,7 +127,6 @@ def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str]
 def closure_connection(closure: pd.DataFrame) -> duckdb.DuckDBPyConnection:
     """An in-memory database over a given taxonomy closure (item, ancestor, distance), e.g. a workspace's."""
     con = db.connect(None)
-    con.execute("set enable_progress_bar = false")
     con.register("closure_input", closure)
     con.execute("create table taxonomy_closure as select item::varchar as item, ancestor::varchar as ancestor, "
                 "distance::integer as distance from closure_input")

@@ -13,24 +13,25 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .. import views
-from ..workspace import Workspace
-from . import api, store
+import duckdb
+
+from .. import db, views
 from ..errors import NotFoundError
+from . import api, store
 
 
-def prepare_run(ws: Workspace, team: str, length: int, log_id: str | None = None) -> int:
-    """Create the summary views in the workspace, register a run and fill its D from the team's windows."""
-    ws.con.execute("set enable_progress_bar = false")  # the command's stdout is JSON
-    views.create_views(ws.con, ws.domain, store.summary_view_names())
-    run_id = store.new_run(ws.con, None, source="db", log_id=log_id, team=team, length=length)
-    ws.con.execute(
+def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
+                log_id: str | None = None) -> int:
+    """Create the summary views in the database, register a run and fill its D from the team's windows."""
+    views.create_views(con, domain, store.summary_view_names())
+    run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
+    con.execute(
         "insert into summary_element select run_id, seq from summary_action_window where run_id = ?", [run_id]
     )
-    n = ws.con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
+    n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
     if n == 0:
-        teams = ws.con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
-        ws.con.execute("delete from summary_run where run_id = ?", [run_id])
+        teams = con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
+        con.execute("delete from summary_run where run_id = ?", [run_id])
         raise NotFoundError(
             f"team {team!r} has no window of {length} symbols"
             + (f"; teams: {', '.join(t for (t,) in teams)}" if teams else " (ingest an rcl first)")
@@ -38,13 +39,13 @@ def prepare_run(ws: Workspace, team: str, length: int, log_id: str | None = None
     return run_id
 
 
-def summarize_workspace(ws: Workspace, team: str, length: int, log_id: str | None = None,
-                        **options: Any) -> api.SummaryResult:
+def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
+                         log_id: str | None = None, **options: Any) -> api.SummaryResult:
     """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple)."""
-    run_id = prepare_run(ws, team, length, log_id)
-    elements = [s for (s,) in ws.con.execute(
+    run_id = prepare_run(con, domain, team, length, log_id)
+    elements = [s for (s,) in con.execute(
         "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
-    closure = ws.con.execute("select item, ancestor, distance from taxonomy_closure").df()
+    closure = con.execute("select item, ancestor, distance from taxonomy_closure").df()
     mem = store.closure_connection(closure)
     try:
         mem_run = store.new_run(mem, elements, length=length)
@@ -52,9 +53,9 @@ def summarize_workspace(ws: Workspace, team: str, length: int, log_id: str | Non
     finally:
         mem.close()
     frame = result.summary
-    store.put_summary(ws.con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
+    store.put_summary(con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
     sel = result.selection
-    ws.con.execute(
+    con.execute(
         "update summary_run set method = ?, k = ?, budget = ?, min_accuracy = ?, accuracy = ?, "
         "optimum_bound = ? where run_id = ?",
         [sel.method, options.get("k"), options.get("budget"), options.get("min_accuracy"),
@@ -66,6 +67,12 @@ def summarize_workspace(ws: Workspace, team: str, length: int, log_id: str | Non
 
 def summarize_team(db_path: str | Path, team: str, length: int, log_id: str | None = None,
                    domain: str | Path | None = None, **options: Any) -> api.SummaryResult:
-    """:func:`summarize_workspace` on a database file."""
-    with Workspace(db_path, domain) as ws:
-        return summarize_workspace(ws, team, length, log_id, **options)
+    """:func:`summarize_connection` on a database file."""
+    from ..domain import load_domain
+
+    chosen = load_domain(domain)
+    con = db.connect(db_path)
+    try:
+        return summarize_connection(con, chosen, team, length, log_id, **options)
+    finally:
+        con.close()

@@ -29,7 +29,8 @@ from .geometry import (
     unit,
     wrap180,
 )
-from .params import PlayerType, ServerParams
+from .params import ServerParams
+from .player import STATE_GOALIE, STATE_KICK, STATE_STAND, Player
 from .policies import (
     GoaliePolicy,
     KickDecision,
@@ -37,11 +38,11 @@ from .policies import (
     TeamPolicy,
     nearest_teammate,
 )
+from .writer import format_show
 
 # command counters, in the order of the show's (c ...) block
 KICK, DASH, TURN, CATCH, MOVE, TURN_NECK, CHANGE_VIEW, SAY, TACKLE, POINTTO, ATTENTIONTO, CHANGE_FOCUS = range(12)
 
-STATE_STAND, STATE_KICK, STATE_GOALIE = 0x1, 0x2, 0x8
 
 #: 4-4-2 home positions in the own frame (unum 1..11), the base of every team's formation
 HOME: dict[int, tuple[float, float]] = {
@@ -60,48 +61,6 @@ PRESS_DISTANCE = 7.0
 #: stamina below which off-ball players stop running unless far out of position
 TIRED = 3500.0
 RESTART_MODES = ("kick_off", "kick_in", "corner_kick", "goal_kick")
-
-
-class Player:
-    """One player's physical state, command counters and the little memory the shared behaviour needs."""
-
-    __slots__ = ("side", "sign", "unum", "team", "ptype", "kr", "goalie", "x", "y", "vx", "vy", "body", "neck",
-                 "view_width", "stamina", "effort", "recovery", "capacity", "counts", "state", "cooldown",
-                 "macro", "planned_turn", "dribble_reps", "moving", "idx")
-
-    def __init__(self, side: str, unum: int, team: str, ptype: PlayerType, ball_size: float, capacity: float,
-                 idx: int) -> None:
-        self.side = side
-        self.sign = 1.0 if side == "l" else -1.0
-        self.unum = unum
-        self.team = team
-        self.ptype = ptype
-        self.kr = ptype.kickable_area(ball_size)
-        self.goalie = unum == 1
-        self.x, self.y = -3.0 * unum * self.sign, -37.0
-        self.vx = self.vy = 0.0
-        self.body = 0.0 if side == "l" else -180.0
-        self.neck = 0
-        self.view_width = 120
-        self.stamina = 8000.0
-        self.effort = ptype.effort_max
-        self.recovery = 1.0
-        self.capacity = capacity
-        self.counts = [0] * 12
-        self.state = STATE_STAND | (STATE_GOALIE if self.goalie else 0)
-        self.cooldown = 0
-        self.macro: str | None = None
-        self.planned_turn = 0.0
-        self.dribble_reps = 0
-        self.moving = False
-        self.idx = idx
-
-    @property
-    def name(self) -> str:
-        return f"{self.team}_{self.unum}"
-
-    def speed(self) -> float:
-        return math.hypot(self.vx, self.vy)
 
 
 @dataclass
@@ -286,8 +245,6 @@ class Match:
             f"(team {cycle} {self.spec.team_l} {self.spec.team_r} {self.score[1.0]} {self.score[-1.0]})")
 
     def _show(self, cycle: int) -> None:
-        from .writer import format_show
-
         self.rcg.extend(self._pending_rcg)
         self._pending_rcg.clear()
         self.rcg.append(format_show(cycle, self))

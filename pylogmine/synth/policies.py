@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable
+import random
+from typing import Any, Callable, Protocol
 
 from .geometry import (
     FIELD_HALF_LENGTH,
@@ -28,8 +29,7 @@ from .geometry import (
     wrap180,
 )
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .engine import Match, Player
+from .player import Player
 
 #: Intents a kick can have, and the fast-forward labels (issue 4's kick_outcome) that realise each one.
 INTENT_LABELS: dict[str, tuple[str, ...]] = {
@@ -70,7 +70,30 @@ class KickGeometry:
         return accel / (self.kick_power_rate * self.eff)
 
 
-def goal_features(match: "Match", p: "Player") -> dict[str, float]:
+class MatchView(Protocol):
+    """What a policy reads of the match (the engine's Match is one): the ball, the players, the server's kick
+    model and the match's random stream. Policies see this, not the engine, so neither imports the other."""
+
+    rng: random.Random
+    ball_x: float
+    ball_y: float
+    ball_vx: float
+    ball_vy: float
+    ball_decay: float
+    ball_speed_max: float
+
+    def team_players(self, sign: float) -> list[Player]: ...
+
+    def goalie_of(self, sign: float) -> Player | None: ...
+
+    def ball_speed(self) -> float: ...
+
+    def kick_geometry(self, p: Player) -> KickGeometry: ...
+
+    def lane_open(self, x0: float, y0: float, x1: float, y1: float, opp_sign: float, width: float) -> bool: ...
+
+
+def goal_features(match: MatchView, p: Player) -> dict[str, float]:
     """Distance and body-relative angle to the opponent goal middle, in the player's own frame.
 
     These are the quantities of the belief predicates `opp_goal_mid_dist` and `opp_goal_mid_angle` (thesis Table 4.1):
@@ -109,7 +132,7 @@ class TeamPolicy(ABC):
         return {}
 
     @abstractmethod
-    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+    def on_ball(self, match: MatchView, p: Player, restart: bool) -> KickDecision:
         """What the player on the ball does: every team has its own planted policy."""
 
     @abstractmethod
@@ -121,7 +144,7 @@ class TeamPolicy(ABC):
         return []
 
     # -- shared aiming ---------------------------------------------------------------------------------------
-    def aim(self, match: "Match", p: "Player", target: tuple[float, float], power: float,
+    def aim(self, match: MatchView, p: Player, target: tuple[float, float], power: float,
             geo: KickGeometry) -> float | None:
         """Kick direction (relative to body) that sends the ball at `target` with the given power, or None."""
         tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
@@ -131,7 +154,7 @@ class TeamPolicy(ABC):
             return None
         return wrap180(sol[0] - p.body)
 
-    def pass_by_speed(self, match: "Match", p: "Player", target: tuple[float, float], arrival: float,
+    def pass_by_speed(self, match: MatchView, p: Player, target: tuple[float, float], arrival: float,
                       geo: KickGeometry) -> tuple[float, float]:
         """Power and direction for a pass that reaches `target` at speed `arrival` (physics-based passing)."""
         tx, ty = target[0] - match.ball_x, target[1] - match.ball_y
@@ -147,7 +170,7 @@ class TeamPolicy(ABC):
                 return power, d
         return power, wrap180(direction(ax, ay) - p.body)
 
-    def full_power_shot(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
+    def full_power_shot(self, match: MatchView, p: Player, geo: KickGeometry, feats: dict[str, float],
                         restart: bool, dir_sigma: float) -> KickDecision | None:
         """A power-100 shot at the far side of the goal when within shot_range (not from a restart)."""
         if restart or feats["d_goal"] > self.params["shot_range"]:
@@ -158,7 +181,7 @@ class TeamPolicy(ABC):
             return None
         return KickDecision("shot", "shot", 100.0, wrap180(d + match.rng.gauss(0.0, dir_sigma)), target, None, feats)
 
-    def shot_target(self, match: "Match", p: "Player") -> tuple[float, float]:
+    def shot_target(self, match: MatchView, p: Player) -> tuple[float, float]:
         """A point inside the opponent goal, on the side away from its goalie (global coordinates)."""
         gx = FIELD_HALF_LENGTH * p.sign
         keeper = match.goalie_of(-p.sign)
@@ -167,8 +190,8 @@ class TeamPolicy(ABC):
         return gx, aim_y
 
 
-def open_receiver(match: "Match", p: "Player", max_dist: float, lane: float,
-                  score: Callable[["Player"], float]) -> "Player":
+def open_receiver(match: MatchView, p: Player, max_dist: float, lane: float,
+                  score: Callable[[Player], float]) -> Player:
     """The outfield teammate 6 m to max_dist away with an open lane that scores highest, else the nearest one.
 
     The wing and direct teams differ only in the reach, the lane width and what makes a receiver best.
@@ -185,7 +208,7 @@ def open_receiver(match: "Match", p: "Player", max_dist: float, lane: float,
     return best if best is not None else nearest_teammate(match, p)
 
 
-def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True, ahead: float | None = None) -> "Player":
+def nearest_teammate(match: MatchView, p: Player, exclude_goalie: bool = True, ahead: float | None = None) -> Player:
     """The nearest teammate; with `ahead`, the nearest one at least that far up the field (own frame), if any."""
     best, best_d = None, 1e9
     for q in match.team_players(p.sign):
@@ -201,7 +224,7 @@ def nearest_teammate(match: "Match", p: "Player", exclude_goalie: bool = True, a
     return best
 
 
-def nearest_seen_teammate(match: "Match", p: "Player") -> tuple["Player", bool]:
+def nearest_seen_teammate(match: MatchView, p: Player) -> tuple[Player, bool]:
     """The nearest teammate the player can see and tell apart (in the view cone around body + neck; what is only
     felt within visible_distance has no team), as the belief `nearest_teammate_dist` perceives it; the nearest of
     all when none is seen."""
@@ -219,7 +242,7 @@ def nearest_seen_teammate(match: "Match", p: "Player") -> tuple["Player", bool]:
     return best, True
 
 
-def nearest_opponent_distance(match: "Match", p: "Player") -> float:
+def nearest_opponent_distance(match: MatchView, p: Player) -> float:
     return min(math.hypot(q.x - p.x, q.y - p.y) for q in match.team_players(-p.sign))
 
 
@@ -243,13 +266,13 @@ class PowerPolicy(TeamPolicy):
         return {"a0": 15.0, "a1": 0.25, "a4": 3.0, "near_goal": 30.0, "a2": 15.0, "a3": 3.0, "sigma": 2.0, "p_min": 5.0, "p_max": 100.0,
                 "dir_sigma": 2.0, "shot_range": 25.0, "clear_x": -25.0, "clear_pressure": 8.0}
 
-    def power(self, match: "Match", feats: dict[str, float]) -> float:
+    def power(self, match: MatchView, feats: dict[str, float]) -> float:
         q = self.params
         raw = (q["a0"] + q["a1"] * feats["d_goal"] + q["a4"] * max(0.0, q["near_goal"] - feats["d_goal"])
                + q["a2"] * math.cos(math.radians(feats["angle_goal_body"])) + q["a3"] * feats["mate_dist"])
         return clip(raw + match.rng.gauss(0.0, q["sigma"]), q["p_min"], q["p_max"])
 
-    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+    def on_ball(self, match: MatchView, p: Player, restart: bool) -> KickDecision:
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
@@ -336,7 +359,7 @@ class DribblePolicy(TeamPolicy):
             "description": "kick low -> turn -> dash (repeated; further dashes until the ball is kickable again)",
         }]
 
-    def space_ahead(self, match: "Match", p: "Player", goal_ward: bool = False) -> bool:
+    def space_ahead(self, match: MatchView, p: Player, goal_ward: bool = False) -> bool:
         """No opponent within 3 m, nor in a cone space_ahead + 2 m deep ahead (towards the goal when goal_ward)."""
         if goal_ward:
             gx = FIELD_HALF_LENGTH * p.sign
@@ -353,7 +376,7 @@ class DribblePolicy(TeamPolicy):
                 return False
         return True
 
-    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+    def on_ball(self, match: MatchView, p: Player, restart: bool) -> KickDecision:
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
@@ -381,7 +404,7 @@ class DribblePolicy(TeamPolicy):
         power, d = self.pass_by_speed(match, p, (mate.x, mate.y), q["arrival"], geo)
         return KickDecision("pass", "restart" if restart else "pass", power, d, (mate.x, mate.y), mate.unum, feats)
 
-    def macro_kick(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
+    def macro_kick(self, match: MatchView, p: Player, geo: KickGeometry, feats: dict[str, float],
                    dry: bool = False) -> KickDecision | None:
         """The macro's low kick, towards where the body will point after the macro's turn (always within +-14
         degrees, so its symbol stays `kick#20#0`), or None when the ball would leave faster than max_ball_speed."""
@@ -406,7 +429,7 @@ class DribblePolicy(TeamPolicy):
         dec.features = dict(feats, planned_turn=moment)
         return dec
 
-    def pass_target(self, match: "Match", p: "Player") -> "Player":
+    def pass_target(self, match: MatchView, p: Player) -> Player:
         """The most advanced teammate (own frame) whose passing lane no opponent is within 2.5 m of."""
         best, best_score = None, -1e9
         for mate in match.team_players(p.sign):
@@ -422,7 +445,7 @@ class DribblePolicy(TeamPolicy):
                 best, best_score = mate, score
         return best if best is not None else nearest_teammate(match, p)
 
-    def turn_moment(self, match: "Match") -> float:
+    def turn_moment(self, match: MatchView) -> float:
         q = self.params
         return clip(q["turn_moment"] + match.rng.gauss(0.0, q["turn_sigma"]), q["turn_moment"] - 4.0,
                     q["turn_moment"] + 4.0)
@@ -460,7 +483,7 @@ class WingPolicy(TeamPolicy):
     def default_params(cls) -> dict[str, float]:
         return {"b0": 18.0, "b1": 2.1, "sigma": 2.0, "shot_range": 25.0, "dir_sigma": 2.0}
 
-    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+    def on_ball(self, match: MatchView, p: Player, restart: bool) -> KickDecision:
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
@@ -496,7 +519,7 @@ class DirectPolicy(TeamPolicy):
     def default_params(cls) -> dict[str, float]:
         return {"arrival": 1.2, "shot_range": 24.0, "dir_sigma": 1.5}
 
-    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+    def on_ball(self, match: MatchView, p: Player, restart: bool) -> KickDecision:
         q = self.params
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
@@ -523,7 +546,7 @@ class GoaliePolicy(TeamPolicy):
     #: an opponent closer than this (m) makes the goalie clear the ball over his own goal line
     clear_pressure = 12.0
 
-    def over_goal_line(self, match: "Match", p: "Player", geo: KickGeometry, feats: dict[str, float],
+    def over_goal_line(self, match: MatchView, p: Player, geo: KickGeometry, feats: dict[str, float],
                        kind: str) -> KickDecision | None:
         """A full-power kick whose straight path crosses the own goal line 11 m from the middle, well wide of the
         post on the ball's side: out for a corner, never an own goal."""
@@ -537,7 +560,7 @@ class GoaliePolicy(TeamPolicy):
             return None
         return KickDecision("clear", kind, 100.0, d, target, None, feats)
 
-    def on_ball(self, match: "Match", p: "Player", restart: bool) -> KickDecision:
+    def on_ball(self, match: MatchView, p: Player, restart: bool) -> KickDecision:
         geo = match.kick_geometry(p)
         feats = goal_features(match, p)
         speed = match.ball_speed()

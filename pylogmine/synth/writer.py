@@ -10,10 +10,20 @@ from __future__ import annotations
 
 import gzip
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterable
+from typing import Iterable, Protocol, Sequence
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .engine import Match
+from .player import Player
+
+
+class ShowSource(Protocol):
+    """What a show line prints of a match (the engine's Match is one)."""
+
+    version: int
+    ball_x: float
+    ball_y: float
+    ball_vx: float
+    ball_vy: float
+    players: Sequence[Player]
 
 _P6 = ("((%s %d) %d %s %g %g %g %g %g %d (v h %d) (fp 0 0) (s %g %g %g %g) "
        "(c %d %d %d %d %d %d %d %d %d %d %d %d))")
@@ -26,7 +36,7 @@ def state_hex(state: int) -> str:
     return "0x%x" % state if state else "0"
 
 
-def format_show(cycle: int, m: "Match") -> str:
+def format_show(cycle: int, m: ShowSource) -> str:
     """One `(show ...)` line for the match's current state."""
     parts = ["(show %d ((b) %g %g %g %g)" % (cycle, round(m.ball_x, 4), round(m.ball_y, 4),
                                             round(m.ball_vx, 4), round(m.ball_vy, 4))]
