@@ -10,6 +10,7 @@ on a checkout without the data.
 from __future__ import annotations
 
 import inspect
+import types
 from pathlib import Path
 
 import pytest
@@ -24,22 +25,58 @@ REAL_DATA_NAMES = ("SHARED_DATA", "ROBOCUP", "FULL_MATCH", "shared_data", "full_
 SLOW_MODULES = {"test_demo", "test_learn_real"}
 
 
-def _source(obj: object) -> str:
-    try:
-        return inspect.getsource(obj)  # type: ignore[arg-type]
-    except (OSError, TypeError):
-        return ""
+def _names(code: types.CodeType) -> set[str]:
+    """Every global name a function's code (and the functions and comprehensions inside it) refers to."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names |= _names(const)
+    return names
+
+
+def _is_real(value: object) -> bool:
+    if isinstance(value, (str, Path)):
+        try:
+            return Path(value).resolve().is_relative_to(SHARED_DATA.resolve())
+        except (OSError, ValueError):
+            return False
+    if isinstance(value, (list, tuple, set, frozenset)):
+        return any(_is_real(v) for v in value)
+    if isinstance(value, dict):
+        return any(_is_real(v) for v in value.values())
+    return False
+
+
+def _reaches(function: object, seen: set[int]) -> bool:
+    """Whether a function, or a module-level function or value it names, reaches the shared data folder."""
+    code = getattr(function, "__code__", None)
+    if code is None or id(code) in seen:
+        return False
+    seen.add(id(code))
+    space = getattr(function, "__globals__", {})
+    for name in _names(code):
+        if name in REAL_DATA_NAMES:
+            return True
+        value = space.get(name)
+        if _is_real(value) or (inspect.isfunction(value) and _reaches(value, seen)):
+            return True
+    return False
 
 
 def _reads_real_data(item: pytest.Item) -> bool:
-    """Whether the test, or a fixture it uses (directly or through other fixtures), names the shared data."""
+    """Whether the test, or a fixture it uses (directly or through other fixtures), reaches the shared data:
+    a real-data fixture, one of its names, or a module-level path inside the folder (followed through the
+    module's helper functions)."""
     if any(name in REAL_DATA_NAMES for name in getattr(item, "fixturenames", ())):
+        return True
+    if _is_real(getattr(getattr(item, "callspec", None), "params", {})):
         return True
     functions = [getattr(item, "function", None)]
     info = getattr(item, "_fixtureinfo", None)
     if info is not None:
         functions += [d.func for defs in info.name2fixturedefs.values() for d in defs]
-    return any(name in _source(f) for f in functions if f is not None for name in REAL_DATA_NAMES)
+    seen: set[int] = set()
+    return any(_reaches(f, seen) for f in functions if f is not None)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

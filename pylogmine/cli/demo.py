@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 
 from .app import app, console, err_console
 
@@ -69,13 +70,13 @@ def demo(
         where = f"number [bold]{rank}[/] of the top {len(result.summaries.get(team, []))}" if rank else "not in the top K"
         console.print(f"{team}'s planted macro {macro[0]} is {where} of its summary.", highlight=False)
     for note in result.notes:
-        err_console.print(f"[yellow]note:[/] {note}", highlight=False)
-    console.print(f"\nWrote [bold]{result.db}[/] and [bold]{result.report}[/] "
-                  f"(learning details in {out / 'learn' / 'report.html'}).", highlight=False)
+        err_console.print(f"[yellow]note:[/] {escape(note)}", highlight=False)
+    console.print(f"\nWrote [bold]{escape(str(result.db))}[/] and [bold]{escape(str(result.report))}[/] "
+                  f"(learning details in {escape(str(out / 'learn' / 'report.html'))}).", highlight=False)
     console.print("\n[bold]Try next[/]", highlight=False)
-    console.print(f'  duckdb {result.db} -c "select team, label, count(*) as kicks from kick_outcome '
+    console.print(f'  duckdb {escape(str(result.db))} -c "select team, label, count(*) as kicks from kick_outcome '
                   f'group by all order by all"', highlight=False, soft_wrap=True)
-    console.print(f"  python -c \"import pylogmine; ws = pylogmine.open('{result.db}'); "
+    console.print(f"  python -c \"import pylogmine; ws = pylogmine.open('{escape(str(result.db))}'); "
                   f"print(ws.sql('select team, p1, p2, b_opp_goal_mid_dist from kick_dataset limit 5'))\"",
                   highlight=False, soft_wrap=True)
     console.print("  pylogmine ingest YOUR.rcg YOUR.rcl --db mine.duckdb && "
