@@ -142,6 +142,19 @@ def test_remote_and_foreign_databases_are_refused_before_duckdb_sees_them(locati
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_failed_match_says_which_matches_were_loaded_before_it(synthetic_league, tmp_path: Path) -> None:
+    good = synthetic_league[0]
+    bad = tmp_path / "broken.rcl"
+    bad.write_text("this is no rcl line\n")
+    db = tmp_path / "two.duckdb"
+    out = run("ingest", str(good.rcg), str(good.rcl), str(bad), "--db", str(db))
+    err = one_error(out)
+    assert f"{bad}:1:" in err and err.rstrip().endswith(f"(loaded before it: {good.stem})")
+    assert out.stdout.startswith(f"{good.stem} loaded")
+    with duckdb.connect(str(db), read_only=True) as con:
+        assert con.execute("select stem from log").fetchall() == [(good.stem,)]
+
+
 def test_memory_database_is_refused_not_reported_as_loaded(synthetic_league) -> None:
     match = synthetic_league[0]
     err = one_error(run("ingest", str(match.rcg), str(match.rcl), "--db", ":memory:"))
