@@ -41,5 +41,27 @@ class SchemaError(PylogmineError, RuntimeError):
     """The database was written by a newer pylogmine, or its schema history is inconsistent."""
 
 
+class DatabaseError(PylogmineError, RuntimeError):
+    """A database that cannot be opened as asked: not a DuckDB file, a URL, locked, or read-only for a write."""
+
+
 class ViewError(PylogmineError, ValueError):
     """A view that cannot be rendered or created, or is not there; the message names the view."""
+
+
+class OptionError(PylogmineError, ValueError):
+    """Options or parameters that cannot be honoured together (a value out of range, an unknown choice)."""
+
+
+class NotFoundError(PylogmineError, KeyError):
+    """A name (view, action, team, model, run) that is not there; the message lists what is.
+
+    A KeyError for callers that look names up, but printed as its message: KeyError's own str() quotes it.
+    """
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class RunError(PylogmineError, RuntimeError):
+    """A run that cannot finish as asked: no solution within its limits, a worker that could not start."""

@@ -28,6 +28,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Callable
 
 import numpy as np
+from ..errors import RunError
 
 
 @dataclass
@@ -132,7 +133,7 @@ class WorkerPool:
     """
 
     def __init__(self, workers: int | None = None, budget: float | None = None) -> None:
-        workers = default_workers() if workers is None else workers
+        workers = default_workers() if workers is None else min(workers, default_workers())  # more would only queue
         self.budget = budget
         self.workers = max(workers, 1) if budget is not None else max(workers, 0)
         self._queue: list[_Job] = []
@@ -214,7 +215,7 @@ class WorkerPool:
             job, code = worker.job, worker.process.exitcode
             self._replace(worker)
             if job is None:  # spawn runs the main script again in the child: unguarded top-level code fails there
-                raise RuntimeError(f"a fitting worker process exited while starting (exit code {code}); a script "
+                raise RunError(f"a fitting worker process exited while starting (exit code {code}); a script "
                                    "that runs the flow needs `if __name__ == \"__main__\":` around its top-level "
                                    "code, or workers=0 to fit in its own process")
             if job.fn is not fit_and_predict:

@@ -23,6 +23,7 @@ import scipy.sparse as sp
 
 from .. import db, views
 from .select import Candidates
+from ..errors import InputError, NotFoundError, OptionError
 
 STAGE = "summary"
 
@@ -75,7 +76,7 @@ def read_taxonomy(path: str | Path) -> list[tuple[str, str]]:
     for number, line in enumerate(_lines(path), 1):
         parts = line.split(" ")
         if len(parts) != 2:
-            raise ValueError(f"{path}:{number}: expected 'child parent', got {line!r}")
+            raise InputError(f"{path}:{number}: expected 'child parent', got {line!r}")
         edges.append((parts[0], parts[1]))
     return edges
 
@@ -91,7 +92,7 @@ def read_summary(path: str | Path) -> list[tuple[str, float]]:
                 continue
             parts = line.rstrip("\n").split("\t")
             if len(parts) != 2:
-                raise ValueError(f"{path}:{number}: expected 'pattern<TAB>count', got {line!r}")
+                raise InputError(f"{path}:{number}: expected 'pattern<TAB>count', got {line!r}")
             tuples.append((" ".join(parts[0].split()), float(parts[1])))
     return tuples
 
@@ -117,7 +118,6 @@ def windows(sequences: Iterable[str], length: int | None) -> list[str]:
 def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str] = ()) -> duckdb.DuckDBPyConnection:
     """An in-memory database with the taxonomy closure as a table and the summary views on top."""
     con = db.connect(None)
-    con.execute("set enable_progress_bar = false")
     con.execute("create table taxonomy_closure (item varchar, ancestor varchar, distance integer)")
     set_taxonomy(con, edges, extra_items)
     create_summary_views(con)
@@ -127,7 +127,6 @@ def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str]
 def closure_connection(closure: pd.DataFrame) -> duckdb.DuckDBPyConnection:
     """An in-memory database over a given taxonomy closure (item, ancestor, distance), e.g. a workspace's."""
     con = db.connect(None)
-    con.execute("set enable_progress_bar = false")
     con.register("closure_input", closure)
     con.execute("create table taxonomy_closure as select item::varchar as item, ancestor::varchar as ancestor, "
                 "distance::integer as distance from closure_input")
@@ -212,7 +211,7 @@ def measures(con: duckdb.DuckDBPyConnection, run_id: int) -> dict[str, Any]:
         [run_id],
     ).fetchall()
     if not row:
-        raise ValueError(f"run {run_id} has no dataset")
+        raise NotFoundError(f"run {run_id} has no dataset")
     k, n, compactness, coverage, rc, acc = row[0]
     return {"compactness": float(compactness), "coverage": int(coverage), "relative_coverage": float(rc),
             "accuracy": float(acc), "k": int(k), "n": int(n)}
@@ -300,4 +299,4 @@ def pattern_costs(patterns: list[str], cost: str) -> np.ndarray:
         return np.array([len(p.split(" ")) for p in patterns], dtype=float)
     if cost == "specific":
         return np.array([1 + sum("?" not in item for item in p.split(" ")) for p in patterns], dtype=float)
-    raise ValueError(f"unknown cost {cost!r}: unit, length or specific")
+    raise OptionError(f"unknown cost {cost!r}: unit, length or specific")
