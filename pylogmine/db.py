@@ -59,9 +59,14 @@ def set_memory_limit(limit: str | None) -> None:
     _memory_override = limit
 
 
+def chosen_memory_limit() -> str | None:
+    """The cap the user chose (--memory-limit, else PYLOGMINE_MEMORY_LIMIT), or None for the default."""
+    return _memory_override or os.environ.get(MEMORY_LIMIT_ENV) or None
+
+
 def memory_limit() -> str:
     """The memory cap for a new connection, as DuckDB reads it."""
-    chosen = _memory_override or os.environ.get(MEMORY_LIMIT_ENV)
+    chosen = chosen_memory_limit()
     if chosen:
         if not _MEMORY.match(chosen):
             raise OptionError(f"{MEMORY_LIMIT_ENV}={chosen!r}: give a size such as 2GB or 512MB")

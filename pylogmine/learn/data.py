@@ -1,5 +1,5 @@
-"""Reading the learning datasets from the database: every input of the flow is a dataset view (issue 3) and,
-for the goal features, a fast-forward view (issue 4), joined and sampled in SQL.
+"""Reading the learning datasets from the database: every input of the flow is a dataset view and, for the
+goal features, a fast-forward view (kick_outcome, tackle_outcome), joined and sampled in SQL.
 
 One dataset per (team, role): a team's outfield players are merged into one agent (thesis 3.3.1) and the goalie,
 whose policy differs, is its own dataset.

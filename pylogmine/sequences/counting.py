@@ -1,6 +1,6 @@
 """Generalised sequence counting in DuckDB: every pattern of length 2..lambda over a taxonomy DAG, exactly.
 
-Semantics (DESQ's for these settings, issue 5): a sequence T supports P = p1..pk when positions i1 < ... < ik exist
+Semantics (DESQ's for these settings): a sequence T supports P = p1..pk when positions i1 < ... < ik exist
 with i(j+1) - i(j) - 1 <= gamma and every pj equal to T[ij] or one of its ancestors; the support of P is the number
 of input sequences that support it. With `occurrences` the count is instead the thesis' Freq(P, D) (8.1.3), where D
 is the multiset of all windows of k consecutive items: every window P equals or generalises counts once.

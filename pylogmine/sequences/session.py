@@ -9,8 +9,8 @@ import duckdb
 
 from .. import db, views
 
-#: DuckDB's own memory cap for a counting run: with Python's share it keeps the whole command under 4 GB RSS, and
-#: past it DuckDB spills to disk instead of failing.
+#: DuckDB's own memory cap for a file-mode counting run unless the user chose one (pylogmine.db): with Python's
+#: share it keeps the whole command under 4 GB RSS, and past it DuckDB spills to disk instead of failing.
 MEMORY_LIMIT = "3GB"
 
 
@@ -37,7 +37,7 @@ def drop_work_tables(con: duckdb.DuckDBPyConnection) -> None:
 @contextmanager
 def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
     """A private in-memory database for file mode, spilling to a temporary folder if it must."""
-    con = db.duckdb_connection(memory_limit=MEMORY_LIMIT)
+    con = db.duckdb_connection(memory_limit=db.memory_limit() if db.chosen_memory_limit() else MEMORY_LIMIT)
     try:
         with tuned(con, threads):
             yield con

@@ -1,7 +1,7 @@
 """Database mode: summarise a team's own action windows (``pylogmine summarize --db DB --team T --length L``).
 
 D is every window of L consecutive symbols of one player within one play segment of the team
-(sql/summary/summary_action_window.sql over issue 5's action_symbol), the taxonomy is the database's
+(sql/summary/summary_action_window.sql over the action_symbol view), the taxonomy is the database's
 ``taxonomy_closure``. The run, D and the chosen summary are stored in summary_run, summary_element and
 summary_tuple, so ``select * from summary_measure`` in the database shows the same measures the command
 printed. Counting and selection run in a private in-memory copy (D and the closure only): the views

@@ -31,7 +31,7 @@ from .geometry import (
 
 from .player import Player
 
-#: Intents a kick can have, and the fast-forward labels (issue 4's kick_outcome) that realise each one.
+#: Intents a kick can have, and the fast-forward labels (the kick_outcome view's) that realise each one.
 INTENT_LABELS: dict[str, tuple[str, ...]] = {
     "pass": ("pass",),
     "dribble": ("dribble",),
