@@ -95,6 +95,22 @@ def test_learn_with_an_unknown_team_names_the_teams(synthetic_db: Path, tmp_path
     assert not (tmp_path / "o").exists() and digest(synthetic_db) == before
 
 
+def test_learn_refuses_missing_inputs_before_any_fit(synthetic_db: Path, tmp_path: Path) -> None:
+    """A feature set whose input is not in the database is an error, not a skipped record."""
+    no_labels = tmp_path / "no_labels.duckdb"
+    shutil.copy(synthetic_db, no_labels)
+    with duckdb.connect(str(no_labels)) as con:
+        con.execute("drop table kick_outcome")
+    err = one_error(run("learn", "--db", str(no_labels), "--feature-sets", "S,S+B+FF-Perfect", "--out",
+                        str(tmp_path / "o"), "--models", "DummyRegressor", "--workers", "0"))
+    assert "feature set S+B+FF-Perfect needs the fast-forward labels of view kick_outcome" in err
+    empty = tmp_path / "empty.duckdb"
+    pylogmine.open(empty).close()
+    err = one_error(run("learn", "--db", str(empty), "--out", str(tmp_path / "o"), "--workers", "0"))
+    assert "the database has no view kick_dataset" in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_learn_refuses_a_seed_out_of_range_and_an_out_that_is_a_file(synthetic_db: Path, tmp_path: Path) -> None:
     err = one_error(run("learn", "--db", str(synthetic_db), "--out", str(tmp_path / "o"),
                         "--seed", "99999999999999999999"), code=2)

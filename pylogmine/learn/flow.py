@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..version import __version__
-from ..errors import NotFoundError
+from ..errors import NotFoundError, ViewError
 from .clustering import (
     ALGORITHMS,
     ClusteringRun,
@@ -31,7 +31,7 @@ from .clustering import (
     write_labels,
 )
 from .config import ActionSpec, LearnConfig, Task, load_config
-from .data import Group, groups, load_dataset, split_indices
+from .data import Group, groups, load_dataset, relation_exists, split_indices
 from .features import FeatureSet
 from .goals import GoalFeature, fit_goal, label_scores
 from .models import CLASSIFIERS, limited_threads, model_kind, sweep_models
@@ -111,6 +111,21 @@ def _missing_inputs(fs: FeatureSet, frame: pd.DataFrame, spec: ActionSpec) -> st
     if fs.prior and not any(c.startswith(PRIOR_PREFIX) for c in frame.columns):
         return "no next-action prior columns (prior_*) in the dataset"
     return None
+
+
+def _check_inputs(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], feature_sets: list[str]) -> None:
+    """Refuse, before any worker starts, a request whose input is not in the database: each action's dataset
+    view, and its goal view when a feature set uses fast-forward labels. A set skipped for that reason would
+    read as a result. (An action without a goal view in the domain has no FF sets to give: those stay skipped.)"""
+    ff = [f for f in feature_sets if FeatureSet.parse(f).ff]
+    for spec in specs:
+        if not relation_exists(con, spec.dataset):
+            raise ViewError(f"the database has no view {spec.dataset}: build it first "
+                            f"(pylogmine features --view {spec.dataset})")
+        if ff and spec.goal_view and not relation_exists(con, spec.goal_view):
+            raise ViewError(f"feature set {', '.join(ff)} needs the fast-forward labels of view {spec.goal_view}, "
+                            f"which is not in the database: build it first (pylogmine features --view "
+                            f"{spec.goal_view})")
 
 
 def _for_pool(config: LearnConfig, pool: WorkerPool) -> LearnConfig:
@@ -384,6 +399,7 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         "logs": [r[0] for r in con.execute("select log_id from log order by log_id").fetchall()]
         if _has_log(con) else [],
     })
+    _check_inputs(con, specs, feature_sets)
     with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool:
         pool.start()  # the workers import scikit-learn while DuckDB computes the dataset views
         loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
