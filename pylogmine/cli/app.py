@@ -162,6 +162,15 @@ def fail(message: str) -> PylogmineError:
     return PylogmineError(message)
 
 
+def check_database(db: Path) -> None:
+    """Refuse a --db that is not a local DuckDB file (or a new one), before anything is read or created."""
+    from .. import db as database
+
+    if str(db) == ":memory:":
+        raise DatabaseError("--db :memory: would vanish when the command ends: give a .duckdb file")
+    database.check_location(db)
+
+
 @contextmanager
 def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None,
                    writes: bool = True) -> Iterator["Workspace"]:
@@ -171,11 +180,7 @@ def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None
     """
     import pylogmine
 
-    from .. import db as database
-
-    if str(db) == ":memory:":
-        raise DatabaseError("--db :memory: would vanish when the command ends: give a .duckdb file")
-    database.check_location(db)
+    check_database(db)
     if must_exist and not db.exists():
         raise fail(f"{db}: no such database")
     read_only = not writes and db.exists() and not os.access(db, os.W_OK)

@@ -9,7 +9,7 @@ import typer
 
 from ..errors import PylogmineError
 
-from .app import app, open_workspace, print_plain
+from .app import app, check_database, open_workspace, print_plain
 
 if TYPE_CHECKING:
     from ..ingest import IngestResult
@@ -27,6 +27,7 @@ def ingest(
     """Load match logs, one transaction per match."""
     from ..ingest.load import group_by_match
 
+    check_database(db)
     matches = group_by_match(files)  # every file is checked (exists, kind, pairing) before any is loaded
     with open_workspace(db, must_exist=False) as ws:
         done: list[str] = []
