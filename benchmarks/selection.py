@@ -14,10 +14,8 @@ Prints, for windows of --length consecutive symbols of one team:
 
 from __future__ import annotations
 
-import sys
-
-
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path

@@ -54,7 +54,9 @@ def materialize(
     catalog = con.execute("select current_database()").fetchone()[0]
     # Row order carries no meaning in these tables; not preserving it lets DuckDB write them in parallel.
     with db.settings(con, preserve_insertion_order=False):
-        target = f"{db.identifier(catalog, dotted=False)}.{db.identifier(into_schema, dotted=False)}" if into_schema is not None else None
+        target = None
+        if into_schema is not None:
+            target = f"{db.identifier(catalog, dotted=False)}.{db.identifier(into_schema, dotted=False)}"
         if target is not None:
             con.execute(f"create schema if not exists {target}")
         for name in names:

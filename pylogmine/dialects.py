@@ -5,6 +5,7 @@ one place, so a view ported to another engine computes what it computes in DuckD
 """
 
 from __future__ import annotations
+
 from .errors import OptionError
 
 DIALECTS = ("duckdb", "spark", "trino")

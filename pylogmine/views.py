@@ -17,8 +17,8 @@ import duckdb
 import jinja2
 import sqlglot
 
-from .resources import sql_dir
 from .errors import NotFoundError, ViewError
+from .resources import sql_dir
 
 
 @dataclass(frozen=True)

@@ -21,13 +21,13 @@ from pathlib import Path
 
 import duckdb
 import pytest
+from test_learn_cli import synthetic_db  # noqa: F401 (a fixture: two teams' kick_dataset and labels)
 from typer.testing import CliRunner, Result
 
 import pylogmine
 from pylogmine import db as database
 from pylogmine.cli import _register_commands, app
 from pylogmine.errors import DatabaseError, OptionError
-from test_learn_cli import synthetic_db  # noqa: F401 (a fixture: two teams' kick_dataset and labels)
 
 
 def run(*args: str) -> Result:
@@ -87,7 +87,7 @@ def test_ingest_report_and_lenient_skips_print_user_text(synthetic_league, tmp_p
 
 # -- refused requests ---------------------------------------------------------------------------------------------
 
-def test_learn_with_an_unknown_team_names_the_teams(synthetic_db: Path, tmp_path: Path) -> None:
+def test_learn_with_an_unknown_team_names_the_teams(synthetic_db: Path, tmp_path: Path) -> None:  # noqa: F811
     before = digest(synthetic_db)
     err = one_error(run("learn", "--db", str(synthetic_db), "--team", "Nope", "--out", str(tmp_path / "o"),
                         "--models", "DummyRegressor", "--feature-sets", "S", "--workers", "0"))
@@ -95,7 +95,7 @@ def test_learn_with_an_unknown_team_names_the_teams(synthetic_db: Path, tmp_path
     assert not (tmp_path / "o").exists() and digest(synthetic_db) == before
 
 
-def test_learn_refuses_missing_inputs_before_any_fit(synthetic_db: Path, tmp_path: Path) -> None:
+def test_learn_refuses_missing_inputs_before_any_fit(synthetic_db: Path, tmp_path: Path) -> None:  # noqa: F811
     """A feature set whose input is not in the database is an error, not a skipped record."""
     no_labels = tmp_path / "no_labels.duckdb"
     shutil.copy(synthetic_db, no_labels)
@@ -111,7 +111,7 @@ def test_learn_refuses_missing_inputs_before_any_fit(synthetic_db: Path, tmp_pat
     assert not (tmp_path / "o").exists()
 
 
-def test_learn_refuses_a_seed_out_of_range_and_an_out_that_is_a_file(synthetic_db: Path, tmp_path: Path) -> None:
+def test_learn_refuses_a_bad_seed_and_an_out_that_is_a_file(synthetic_db: Path, tmp_path: Path) -> None:  # noqa: F811
     err = one_error(run("learn", "--db", str(synthetic_db), "--out", str(tmp_path / "o"),
                         "--seed", "99999999999999999999"), code=2)
     assert "--seed" in err and "4294967295" in err

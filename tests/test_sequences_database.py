@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 import pylogmine
-from pylogmine.sequences.from_database import export_connection, mine_connection
 from pylogmine.sequences.counting import MiningParams
 from pylogmine.sequences.formats import InputError, read_patterns
+from pylogmine.sequences.from_database import export_connection, mine_connection
 from pylogmine.sequences.from_files import mine_files
 
 REAL_2018 = "robocup/real/20180504161434-MT2018_2-vs-YuShan2018_0.rcl.gz"

@@ -16,8 +16,8 @@ import _thread
 import os
 import signal
 import threading
-from enum import Enum
 from contextlib import contextmanager
+from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Iterator, Optional
 

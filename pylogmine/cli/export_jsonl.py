@@ -18,7 +18,13 @@ def export_jsonl(
     plain: bool = typer.Option(False, "--plain", help="write .jsonl instead of .jsonl.gz"),
 ) -> None:
     """Write each match as one JSON object per line (TimeStamp, RecordType, fields)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
     from ..ingest.jsonl import export_jsonl as export
 

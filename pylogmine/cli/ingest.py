@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING
 import typer
 
 from ..errors import PylogmineError
-
 from .app import app, check_database, open_workspace, print_plain
 
 if TYPE_CHECKING:

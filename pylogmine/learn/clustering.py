@@ -18,8 +18,8 @@ import pandas as pd
 from sklearn import cluster, mixture
 from sklearn.neighbors import KNeighborsClassifier
 
-from .models import limited_threads
 from ..errors import NotFoundError, OptionError
+from .models import limited_threads
 
 ALGORITHMS = ("MiniBatchKMeans", "AffinityPropagation", "MeanShift", "Ward", "AgglomerativeClustering", "DBSCAN",
               "HDBSCAN", "OPTICS", "Birch", "GaussianMixture")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any
+
 from ..errors import DomainError, NotFoundError
 
 # Appendix B of the thesis: the clustering algorithms and the parameters it reports. A domain file's
@@ -88,7 +89,8 @@ class LearnConfig:
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:
-            raise NotFoundError(f"no action {name!r} in the domain's [learning.actions]; known: {', '.join(self.actions)}")
+            raise NotFoundError(f"no action {name!r} in the domain's [learning.actions]; "
+                                f"known: {', '.join(self.actions)}")
         return self.actions[name]
 
 

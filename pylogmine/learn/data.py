@@ -13,8 +13,8 @@ import duckdb
 import numpy as np
 import pandas as pd
 
-from .config import ActionSpec, LearnConfig
 from ..errors import ViewError
+from .config import ActionSpec, LearnConfig
 
 KEYS = ["log_id", "cycle", "stopped", "side", "unum"]
 

@@ -14,6 +14,7 @@ from typing import Iterable
 
 import numpy as np
 import pandas as pd
+
 from ..errors import OptionError
 
 STATE_PREFIX, ORDER_PREFIX, BELIEF_PREFIX = "s_", "ord_", "b_"

@@ -19,8 +19,8 @@ import duckdb
 import numpy as np
 import pandas as pd
 
-from ..version import __version__
 from ..errors import NotFoundError, ViewError
+from ..version import __version__
 from .clustering import (
     ALGORITHMS,
     ClusteringRun,

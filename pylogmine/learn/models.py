@@ -30,6 +30,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.multioutput import MultiOutputRegressor
 from sklearn.utils import get_tags
 from threadpoolctl import threadpool_limits
+
 from ..errors import NotFoundError
 
 

@@ -16,12 +16,12 @@ import pandas as pd
 from sklearn.base import BaseEstimator
 
 from ..domain import load_domain
+from ..errors import InputError, NotFoundError, OptionError
 from .clustering import ParamClusterer, clustering_columns
 from .config import ActionSpec, LearnConfig, Task, load_config
 from .features import Encoder, FeatureSet, select_columns, target_columns
 from .goals import GoalFeature
 from .models import fit_predict, limited_threads, make_model
-from ..errors import InputError, NotFoundError, OptionError
 
 FF_LABEL = "ff_label"
 PRIOR_PREFIX = "prior_"

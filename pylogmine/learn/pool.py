@@ -28,6 +28,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Callable
 
 import numpy as np
+
 from ..errors import RunError
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import duckdb
 import pandas as pd
 
-from .data import relation_exists
 from ..errors import NotFoundError
+from .data import relation_exists
 
 
 def latest_run(con: duckdb.DuckDBPyConnection, team: str) -> int | None:

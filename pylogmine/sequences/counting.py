@@ -32,6 +32,7 @@ import time
 from dataclasses import dataclass, field
 
 import duckdb
+
 from ..errors import OptionError
 
 #: A row's sequence set is a block of WORDS 64-bit words (columns b0..), i.e. 64 * WORDS consecutive sequences.

@@ -13,8 +13,8 @@ from typing import Any
 import duckdb
 import pandas as pd
 
-from . import integrated, select, store
 from ..errors import OptionError
+from . import integrated, select, store
 
 METHODS = ("greedy", "knapsack", "exact")
 

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import duckdb
 import numpy as np
 
-from .select import GREEDY_BOUND, Selection, exact_gain
 from ..errors import OptionError
+from .select import GREEDY_BOUND, Selection, exact_gain
 
 
 @dataclass

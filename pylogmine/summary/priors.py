@@ -23,6 +23,7 @@ from typing import Iterable, Sequence
 
 import duckdb
 import pandas as pd
+
 from ..errors import OptionError
 
 

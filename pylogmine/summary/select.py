@@ -42,6 +42,7 @@ import numpy as np
 import pandas as pd
 import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
+
 from ..errors import RunError
 
 GREEDY_BOUND = 1.0 - 1.0 / math.e

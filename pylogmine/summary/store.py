@@ -22,8 +22,8 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .. import db, views
-from .select import Candidates
 from ..errors import InputError, NotFoundError, OptionError
+from .select import Candidates
 
 STAGE = "summary"
 

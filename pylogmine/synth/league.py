@@ -8,12 +8,12 @@ from datetime import datetime, timedelta
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
+from ..errors import OptionError
 from . import engine
 from .engine import Match, MatchSpec
 from .params import ServerParams
 from .policies import INTENT_LABELS, POLICIES, TeamPolicy
 from .writer import write_lines
-from ..errors import OptionError
 
 #: The league's teams: (name, planted policy style). Names contain `_`, as real team names often do.
 TEAM_POOL: tuple[tuple[str, str], ...] = (

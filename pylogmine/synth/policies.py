@@ -12,9 +12,9 @@ plants is meant to be recovered.
 from __future__ import annotations
 
 import math
+import random
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-import random
 from typing import Any, Callable, Protocol
 
 from .geometry import (
@@ -28,7 +28,6 @@ from .geometry import (
     unit,
     wrap180,
 )
-
 from .player import Player
 
 #: Intents a kick can have, and the fast-forward labels (the kick_outcome view's) that realise each one.
