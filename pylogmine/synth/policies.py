@@ -12,9 +12,9 @@ plants is meant to be recovered.
 from __future__ import annotations
 
 import math
+import random
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-import random
 from typing import Any, Callable, Protocol
 
 from .geometry import (
@@ -28,10 +28,9 @@ from .geometry import (
     unit,
     wrap180,
 )
-
 from .player import Player
 
-#: Intents a kick can have, and the fast-forward labels (issue 4's kick_outcome) that realise each one.
+#: Intents a kick can have, and the fast-forward labels (the kick_outcome view's) that realise each one.
 INTENT_LABELS: dict[str, tuple[str, ...]] = {
     "pass": ("pass",),
     "dribble": ("dribble",),
