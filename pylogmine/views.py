@@ -11,13 +11,25 @@ import graphlib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 import duckdb
 import jinja2
 import sqlglot
+from markupsafe import Markup
 
+from .domain import Domain, load_domain
+from .domain.sql import BARE_WORD, Sql, comment, ident, literal, number
+from .errors import ViewError
 from .resources import sql_dir
+
+#: A file named with this placeholder is a blueprint: one view per learned action of the domain
+#: (sql/datasets/{action}_dataset.sql gives kick_dataset, tackle_dataset, ...), so a new action needs no new file.
+BLUEPRINT = "{action}"
+#: Folders of sql/ that hold jinja macros (imported by the views), not views.
+MACRO_FOLDERS = frozenset({"macros"})
+#: Template strings that may stand in a view as they are besides bare words: the list separators of the loops.
+SEPARATORS = frozenset({",", ", "})
 
 
 @dataclass(frozen=True)
@@ -25,30 +37,90 @@ class ViewFile:
     name: str
     stage: str
     path: Path
+    #: the action a blueprint view is rendered for (None for a plain view file)
+    action: str | None = None
 
 
 @lru_cache(maxsize=1)
-def _catalog(root: Path) -> dict[str, ViewFile]:
+def _files(root: Path) -> tuple[dict[str, ViewFile], tuple[ViewFile, ...]]:
     found: dict[str, ViewFile] = {}
+    blueprints: list[ViewFile] = []
     for path in sorted(root.rglob("*.sql")):
+        if path.relative_to(root).parts[0] in MACRO_FOLDERS:
+            continue
         name = path.stem
+        if BLUEPRINT in name:
+            blueprints.append(ViewFile(name, path.parent.name, path))
+            continue
         if name in found:
             raise ValueError(f"two view files are named {name}: {found[name].path} and {path}")
         found[name] = ViewFile(name, path.parent.name, path)
+    return found, tuple(blueprints)
+
+
+@lru_cache(maxsize=1)
+def _default_domain() -> Domain:
+    return load_domain()
+
+
+def catalog(domain: Mapping[str, Any] | None = None) -> dict[str, ViewFile]:
+    """Every view of the package, by view name: the view files, and each blueprint once per learned action of
+    `domain` (the shipped domain when None; a plain mapping without [actions] gives no blueprint views)."""
+    files, blueprints = _files(sql_dir())
+    found = dict(files)
+    if domain is None:
+        domain = _default_domain()
+    actions = domain.learned_actions if isinstance(domain, Domain) else ()
+    for blueprint in blueprints:
+        for action in actions:
+            name = blueprint.name.replace(BLUEPRINT, action)
+            if name in found:
+                raise ViewError(f"view {name}: both {found[name].path} and the blueprint {blueprint.path} give it")
+            found[name] = ViewFile(name, blueprint.stage, blueprint.path, action)
     return found
 
 
-def catalog() -> dict[str, ViewFile]:
-    """Every view file shipped with the package, by view name."""
-    return _catalog(sql_dir())
+class _Unsafe(Exception):
+    """A value a template tried to put into SQL text as it is (caught by render, which names the view)."""
 
 
+def _finalize(value: Any) -> Any:
+    """What every `{{ ... }}` of a view passes through: only checked SQL, numbers and inert words go in as they
+    are; any other string must be made SQL by a filter (ident, literal, comment) first."""
+    if isinstance(value, jinja2.Undefined):  # `x if c` without else is empty; StrictUndefined raises its own error
+        return Sql(str(value))
+    if isinstance(value, Markup):  # Sql, or text jinja built from the template and finalised values (macros)
+        return value
+    if isinstance(value, bool):
+        return Sql("true" if value else "false")
+    if isinstance(value, (int, float)):
+        try:
+            return number(value)
+        except ValueError as error:
+            raise _Unsafe(str(error)) from None
+    if isinstance(value, str) and (BARE_WORD.match(value) or value in SEPARATORS):
+        return value
+    raise _Unsafe(f"{value!r} is not SQL; quote it with | ident or | literal")
+
+
+def _join(items: Iterable[Any], separator: str = "") -> Sql:
+    """jinja's join, but every item (and the separator) must pass the finaliser."""
+    return Sql(str(_finalize(separator)).join(str(_finalize(item)) for item in items))
+
+
+@lru_cache(maxsize=1)
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(sql_dir())),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
-        autoescape=False,
+        autoescape=True,
+        finalize=_finalize,
     )
+    env.filters.update(ident=ident, literal=literal, comment=comment, join=_join)
+    for unsafe in ("safe", "forceescape", "format", "indent", "wordwrap", "center", "urlize", "xmlattr"):
+        env.filters.pop(unsafe, None)  # text that would bypass the finaliser, or has no meaning in SQL
+    return env
 
 
 @dataclass(frozen=True)
@@ -58,25 +130,32 @@ class RenderedView:
     refs: tuple[str, ...]
 
 
-def render(name: str, domain: dict[str, Any], **params: Any) -> RenderedView:
+def render(name: str, domain: Mapping[str, Any], **params: Any) -> RenderedView:
     """Render one view's SQL with its references resolved to plain names."""
-    files = catalog()
+    files = catalog(domain)
     if name not in files:
         raise KeyError(f"no view named {name!r}; known: {', '.join(sorted(files))}")
     refs: list[str] = []
 
-    def ref(target: str) -> str:
+    def ref(target: str) -> Sql:
         refs.append(target)
-        return target
+        return ident(target)
 
-    template = _environment().from_string(files[name].path.read_text())
-    sql = template.render(ref=ref, domain=domain, params=params).strip()
+    view = files[name]
+    context: dict[str, Any] = {"ref": ref, "domain": domain, "params": params}
+    if view.action is not None:
+        context.update(action=view.action, spec=domain["actions"][view.action])
+    template = _environment().get_template(view.path.relative_to(sql_dir()).as_posix())
+    try:
+        sql = template.render(**context).strip()
+    except _Unsafe as error:
+        raise ViewError(f"view {name} ({view.path.name}): {error}") from None
     return RenderedView(name, sql, tuple(dict.fromkeys(refs)))
 
 
-def render_all(domain: dict[str, Any], names: Iterable[str] | None = None) -> list[RenderedView]:
+def render_all(domain: Mapping[str, Any], names: Iterable[str] | None = None) -> list[RenderedView]:
     """Render the named views (default: all) and those they depend on, in creation order."""
-    files = catalog()
+    files = catalog(domain)
     wanted = list(files) if names is None else list(names)
     unknown = sorted(set(wanted) - set(files))
     if unknown:
@@ -117,7 +196,7 @@ def check(view: RenderedView) -> None:
 
 
 def create_views(
-    con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str] | None = None
+    con: duckdb.DuckDBPyConnection, domain: Mapping[str, Any], names: Iterable[str] | None = None
 ) -> list[str]:
     """Create (or replace) views in one transaction; return their names in creation order."""
     views = render_all(domain, names)
@@ -128,7 +207,7 @@ def create_views(
             try:
                 con.execute(_statement(view))
             except duckdb.Error as error:
-                raise ValueError(f"view {view.name} ({catalog()[view.name].path}): {error}") from error
+                raise ValueError(f"view {view.name} ({catalog(domain)[view.name].path}): {error}") from error
         con.execute(
             "insert or replace into rendered_view select unnest(?), unnest(?), ?, current_timestamp",
             [[v.name for v in views], [v.sql for v in views], sqlglot.__version__],

@@ -57,10 +57,10 @@ def test_the_teams_see_each_other_mirrored(features_con: duckdb.DuckDBPyConnecti
 def test_predicate_types_and_ranges(features_con: duckdb.DuckDBPyConnection) -> None:
     domain = load_domain()
     types = {d[0]: d[1] for d in features_con.execute("select * from belief limit 0").description}
-    for b in domain["compiled"].beliefs:
-        column = f"b_{b['name']}"
+    for b in domain.compiled.beliefs:
+        column = f"b_{b.name}"
         assert column in types
-        if b["type"] == "angle":
+        if b.type == "angle":
             assert f"{column}_sin" in types and f"{column}_cos" in types
     bad = features_con.execute(
         """

@@ -78,8 +78,8 @@ BAD_EDITS = {
     "parameter name": ('{ name = "p1", meaning = "power", column = "p1"', '{ name = "power", meaning = "power", column = "p1"',
                        "named p1 or p2"),
     # values that templates paste as they are must not carry SQL
-    "parameter default": ("angle = true, default = 0.0 }",
-                          "angle = true, default = \"(select count(*) from read_csv('/etc/passwd'))\" }",
+    "parameter default": ('angle = true, default = 0.0, scale = "angle" }',
+                          "angle = true, default = \"(select count(*) from read_csv('/etc/passwd'))\", scale = \"angle\" }",
                           "default must be a number"),
     "view width name": ("narrow = 60.0", "\"x' || (select 1) || '\" = 60.0", "width names are lower-case identifiers"),
     "landmark number": ("pitch_half_length = 52.5", 'pitch_half_length = "50 + 2.5"',
@@ -110,7 +110,7 @@ def test_every_belief_compiles_against_columns_the_context_view_has(features_con
     have = {d[0] for d in features_con.execute("select * from belief_context limit 0").description}
     missing = (set(BELIEF_COLUMNS) | set(landmark_columns(domain))) - have
     assert not missing, f"belief_context lacks {missing}"
-    assert len(domain["compiled"].beliefs) == len(domain["beliefs"]) >= 23
+    assert len(domain.compiled.beliefs) == len(domain["beliefs"]) >= 23
 
 
 def test_editing_the_domain_file_changes_the_views(full_match_db: Path, tmp_path: Path) -> None:

@@ -496,7 +496,7 @@ def test_domain_refuses_unsafe_goal_rules(tmp_path: Path, label: str, when: str,
 
 
 def load_domain_text() -> str:
-    return Path(load_domain()["_path"]).read_text()
+    return load_domain().path.read_text()
 
 
 def test_match_with_only_a_game_record_has_kick_outcomes(tmp_path: Path) -> None:

@@ -104,14 +104,14 @@ def test_feature_sets_parse_and_select_by_prefix(frame):
 def test_encoder_uses_training_statistics_only(frame):
     train, test = frame.iloc[:400], frame.iloc[400:].copy()
     columns = ["s_self_x", "s_view_quality", "s_tm_1_dist", "s_tm_1_dir", "b_ball_in_box"]
-    encoder = Encoder().fit(train, columns)
+    encoder = Encoder(columns).fit(train)
     X_train = encoder.transform(train)
     assert np.allclose(X_train.mean(axis=0), 0, atol=1e-9)
     assert not np.isnan(X_train).any()
     # the two slot columns share one missing pattern, so they share one indicator
     assert [n for n in encoder.feature_names_ if n.startswith("missing(")] == ["missing(s_tm_1_dist)"]
     test.loc[:, "s_self_x"] = 1e6  # an extreme test value must not move the training statistics
-    again = Encoder().fit(train, columns)
+    again = Encoder(columns).fit(train)
     assert np.array_equal(again.mean_, encoder.mean_)
     assert encoder.transform(test).shape[1] == X_train.shape[1]
 
@@ -305,3 +305,44 @@ def test_next_action_prior_becomes_prior_columns():
     assert out["prior_kick#Y"].tolist()[:3] == [0.0, 0.0, 1.0]
     assert out.iloc[3][["prior_kick#X", "prior_kick#Y"]].isna().all()
     assert FeatureSet.parse("S+B+prior").prior
+
+
+def test_transformers_follow_the_sklearn_conventions(frame):
+    from sklearn.base import clone
+
+    from pylogmine.learn.goals import GoalFeature
+
+    train, test = frame.iloc[:450], frame.iloc[450:]
+    columns = ["s_self_x", "s_view_quality", "s_tm_1_dist", "s_tm_1_dir", "b_ball_in_box"]
+    encoder = clone(Encoder(columns))
+    assert encoder.fit(train) is encoder and encoder.get_params() == {"columns": columns}
+    X = encoder.transform(test)
+    assert list(encoder.get_feature_names_out()) == encoder.feature_names_ and X.shape[1] == len(encoder.feature_names_)
+    assert np.array_equal(Encoder(columns).fit_transform(train), encoder.transform(train))
+
+    clusterer = ParamClusterer("GaussianMixture", {"n_components": 3}, 0)
+    values = train[["p1", "p2_mirror"]].to_numpy()
+    assert clusterer.fit(values) is clusterer
+    assert np.array_equal(clusterer.transform(values)[:, 0], clusterer.labels_)
+    assert list(clusterer.get_feature_names_out()) == ["GaussianMixture_cluster"]
+
+    goal = GoalFeature("FF", "perfect")
+    labels = train["ff_label"].to_numpy()
+    assert goal.fit(encoder.transform(train), labels) is goal
+    one_hot = goal.transform(X, test["ff_label"].to_numpy())
+    assert one_hot.shape == (len(test), len(goal.get_feature_names_out()))
+    assert (one_hot.sum(axis=1) <= 1).all()
+    with pytest.raises(ValueError, match="labels"):
+        goal.transform(X)
+
+
+def test_policy_score_is_r2_over_the_targets(frame):
+    train, test = frame.iloc[:450], frame.iloc[450:]
+    policy = ActionPolicy("kick", feature_set="S+B", model="ExtraTreesRegressor").fit(train)
+    predicted = policy.predict(test).to_numpy()
+    truth = test[["p1", "p2"]].to_numpy(dtype="float64")
+    # R^2 by hand: 1 - residual / total sum of squares, per target, averaged
+    r2 = np.mean([1 - ((truth[:, j] - predicted[:, j]) ** 2).sum() / ((truth[:, j] - truth[:, j].mean()) ** 2).sum()
+                  for j in range(2)])
+    assert policy.score(test) == pytest.approx(r2, rel=1e-12)
+    assert policy.score(train) > policy.score(test)  # trees fit their own rows almost exactly

@@ -26,12 +26,13 @@ FULL_RCL = "robocup/full/20261212192240-HELIOS_base_2-vs-HeliosB_1.rcl.gz"
 
 
 def domain_file(tmp_path: Path, drop: str | None = None, replace: tuple[str, str] | None = None) -> Path:
-    """A copy of the shipped domain file with one line dropped or one string replaced."""
+    """A copy of the shipped domain file with one table ([drop] up to the next blank line) dropped or one string
+    replaced."""
     text = (domains_dir() / "robocup.toml").read_text()
     if drop is not None:
-        lines = [line for line in text.splitlines() if not line.startswith(drop)]
-        assert len(lines) < len(text.splitlines())
-        text = "\n".join(lines) + "\n"
+        start = text.index(f"\n[{drop}]\n")
+        end = text.index("\n\n", start + 1)
+        text = text[:start] + text[end:]
     if replace is not None:
         assert replace[0] in text
         text = text.replace(*replace)
@@ -130,7 +131,7 @@ def test_level_expressions_are_checked(tmp_path: Path) -> None:
                                          '    "(select 1 from read_csv(\'/etc/passwd\'))",'))
     with pytest.raises(DomainError, match="taxonomy.scales.position"):
         load_domain(bad)
-    unknown = domain_file(tmp_path, replace=('scale = "position" }]', 'scale = "metres" }]'))
+    unknown = domain_file(tmp_path, replace=('angle = false, scale = "position" },', 'angle = false, scale = "metres" },'))
     with pytest.raises(DomainError, match="scale 'metres' is not in taxonomy.scales"):
         load_domain(unknown)
 

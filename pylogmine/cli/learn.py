@@ -47,11 +47,11 @@ def learn(
     from ..report import write_report
 
     with open_workspace(db, domain=domain) as ws:
-        known = list(ws.domain.get("learning", {}).get("actions", {}))
+        known = list(ws.domain.learned_actions)
         actions = known if action == "all" else [a.strip() for a in action.split(",") if a.strip()]
         unknown = [a for a in actions if a not in known]
         if unknown:
-            raise fail(f"unknown action(s) {', '.join(unknown)}; the domain's [learning.actions] are {', '.join(known)}")
+            raise fail(f"unknown action(s) {', '.join(unknown)}; the domain's learned actions are {', '.join(known)}")
         chosen_models: str | list[str] = models if models in ("fast", "all") else [
             m.strip() for m in models.split(",") if m.strip()]
         sets = [f.strip() for f in feature_sets.split(",") if f.strip()] if feature_sets else None

@@ -59,7 +59,7 @@ def features(
         with open_workspace(db, domain=domain) as ws:
             names = list(FEATURE_VIEWS)
             if view:
-                unknown = [v for v in view if v not in views.catalog()]
+                unknown = [v for v in view if v not in views.catalog(ws.domain)]
                 if unknown:
                     raise fail(f"no view named {', '.join(unknown)}")
                 needed = {v.name for v in views.render_all(ws.domain, view)}

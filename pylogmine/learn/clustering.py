@@ -72,8 +72,8 @@ class ParamClusterer:
     seed: int = 0
     max_fit_rows: int = 1000
 
-    def fit(self, values: np.ndarray) -> "ParamClusterer":
-        values = np.asarray(values, dtype="float64").reshape(len(values), -1)
+    def fit(self, X: np.ndarray, y: Any = None) -> "ParamClusterer":
+        values = np.asarray(X, dtype="float64").reshape(len(X), -1)
         if len(values) < 2:
             raise ValueError("fewer than two rows to cluster")
         fit_rows = values
@@ -95,13 +95,23 @@ class ParamClusterer:
         self.labels_ = self.predict(values) if fit_rows is not values else self.fit_labels_
         return self
 
-    def predict(self, values: np.ndarray) -> np.ndarray:
-        values = np.asarray(values, dtype="float64").reshape(len(values), -1)
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        values = np.asarray(X, dtype="float64").reshape(len(X), -1)
         if len(values) == 0:
             return np.zeros(0, dtype="int64")
         if self._nearest is not None:
             return self._nearest.predict(values).astype("int64")
         return np.asarray(self.estimator_.predict(values), dtype="int64")
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        """The cluster label of each row as one column (the execution state of thesis 5.3)."""
+        return self.predict(X).reshape(-1, 1)
+
+    def fit_transform(self, X: np.ndarray, y: Any = None) -> np.ndarray:
+        return self.fit(X, y).labels_.reshape(-1, 1)
+
+    def get_feature_names_out(self, input_features: Any = None) -> np.ndarray:
+        return np.asarray([f"{self.algorithm}_cluster"], dtype=object)
 
     @property
     def n_clusters_(self) -> int:

@@ -1,14 +1,15 @@
-"""The learning flow's settings, read from the domain file's `[learning]` and `[clustering]` sections.
+"""The learning flow's settings, read from the domain file's `[learning]`, `[clustering]` and
+`[actions.<name>.learning]` tables.
 
 The thesis asks the domain expert which actions to learn, which of their parameters are targets, which goal view
-labels them and how the parameter space is discretised; that is data, so it lives in the domain file and this module
-only gives it types (and Appendix B's values where the file says nothing).
+labels them and how the parameter space is discretised; that is data, so it lives in the domain file (checked by
+pylogmine.domain) and this module only gives it types (and Appendix B's values where the file says nothing).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 # Appendix B of the thesis: the clustering algorithms and the parameters it reports. A domain file's
 # [clustering.params.<name>] replaces an entry key by key.
@@ -87,26 +88,29 @@ class LearnConfig:
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:
-            raise KeyError(f"no action {name!r} in the domain's [learning.actions]; known: {', '.join(self.actions)}")
+            raise KeyError(f"no learned action {name!r} in the domain; known: {', '.join(self.actions)}")
         return self.actions[name]
 
 
 def _task(entry: dict[str, Any]) -> Task:
     kind = entry.get("kind", "regression")
     if kind not in ("regression", "classification"):
-        raise ValueError(f"[learning.actions] task {entry!r}: kind must be regression or classification")
+        raise ValueError(f"[actions.*.learning] task {entry!r}: kind must be regression or classification")
     return Task(str(entry.get("name") or "+".join(entry["targets"])), tuple(entry["targets"]), kind)
 
 
-def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
+def load_config(domain: Mapping[str, Any], **overrides: Any) -> LearnConfig:
     """Build the flow's settings from a loaded domain file; keyword overrides win (CLI flags, tests)."""
     learning = dict(domain.get("learning", {}))
     clustering = dict(domain.get("clustering", {}))
     actions: dict[str, ActionSpec] = {}
-    for name, entry in learning.pop("actions", {}).items():
+    for name, spec in domain.get("actions", {}).items():
+        if "learning" not in spec:
+            continue
+        entry = spec["learning"]
         actions[name] = ActionSpec(
             name=name,
-            dataset=entry.get("dataset", f"{name}_dataset"),
+            dataset=f"{name}_dataset",  # the blueprint sql/datasets/{action}_dataset.sql
             tasks=tuple(_task(t) for t in entry.get("tasks", [{"targets": ["p1"]}])),
             goal_view=entry.get("goal_view"),
             sample=entry.get("sample"),
@@ -115,9 +119,8 @@ def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
         )
     params = {name: dict(values) for name, values in APPENDIX_B.items()}
     for name, values in clustering.get("params", {}).items():
-        if name not in params:
-            raise ValueError(f"{domain.get('_path', 'domain')}: [clustering.params.{name}] is not one of "
-                             f"{', '.join(APPENDIX_B)}")
+        if name not in params:  # a Domain has been checked already; a plain mapping (tests) may not have been
+            raise ValueError(f"[clustering.params.{name}] is not one of {', '.join(APPENDIX_B)}")
         params[name].update(values)
     settings: dict[str, Any] = {
         "actions": actions,

@@ -13,6 +13,7 @@ import duckdb
 import numpy as np
 import pandas as pd
 
+from ..domain.sql import ident
 from .config import ActionSpec, LearnConfig
 
 KEYS = ["log_id", "cycle", "stopped", "side", "unum"]
@@ -33,18 +34,20 @@ def dataset_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnC
     - `same_cycle_as` keeps the rows whose player executed that other action at the same (cycle, stopped);
     - `sample` keeps up to N rows per (team, goalie flag), chosen by a seeded hash of the row's key, so the sample
       is the same on every run and on every machine, and independent of row order.
+
+    Every name from the domain file (the dataset and goal views, the columns) is quoted by sqlglot.
     """
-    select = "d.*" if columns is None else ", ".join(f"d.{c}" for c in dict.fromkeys(KEYS + ["team", "is_goalie"]
-                                                                                      + columns))
+    select = "d.*" if columns is None else ", ".join(
+        f"d.{ident(c)}" for c in dict.fromkeys(KEYS + ["team", "is_goalie"] + columns))
     params: list[object] = []
     joins, filters = "", []
     if spec.goal_view and relation_exists(con, spec.goal_view) and columns is None:
         joins += (f" left join (select log_id, cycle, stopped, side, unum, any_value(label) as ff_label"
-                  f" from {spec.goal_view} group by all) as g using (log_id, cycle, stopped, side, unum)")
+                  f" from {ident(spec.goal_view)} group by all) as g using (log_id, cycle, stopped, side, unum)")
         select += ", g.ff_label"
     if spec.same_cycle_as:
         other = config.action(spec.same_cycle_as).dataset
-        filters.append(f"exists (select 1 from {other} as o where o.log_id = d.log_id and o.cycle = d.cycle"
+        filters.append(f"exists (select 1 from {ident(other)} as o where o.log_id = d.log_id and o.cycle = d.cycle"
                        f" and o.stopped = d.stopped and o.side = d.side and o.unum = d.unum)")
     if teams:
         filters.append(f"d.team in ({', '.join('?' for _ in teams)})")
@@ -55,7 +58,7 @@ def dataset_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnC
         qualify = (" qualify row_number() over (partition by d.team, d.is_goalie order by"
                    " hash(d.log_id, d.cycle, d.stopped, d.side, d.unum, ?::integer)) <= ?")
         params += [config.seed, int(spec.sample)]
-    sql = (f"select {select} from {spec.dataset} as d{joins}{where}{qualify}"
+    sql = (f"select {select} from {ident(spec.dataset)} as d{joins}{where}{qualify}"
            f" order by d.team, d.is_goalie, d.log_id, d.cycle, d.stopped, d.side, d.unum")
     return sql, params
 

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Iterable
+from typing import Any, Iterable
 
 import numpy as np
 import pandas as pd
+from sklearn.base import BaseEstimator, TransformerMixin
 
 STATE_PREFIX, ORDER_PREFIX, BELIEF_PREFIX = "s_", "ord_", "b_"
 GOAL_PARTS = ("FF-Perfect", "FF-AUTO", "Cluster-Perfect", "Cluster-AUTO")
@@ -100,8 +101,12 @@ def target_columns(targets: Iterable[str], columns: Iterable[str], mirror: bool)
     return [f"{t}_mirror" if mirror and f"{t}_mirror" in columns else t for t in targets]
 
 
-class Encoder:
+class Encoder(TransformerMixin, BaseEstimator):
     """Turns a frame's feature columns into a float matrix, with every statistic taken from the training rows.
+
+    A scikit-learn transformer: `Encoder(columns).fit(train)` returns the encoder, `transform(frame)` the matrix,
+    `get_feature_names_out()` its column names (so it also fits in a sklearn Pipeline or ColumnTransformer).
+    `columns=None` encodes every column of the frame it is fitted on.
 
     Booleans become 0/1, text columns one-hot over the training categories, missing values (an nth-nearest
     teammate that is not perceived) the training median plus one indicator per distinct missing pattern (so the
@@ -116,8 +121,12 @@ class Encoder:
 
     max_categories = 30
 
-    def fit(self, frame: pd.DataFrame, columns: list[str]) -> "Encoder":
-        self.columns_ = list(columns)
+    def __init__(self, columns: list[str] | None = None) -> None:
+        self.columns = columns
+
+    def fit(self, X: pd.DataFrame, y: Any = None) -> "Encoder":
+        frame = X
+        self.columns_ = list(frame.columns if self.columns is None else self.columns)
         numeric: list[str] = []
         self.categories_: dict[str, list[str]] = {}
         for column in self.columns_:
@@ -167,8 +176,12 @@ class Encoder:
             blocks.append(np.stack([text == c for c in cats], axis=1).astype("float64"))
         return np.hstack(blocks)
 
-    def transform(self, frame: pd.DataFrame) -> np.ndarray:
-        return (self._raw(frame) - self.mean_) / self.scale_
+    def transform(self, X: pd.DataFrame) -> np.ndarray:
+        return (self._raw(X) - self.mean_) / self.scale_
+
+    def get_feature_names_out(self, input_features: Any = None) -> np.ndarray:
+        """The names of the columns `transform` returns, in order."""
+        return np.asarray(self.feature_names_, dtype=object)
 
     @property
     def feature_names_(self) -> list[str]:

@@ -71,10 +71,13 @@ class GoalFeature:
     n_jobs: int | None = None
     scores_: dict[str, float] = field(default_factory=dict)
 
-    def fit(self, labels: np.ndarray, X: np.ndarray) -> "GoalFeature":
-        """Fit on the training rows; their columns are their true labels (Perfect) or cross-fitted predictions
-        (AUTO), kept so that feature sets sharing this goal and these rows reuse one fit (`training_columns`)."""
-        labels = np.asarray(labels).astype(str)
+    def fit(self, X: np.ndarray, y: np.ndarray | None = None) -> "GoalFeature":
+        """Fit on the training rows' state features X and labels y; their columns are their true labels (Perfect)
+        or cross-fitted predictions (AUTO), kept so that feature sets sharing this goal and these rows reuse one fit
+        (`training_columns`)."""
+        if y is None:
+            raise ValueError(f"{self.name} goal feature: fit needs the training rows' labels (y)")
+        labels = np.asarray(y).astype(str)
         self.categories_ = sorted(set(labels.tolist()))
         if self.mode == "perfect":
             self.training_labels_ = labels
@@ -96,13 +99,18 @@ class GoalFeature:
         """The columns of the rows `fit` saw."""
         return one_hot(self.training_labels_, self.categories_)
 
-    def transform(self, labels: np.ndarray | None, X: np.ndarray) -> np.ndarray:
-        """Columns for new rows. AUTO ignores `labels` entirely: that is the no-leakage guarantee."""
+    def transform(self, X: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
+        """Columns for new rows. Perfect one-hots their true labels y; AUTO ignores y entirely: that is the
+        no-leakage guarantee."""
         if self.mode == "perfect":
-            if labels is None:
+            if y is None:
                 raise ValueError(f"{self.name}-Perfect needs the true labels of the rows it predicts")
-            return one_hot(np.asarray(labels).astype(str), self.categories_)
+            return one_hot(np.asarray(y).astype(str), self.categories_)
         return one_hot(self.predict_labels(X), self.categories_)
+
+    def get_feature_names_out(self, input_features: Any = None) -> np.ndarray:
+        """One column per training label: <name>-<mode>=<label>."""
+        return np.asarray([f"{self.name}-{self.mode}={c}" for c in self.categories_], dtype=object)
 
     def predict_labels(self, X: np.ndarray) -> np.ndarray:
         if self.model_ is None:
@@ -114,6 +122,6 @@ def fit_goal(goal: GoalFeature, labels: np.ndarray, X: np.ndarray) -> GoalFeatur
     """`goal.fit` as a job of the flow's worker pool: the fitted goal, or the error that stopped it (the feature
     sets using it are then reported as skipped, with that reason)."""
     try:
-        return goal.fit(labels, X)
+        return goal.fit(X, labels)
     except Exception as error:
         return f"{type(error).__name__}: {error}"

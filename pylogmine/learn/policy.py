@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import pickle
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator
+from sklearn.metrics import accuracy_score, r2_score
 
 from ..domain import load_domain
 from .clustering import ParamClusterer, clustering_columns
@@ -49,7 +50,7 @@ class TrainingFits:
         """The encoder of these columns, fitted on the training rows, and the rows' encoded matrix."""
         key = tuple(columns)
         if key not in self.encoded:
-            encoder = Encoder().fit(self.frame, columns)
+            encoder = Encoder(columns).fit(self.frame)
             self.encoded[key] = (encoder, encoder.transform(self.frame))
         return self.encoded[key]
 
@@ -141,7 +142,7 @@ class FeaturePipeline:
         self.goals_: list[GoalFeature] = []
         for key, goal, labels in self.goal_plan(frame, shared):
             if key not in shared.goals:
-                shared.goals[key] = goal.fit(labels, X)
+                shared.goals[key] = goal.fit(X, labels)
             self.goals_.append(shared.goals[key])
             blocks.append(self.goals_[-1].training_columns())
         return np.hstack(blocks)
@@ -153,14 +154,14 @@ class FeaturePipeline:
             labels = None
             if goal.mode == "perfect":
                 labels = frame[FF_LABEL].to_numpy() if goal.name == "FF" else self._cluster_labels(frame)
-            blocks.append(goal.transform(labels, X))
+            blocks.append(goal.transform(X, labels))
         return np.hstack(blocks)
 
     @property
     def feature_names_(self) -> list[str]:
-        names = list(self.encoder_.feature_names_)
+        names = list(self.encoder_.get_feature_names_out())
         for goal in self.goals_:
-            names += [f"{goal.name}-{goal.mode}={c}" for c in goal.categories_]
+            names += list(goal.get_feature_names_out())
         return names
 
 
@@ -184,7 +185,7 @@ class ActionPolicy(BaseEstimator):
         self.seed = seed
 
     def _config(self) -> LearnConfig:
-        domain = self.domain if isinstance(self.domain, dict) else load_domain(self.domain)
+        domain = self.domain if isinstance(self.domain, Mapping) else load_domain(self.domain)
         return load_config(domain, seed=self.seed)
 
     def _task(self, spec: ActionSpec) -> Task:
@@ -218,6 +219,15 @@ class ActionPolicy(BaseEstimator):
             X = self.pipeline_.transform(frame)
             predicted = np.asarray(self.estimator_.predict(X)).reshape(len(frame), -1)
         return pd.DataFrame(predicted, columns=self.targets_, index=frame.index)
+
+    def score(self, frame: pd.DataFrame, y: None = None) -> float:
+        """How well the policy predicts the frame's own parameters: R^2 averaged over the targets for a
+        regression task, accuracy for a classification task (scikit-learn's regressor / classifier `score`)."""
+        truth = self.pipeline_.target_values(frame)
+        predicted = self.predict(frame).to_numpy()
+        if self.pipeline_.task.kind == "classification":
+            return float(accuracy_score(truth, predicted.reshape(-1).astype(str)))
+        return float(r2_score(truth.reshape(len(frame), -1), predicted.reshape(len(frame), -1)))
 
     def save(self, path: str | Path) -> Path:
         """Pickle the fitted policy (pipeline, goal classifiers, estimator) to one file."""

@@ -57,7 +57,7 @@ class Exported:
 def _select(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | None) -> None:
     """Materialise the selected sequences and their taxonomy as temporary tables (_mine_selected, _mine_tax_edge)."""
     views.create_views(con, domain, SEQUENCE_VIEWS)
-    min_length = int(domain["symbols_sql"]["min_sequence_length"])
+    min_length = int(domain.symbols_sql.min_sequence_length)
     con.execute(
         f"""
         create or replace temp table _mine_selected as
@@ -140,7 +140,7 @@ def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: Minin
             "insert into pattern_run values (?, current_timestamp, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             [run_id, team, params.min_support, params.gap, params.max_len, params.occurrences, params.closed,
              stats.n_sequences, stats.n_items, stats.n_nodes, stats.n_patterns, stats.seconds,
-             domain.get("_path")],
+             str(domain.path)],
         )
         con.execute(
             f"""

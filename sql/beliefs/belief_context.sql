@@ -1,5 +1,5 @@
 -- belief_context: one row per connected player per show: the columns belief predicates of the domain file may use (own state, ball, nearest agents, offside reference, landmarks), all in the player's own frame.
-{#- The column names are listed in pylogmine.domain.BELIEF_COLUMNS (plus the landmark columns); a test checks this
+{#- The column names are listed in belief_context.columns.toml (plus the landmark columns); a test checks this
     view has each, so a predicate that validates also runs. #}
 with
 

@@ -1,9 +1,10 @@
--- action_target: one row per executed command of an action listed in the domain's [actions]: who, when (the show it was decided on and the show it was executed into) and its parameters raw, mirrored and cyclic.
+-- action_target: one row per executed command of a learned action (an [actions.<name>] table with a learning table): who, when (the show it was decided on and the show it was executed into) and its parameters raw, mirrored and cyclic.
 {#- Shared by the *_dataset views. A command logged at (T, s) is decided on show (T, s) (the last show at or before
     it, executed_action.decided_*) and executed into the next show (exec_*). Parameters: a flag read from arg becomes
     1.0 / 0.0, an omitted parameter takes its domain default; angle parameters get _mirror, _sign, _sin and _cos
     (NULL for an action whose parameter is not an angle). #}
-{%- set actions = domain.actions | dictsort %}
+{%- import 'macros/angles.sql' as angles %}
+{%- set actions = domain.actions | dictsort | selectattr('1.learning', 'defined') | list %}
 with
 
 executed_action as (select * from {{ ref('executed_action') }}),
@@ -56,8 +57,9 @@ commands as (
 wrapped as (
     select
         *,
-        case when p1_is_angle then p1 - 360.0 * floor((p1 + 180.0) / 360.0) end as p1_wrapped,
-        case when p2_is_angle then p2 - 360.0 * floor((p2 + 180.0) / 360.0) end as p2_wrapped,
+        {%- for slot in ['p1', 'p2'] %}
+        case when {{ slot }}_is_angle then {% call angles.wrap180() %}{{ slot }}{% endcall %} end as {{ slot }}_wrapped,
+        {%- endfor %}
     from commands
 ),
 
@@ -78,10 +80,8 @@ final as (
         {%- for slot in ['p1', 'p2'] %}
         w.{{ slot }},
         -- mirror (thesis 4.3): [-180, 0) folds onto (0, 180]; the sign keeps the side, angle = sign * mirror
-        abs(w.{{ slot }}_wrapped) as {{ slot }}_mirror,
-        case when w.{{ slot }}_wrapped < 0 then -1 when w.{{ slot }}_wrapped >= 0 then 1 end as {{ slot }}_sign,
-        sin(radians(w.{{ slot }}_wrapped)) as {{ slot }}_sin,
-        cos(radians(w.{{ slot }}_wrapped)) as {{ slot }}_cos,
+        {% call angles.mirror(slot) %}w.{{ slot }}_wrapped{% endcall %},
+        {% call angles.sin_cos(slot) %}w.{{ slot }}_wrapped{% endcall %},
         {%- endfor %}
     from wrapped as w
     inner join agent_state as a using (log_id, cycle, stopped, side, unum)

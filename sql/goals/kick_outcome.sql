@@ -6,12 +6,13 @@
 -- decision-show facts are read on the show where it took effect (touch_attempt).
 -- `label` is the first rule of domain.goals.kick whose SQL condition holds, in the order of the domain file, else
 -- domain.goals.kick_fallback; the conditions read only the fact columns of this view (checked by pylogmine.domain
--- against KICK_GOAL_COLUMNS, rendered from domain.goals_sql).
+-- against the list in kick_outcome.columns.toml beside this file, rendered from domain.goals_sql).
 -- Facts: the next event (touch or stoppage) from touch_lookahead, and the ball's path extrapolated from the show after
 -- the kick with the match's ball_decay: the ball still travels v / (1 - ball_decay), and path_goal_y is where that
 -- straight path meets the opponent goal line. Everything is in the kicker's attacking frame (`ax` grows towards the
 -- opponent goal; the right team is rotated by 180 degrees), so the same SQL serves both teams. Matches with only an
 -- rcl have no shows and so no rows here.
+{%- import 'macros/labels.sql' as labels %}
 with
 
 touch_lookahead as (select * from {{ ref('touch_lookahead') }}),
@@ -131,12 +132,7 @@ shot_facts as (
 labelled as (
     select
         *,
-        case
-            {% for rule in domain.goals_sql.kick %}
-            when {{ rule.sql }} then '{{ rule.label }}'
-            {% endfor %}
-            else '{{ domain.goals.kick_fallback }}'
-        end as label,
+        {{ labels.label_case(domain.goals_sql.kick, domain.goals.kick_fallback) }} as label,
     from shot_facts
 ),
 

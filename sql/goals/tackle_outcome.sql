@@ -5,6 +5,7 @@
 -- too ("no effect"). `label` is the first rule of domain.goals.tackle that holds, in file order, else
 -- domain.goals.tackle_fallback: by default a foul the referee called in that step, a miss, the ball next with the
 -- tackler's team (its touch or its restart) or with the opponent. The look-ahead columns are NULL for a miss.
+{%- import 'macros/labels.sql' as labels %}
 with
 
 touch_attempt as (select * from {{ ref('touch_attempt') }}),
@@ -61,12 +62,7 @@ facts as (
 labelled as (
     select
         *,
-        case
-            {% for rule in domain.goals_sql.tackle %}
-            when {{ rule.sql }} then '{{ rule.label }}'
-            {% endfor %}
-            else '{{ domain.goals.tackle_fallback }}'
-        end as label,
+        {{ labels.label_case(domain.goals_sql.tackle, domain.goals.tackle_fallback) }} as label,
     from facts
 ),
 

@@ -6,7 +6,7 @@
 -- stolen at the foot is not a pass); possession by touches: share of the match's executed touches; possession by time:
 -- share of the play_on shows whose last touch so far was the side's (a show where both sides touched keeps the
 -- earlier owner). Shares are NULL when the match has no touch at all.
-{% macro labels(names) %}{% for n in names %}'{{ n }}'{{ ', ' if not loop.last }}{% endfor %}{% endmacro %}
+{%- import 'macros/labels.sql' as labels %}
 with
 
 env_state as (select * from {{ ref('env_state') }}),
@@ -36,14 +36,14 @@ kick_count as (
         log_id,
         side,
         count(*) as kicks,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.on_target) }})
-            or (path_near_goal and label in ({{ labels(domain.goals.summary.shot_ended) }}))) as shots,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.on_target) }})) as on_target_shots,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.passes) }})) as passes_completed,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.lost) }})
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.on_target) }})
+            or (path_near_goal and label in ({{ labels.literals(domain.goals.summary.shot_ended) }}))) as shots,
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.on_target) }})) as on_target_shots,
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.passes) }})) as passes_completed,
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.lost) }})
             and next_distance >= {{ domain.goals.failed_pass_min_distance }}) as passes_failed,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.lost) }})) as kicks_lost,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.out) }})) as outs,
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.lost) }})) as kicks_lost,
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.out) }})) as outs,
     from kick_outcome
     group by log_id, side
 ),
@@ -53,7 +53,7 @@ tackle_count as (
         log_id,
         side,
         count(*) as tackles,
-        count(*) filter (where label in ({{ labels(domain.goals.summary.tackles_won) }})) as tackles_won,
+        count(*) filter (where label in ({{ labels.literals(domain.goals.summary.tackles_won) }})) as tackles_won,
     from tackle_outcome
     group by log_id, side
 ),

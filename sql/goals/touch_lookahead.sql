@@ -7,6 +7,7 @@
 -- wins a tie with a stoppage in its own show (the goalie catch that makes the free kick, the tackle the referee calls).
 -- `stop_to_side` is the side the restart goes to: the suffix of the mode, or the other side for modes named after
 -- the offender (domain.goals.offence_modes).
+{%- import 'macros/labels.sql' as labels %}
 with
 
 ball_touch as (select * from {{ ref('ball_touch') }}),
@@ -84,7 +85,7 @@ joined as (
         s.mode_side as stop_side,
         case
             when s.mode_side is null then null
-            when s.mode in ({% for m in domain.goals.offence_modes %}'{{ m }}'{{ ", " if not loop.last }}{% endfor %})
+            when s.mode in ({{ labels.literals(domain.goals.offence_modes) }})
                 then case s.mode_side when 'l' then 'r' else 'l' end
             else s.mode_side
         end as stop_to_side,

@@ -6,6 +6,7 @@
 -- without a game record (no rcg, no shows: executed is NULL for every command) keeps every logged command.
 -- A command that lacks a parameter without a default has no symbol and is left out.
 {%- set s = domain.symbols_sql %}
+{%- import 'macros/symbols.sql' as symbols %}
 {%- macro value_of(slot) -%}
     case action
         {%- for a in s.actions if a.params | length > slot %}
@@ -175,9 +176,7 @@ final as (
         action,
         p1,
         p2,
-        action
-            || coalesce({{ s.separator }} || p1_levels[1], '')
-            || coalesce({{ s.separator }} || p2_levels[1], '') as symbol,
+        {{ symbols.symbol(s.separator, 1, 1) }} as symbol,
         p1_levels,
         p2_levels,
     from complete

@@ -2,6 +2,9 @@
 -- Built from the level labels of the logged commands, so a symbol has a parent for every coarse class its raw values fall into
 -- (kick#0#0 -> kick#0#FwdL and kick#0#FwdR when both signs were logged), and symbols no command reaches are not made up.
 {%- set s = domain.symbols_sql %}
+{%- import 'macros/symbols.sql' as symbols %}
+{%- set i_next %}i + 1{% endset %}
+{%- set j_next %}j + 1{% endset %}
 with
 
 action_symbol as (select * from {{ ref('action_symbol') }}),
@@ -33,15 +36,9 @@ named as (
         j,
         len(p1_levels) as n1,
         len(p2_levels) as n2,
-        action
-            || coalesce({{ s.separator }} || p1_levels[i], '')
-            || coalesce({{ s.separator }} || p2_levels[j], '') as symbol,
-        action
-            || coalesce({{ s.separator }} || p1_levels[i + 1], '')
-            || coalesce({{ s.separator }} || p2_levels[j], '') as first_coarser,
-        action
-            || coalesce({{ s.separator }} || p1_levels[i], '')
-            || coalesce({{ s.separator }} || p2_levels[j + 1], '') as second_coarser,
+        {{ symbols.symbol(s.separator, 'i', 'j') }} as symbol,
+        {{ symbols.symbol(s.separator, i_next, 'j') }} as first_coarser,
+        {{ symbols.symbol(s.separator, 'i', j_next) }} as second_coarser,
     from grid
 ),
 

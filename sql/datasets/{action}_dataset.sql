@@ -1,4 +1,7 @@
--- kick_dataset: one row per executed kick: the kicker's S_t (agent_view) and B_t (belief) at the show it decided on, with the kick's parameters raw, mirrored and cyclic.
+-- {{ action }}_dataset: one row per executed {{ action }}: the agent's S_t (agent_view) and B_t (belief) at the show it decided on, with its parameters ({% for p in spec.params %}{{ p.name }} {{ p.get('meaning', p.name) | comment }}{{ ', ' if not loop.last }}{% endfor %}) raw, mirrored and cyclic.
+{#- A blueprint: one view per [actions.<name>] table that has a learning table, named <name>_dataset (the view names
+    the learning flow reads); `action` is the name and `spec` the table. A new action in the domain file gets its
+    dataset view without a new SQL file. #}
 -- COLUMN NAMING CONTRACT (the learning flow depends on it; every *_dataset view follows it):
 -- identity   log_id, cycle, stopped (the show the agent decided on: a command logged at (T, s) is decided on show
 --            (T, s) and executed into the next show, exec_cycle / exec_stopped), side, unum, team, is_goalie,
@@ -17,7 +20,7 @@ action_target as (select * from {{ ref('action_target') }}),
 agent_view as (select * from {{ ref('agent_view') }}),
 belief as (select * from {{ ref('belief') }}),
 
-targets as (select {{ domain.compiled.target_columns['kick'] }} from action_target where action = 'kick'),
+targets as (select {{ domain.compiled.target_columns[action] }} from action_target where action = {{ action | literal }}),
 
 final as (
     select *

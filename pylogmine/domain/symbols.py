@@ -1,9 +1,9 @@
 """The domain file's [symbols] and [taxonomy] sections, checked and turned into the SQL the sequence views use.
 
-The expert writes each discretisation level as a SQL expression over the raw value `v`; like every domain expression
-it is parsed with sqlglot and accepted only as a plain scalar expression (pylogmine.domain.compile_expression), so
-a domain file cannot smuggle a statement into the views. The result is what sql/sequences/*.sql read as
-`domain.symbols_sql`.
+Every [actions.<name>] is a sequence item; its parameters that name a scale make its symbol. The expert writes each
+discretisation level as a SQL expression over the raw value `v`; like every domain expression it is parsed with
+sqlglot and accepted only as a plain scalar expression (pylogmine.domain.expressions), so a domain file cannot
+smuggle a statement into the views. The result is what sql/sequences/*.sql read as `domain.symbols_sql`.
 """
 
 from __future__ import annotations
@@ -12,30 +12,26 @@ import re
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..errors import DomainError
+from .expressions import NAME, compile_expression
+from .model import SymbolAction, SymbolParam, Symbols
+from .sql import Sql, literal
+
 #: Raw columns a symbol parameter may read (agent_action's numeric parameters).
 PARAM_COLUMNS = ("p1", "p2")
 #: The views build symbols from at most this many parameters (the raw schema has two numeric ones).
 MAX_PARAMS = 2
 
-_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+_NAME = NAME
 _LABEL = re.compile(r"^[^\s']+$")
 
 
-def sql_literal(text: str) -> str:
-    """A SQL string literal (the callers also refuse quotes, so this is belt and braces)."""
-    return "'" + text.replace("'", "''") + "'"
-
-
-def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> dict[str, Any]:
+def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> Symbols:
     """Check [symbols] and [taxonomy.scales]; return the SQL fragments the sequence views render.
 
-    {'separator': literal, 'wildcard': literal, 'min_sequence_length': int,
-     'actions': [{'name': str, 'literal': str, 'params': [{'value': sql, 'levels': [sql, ...]}, ...]}],
-     'n_slots': the most parameters any action has}
-    where each level is a varchar-valued expression over the column `v`.
+    Each level is a varchar-valued expression over the column `v`; the separator, the wildcard and the action
+    names are string literals quoted by sqlglot.
     """
-    from ..domain import DomainError, compile_expression
-
     symbols = domain.get("symbols")
     scales = domain.get("taxonomy", {}).get("scales")
     where = f"{path}: symbols"
@@ -58,41 +54,43 @@ def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> dict[str, An
         if not isinstance(levels, list) or not levels:
             raise DomainError(f"{swhere}: a list of level expressions, fine to coarse")
         compiled_scales[name] = [
-            f"cast(({compile_expression(level, ['v'], f'{swhere}[{i}]')}) as varchar)" for i, level in enumerate(levels)
+            Sql(f"cast(({compile_expression(level, ['v'], f'{swhere}[{i}]')}) as varchar)")
+            for i, level in enumerate(levels)
         ]
-    compiled_scales_with_wildcard = {k: v + [sql_literal(wildcard)] for k, v in compiled_scales.items()}
+    compiled_scales_with_wildcard = {k: (*v, literal(wildcard)) for k, v in compiled_scales.items()}
 
-    actions = symbols.get("actions")
+    actions = domain.get("actions")
     if not isinstance(actions, Mapping) or not actions:
-        raise DomainError(f"{where}.actions: name at least one action")
+        raise DomainError(f"{path}: actions: sequence counting needs at least one [actions.<name>] table")
     compiled_actions = []
-    for action, params in actions.items():
-        awhere = f"{where}.actions.{action}"
+    for action, spec in actions.items():
+        awhere = f"{path}: actions.{action}"
         if not _NAME.match(action):
             raise DomainError(f"{awhere}: action names are lower-case identifiers")
-        if not isinstance(params, list) or len(params) > MAX_PARAMS:
-            raise DomainError(f"{awhere}: a list of at most {MAX_PARAMS} parameters")
+        params = [(j, p) for j, p in enumerate(spec.get("params", [])) if isinstance(p, Mapping) and "scale" in p]
+        if len(params) > MAX_PARAMS:
+            raise DomainError(f"{awhere}: at most {MAX_PARAMS} parameters name a scale")
         compiled_params = []
-        for j, param in enumerate(params):
-            pwhere = f"{awhere}[{j}]"
-            column = param.get("column") if isinstance(param, Mapping) else None
+        for j, param in params:
+            pwhere = f"{awhere}.params[{j}]"
+            column = param.get("column")
             if column not in PARAM_COLUMNS:
                 raise DomainError(f"{pwhere}: column must be one of {', '.join(PARAM_COLUMNS)}, got {column!r}")
             scale = param.get("scale")
             if scale not in compiled_scales:
                 raise DomainError(f"{pwhere}: scale {scale!r} is not in taxonomy.scales ({', '.join(compiled_scales)})")
-            value = column
+            value = Sql(column)
             if "default" in param:
                 default = param["default"]
                 if not isinstance(default, (int, float)) or isinstance(default, bool):
                     raise DomainError(f"{pwhere}: default must be a number, got {default!r}")
-                value = f"coalesce({column}, {float(default)!r})"
-            compiled_params.append({"value": value, "levels": compiled_scales_with_wildcard[scale]})
-        compiled_actions.append({"name": action, "literal": sql_literal(action), "params": compiled_params})
-    return {
-        "separator": sql_literal(separator),
-        "wildcard": sql_literal(wildcard),
-        "min_sequence_length": min_length,
-        "actions": compiled_actions,
-        "n_slots": max(len(a["params"]) for a in compiled_actions),
-    }
+                value = Sql(f"coalesce({column}, {float(default)!r})")
+            compiled_params.append(SymbolParam(value, compiled_scales_with_wildcard[scale]))
+        compiled_actions.append(SymbolAction(action, literal(action), tuple(compiled_params)))
+    return Symbols(
+        separator=literal(separator),
+        wildcard=literal(wildcard),
+        min_sequence_length=min_length,
+        actions=tuple(compiled_actions),
+        n_slots=max(len(a.params) for a in compiled_actions),
+    )
