@@ -118,8 +118,11 @@ def _environment() -> jinja2.Environment:
         finalize=_finalize,
     )
     env.filters.update(ident=ident, literal=literal, comment=comment, join=_join)
-    for unsafe in ("safe", "forceescape", "format", "indent", "wordwrap", "center", "urlize", "xmlattr"):
-        env.filters.pop(unsafe, None)  # text that would bypass the finaliser, or has no meaning in SQL
+    # filters that turn any text into Markup (HTML-escaped, so a newline survives) would bypass the finaliser; the
+    # others make text that means nothing in SQL
+    for unsafe in ("safe", "e", "escape", "forceescape", "tojson", "xmlattr", "urlize", "format", "indent",
+                   "wordwrap", "center", "replace"):
+        env.filters.pop(unsafe, None)
     return env
 
 

@@ -118,10 +118,14 @@ def test_every_view_renders_the_same_statement_with_hostile_text(shipped: dict[s
 def test_the_renderer_refuses_a_raw_string() -> None:
     template = views._environment().from_string("select {{ x }} from t")
     assert template.render(x="plain_word_1") == "select plain_word_1 from t"
+    assert template.render(x="t.col_1") == "select t.col_1 from t"  # a qualified name is inert too
     assert template.render(x=2.5) == "select 2.5 from t"
-    for bad in ("a; drop table log", "x'", "1 -- c", "a\nb", float("inf")):
+    for bad in ("a; drop table log", "x'", "1 -- c", "a\nb", "a..b", "a.", float("inf"), None):
         with pytest.raises(Exception, match="not SQL|finite"):
             template.render(x=bad)
+    for bypass in ("safe", "e", "escape", "tojson", "replace('a', 'b')"):  # filters that would make Markup of text
+        with pytest.raises(Exception, match="filter"):
+            views._environment().from_string(f"-- {{{{ x | {bypass} }}}}\nselect 1").render(x="a\ndrop table log")
     quoted = views._environment().from_string("select {{ x | literal }} as {{ y | ident }}")
     sql = quoted.render(x=HOSTILE, y=HOSTILE)
     (statement,) = sqlglot.parse(sql, read="duckdb")

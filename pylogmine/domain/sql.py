@@ -2,7 +2,7 @@
 
 The views are jinja templates, and the domain file is user input. A string from the file reaches SQL text only as
 one of: an expression the sandbox accepted (`pylogmine.domain.expressions`), an identifier or a string literal
-quoted by sqlglot, or a bare word (letters, digits, underscore), which cannot end a literal, a quoted name, a
+quoted by sqlglot, or a bare word (letters, digits, underscore, dots between them), which cannot end a literal, a quoted name, a
 comment or a statement wherever it stands. `Sql` marks text that is already one of those; the renderer
 (`pylogmine.views`) refuses every other string.
 
@@ -20,8 +20,8 @@ from markupsafe import Markup
 from sqlglot import exp
 
 #: A string that is inert in any position of a SQL text: it cannot close a literal, a quoted identifier or a
-#: comment, nor start a new statement.
-BARE_WORD = re.compile(r"^[A-Za-z0-9_]*$")
+#: comment, nor start a new statement (a word, or words joined by dots: a qualified column name).
+BARE_WORD = re.compile(r"^([A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*)?$")
 
 
 class Sql(Markup):

@@ -157,6 +157,10 @@ class FeaturePipeline:
             blocks.append(goal.transform(X, labels))
         return np.hstack(blocks)
 
+    def get_feature_names_out(self, input_features: Any = None) -> np.ndarray:
+        """The columns of the design matrix: the encoded state, then each goal feature's one-hot columns."""
+        return np.asarray(self.feature_names_, dtype=object)
+
     @property
     def feature_names_(self) -> list[str]:
         names = list(self.encoder_.get_feature_names_out())

@@ -1,4 +1,5 @@
 -- summary_generalisation: one row per run per distinct ground sequence of D per pattern that equals or generalises it (every position replaced by itself or an ancestor), with |Leaves| of the pattern.
+{%- import 'macros/patterns.sql' as patterns %}
 with recursive
 
 summary_ground_count as (select * from {{ ref('summary_ground_count') }}),
@@ -19,7 +20,7 @@ expanded(run_id, seq, freq, items, pos, pattern, n_leaves) as (
         run_id,
         seq,
         freq,
-        string_split(seq, ' '),
+        {{ patterns.items('seq') }},
         0,
         '',
         1::hugeint,
@@ -31,7 +32,7 @@ expanded(run_id, seq, freq, items, pos, pattern, n_leaves) as (
         e.freq,
         e.items,
         e.pos + 1,
-        e.pattern || (case when e.pos = 0 then '' else ' ' end) || a.ancestor,
+        {{ patterns.append_item('e.pattern', 'e.pos', 'a.ancestor') }},
         e.n_leaves * a.n_leaves,
     from expanded as e
     inner join ancestor as a on a.item = e.items[e.pos + 1]

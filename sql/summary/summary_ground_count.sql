@@ -1,4 +1,5 @@
 -- summary_ground_count: one row per run per distinct ground sequence of D; its frequency Freq(t, D).
+{%- import 'macros/patterns.sql' as patterns %}
 with
 
 summary_element as (select * from {{ ref('summary_element') }}),
@@ -7,7 +8,7 @@ final as (
     select
         run_id,
         seq,
-        len(string_split(seq, ' ')) as length,
+        len({{ patterns.items('seq') }}) as length,
         count(*) as freq,
     from summary_element
     group by run_id, seq

@@ -1,4 +1,5 @@
 -- summary_leaves: one row per summary tuple per ground sequence in Leaves(s) (eq. 8.5), in D or not; every combination of the leaves under each position.
+{%- import 'macros/patterns.sql' as patterns %}
 with recursive
 
 summary_tuple as (select * from {{ ref('summary_tuple') }}),
@@ -8,7 +9,7 @@ tuple_item as (
     select
         run_id,
         tuple_id,
-        string_split(pattern, ' ') as items,
+        {{ patterns.items('pattern') }} as items,
     from summary_tuple
 ),
 
@@ -35,7 +36,7 @@ expanded(run_id, tuple_id, items, pos, seq) as (
         e.tuple_id,
         e.items,
         e.pos + 1,
-        e.seq || (case when e.pos = 0 then '' else ' ' end) || l.leaf,
+        {{ patterns.append_item('e.seq', 'e.pos', 'l.leaf') }},
     from expanded as e
     inner join item_leaf as l on l.node = e.items[e.pos + 1]
     where e.pos < len(e.items)

@@ -1,4 +1,5 @@
 -- summary_posting: one row per run per distinct ground sequence of D per position per taxonomy node that equals or generalises its item there (the lists integrated counting intersects).
+{%- import 'macros/patterns.sql' as patterns %}
 with
 
 summary_ground_count as (select * from {{ ref('summary_ground_count') }}),
@@ -10,7 +11,7 @@ ground_item as (
         g.seq,
         g.length,
         u.pos,
-        string_split(g.seq, ' ')[u.pos] as item,
+        {{ patterns.items('g.seq') }}[u.pos] as item,
     from summary_ground_count as g,
         range(1, g.length + 1) as u(pos)
 ),
