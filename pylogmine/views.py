@@ -8,10 +8,11 @@ and any SQL user see the same transforms the Python API uses.
 from __future__ import annotations
 
 import graphlib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import duckdb
 import jinja2

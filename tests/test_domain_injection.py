@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import copy
 import sys
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import pytest
 import sqlglot
@@ -156,7 +157,7 @@ def test_learning_names_reach_sql_quoted(shipped: dict[str, Any]) -> None:
     import duckdb
 
     con = duckdb.connect()
-    sql, params = dataset_sql(con, hostile, config)
+    sql, _ = dataset_sql(con, hostile, config)
     (statement,) = sqlglot.parse(sql, read="duckdb")
     assert statement.find(exp.Table).name == HOSTILE
 

@@ -7,10 +7,10 @@ one folder; a test checks every list against `describe` of its view.
 from __future__ import annotations
 
 import sys
-from functools import lru_cache
+from collections.abc import Mapping
+from functools import cache
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -29,13 +29,13 @@ USES: dict[str, tuple[str, str]] = {
 }
 
 
-@lru_cache(maxsize=None)
+@cache
 def column_files() -> Mapping[str, Path]:
     """Every `<view>.columns.toml` under sql/, by view name."""
     return MappingProxyType({p.name.removesuffix(".columns.toml"): p for p in sorted(sql_dir().rglob("*.columns.toml"))})
 
 
-@lru_cache(maxsize=None)
+@cache
 def view_columns(view: str, table: str) -> Mapping[str, str]:
     """The columns (name -> meaning) that `[table]` of the view's column file lists."""
     path = column_files()[view]

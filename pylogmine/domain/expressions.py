@@ -13,9 +13,11 @@ dialect sqlglot writes): dist(x1, y1, x2, y2), angle_to(x1, y1, x2, y2, ref) and
 
 from __future__ import annotations
 
+import math
 import re
+from collections.abc import Iterable
 from functools import lru_cache
-from typing import Any, Iterable
+from typing import Any
 
 import sqlglot
 from sqlglot import exp
@@ -88,7 +90,7 @@ def compile_expression(expression: Any, columns: Iterable[str], where: str) -> S
     if isinstance(expression, bool):
         return Sql("true" if expression else "false")
     if isinstance(expression, (int, float)):
-        if expression != expression or expression in (float("inf"), float("-inf")):
+        if not math.isfinite(expression):
             raise DomainError(f"{where}: expected a finite number, got {expression!r}")
         return Sql(repr(float(expression)))
     if not isinstance(expression, str) or not expression.strip():

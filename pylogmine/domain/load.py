@@ -14,7 +14,13 @@ else:  # pragma: no cover
 
 from ..errors import DomainError
 from ..resources import domains_dir
-from .checks import check_clustering, check_layout, check_numbers, compile_goals, compile_world
+from .checks import (
+    check_clustering,
+    check_layout,
+    check_numbers,
+    compile_goals,
+    compile_world,
+)
 from .expressions import NAME
 from .model import Domain
 from .symbols import compile_symbols

@@ -9,8 +9,9 @@ smuggle a statement into the views. The result is what sql/sequences/*.sql read 
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from ..errors import DomainError
 from .expressions import NAME, compile_expression
