@@ -3,6 +3,11 @@
 Each file in sql/<stage>/<view>.sql is one view; `{{ ref('x') }}` names a raw table or another view and is
 how the renderer learns the order (as dbt does). The views live in the database file, so the duckdb CLI
 and any SQL user see the same transforms the Python API uses.
+
+A file whose name holds `{action}` is a blueprint, one view per learned action of the domain (SQLMesh's
+blueprints); sql/macros/ holds the jinja macros the views import. Because the domain file is user input, every
+`{{ ... }}` passes a finaliser that lets only checked SQL (pylogmine.domain.sql.Sql), finite numbers and bare
+words through; any other string must be quoted by a filter (`| literal`, `| ident`, `| comment`) first.
 """
 
 from __future__ import annotations

@@ -46,3 +46,26 @@ def test_the_sequence_stage_reads_the_compiled_symbols_from_the_domain() -> None
     dash = symbols.actions[2]
     assert dash.params[1].value == "coalesce(p2, 0.0)"
     assert [len(a.params) for a in symbols.actions] == [2, 1, 2, 1, 1, 1, 2]  # tackle's foul flag is no symbol part
+
+
+def test_a_domain_is_frozen_and_says_which_bytes_it_was_read_from(tmp_path) -> None:
+    import copy
+    import dataclasses
+    import hashlib
+    import pickle
+
+    import pytest
+
+    domain = pylogmine.domain.load_domain()
+    assert domain.sha256 == hashlib.sha256(domain.path.read_bytes()).hexdigest()
+    assert domain["perception"]["visible_distance"] == 3.0 and "compiled" not in domain and "_path" not in domain
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        domain.path = tmp_path  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        domain["perception"] = {}  # type: ignore[index]
+    assert pickle.loads(pickle.dumps(domain)) == domain == copy.deepcopy(domain)
+    edited = tmp_path / "robocup.toml"
+    edited.write_bytes(domain.path.read_bytes() + b"\n# a comment changes the hash, not the meaning\n")
+    other = pylogmine.domain.load_domain(edited)
+    assert other != domain and other.sha256 != domain.sha256 and dict(other) == dict(domain)
+    assert pylogmine.domain.load_domain(domain) is domain
