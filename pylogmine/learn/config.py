@@ -1,14 +1,15 @@
-"""The learning flow's settings, read from the domain file's `[learning]` and `[clustering]` sections.
+"""The learning flow's settings, read from the domain file's `[learning]`, `[clustering]` and
+`[actions.<name>.learning]` tables.
 
 The thesis asks the domain expert which actions to learn, which of their parameters are targets, which goal view
-labels them and how the parameter space is discretised; that is data, so it lives in the domain file and this module
-only gives it types (and Appendix B's values where the file says nothing).
+labels them and how the parameter space is discretised; that is data, so it lives in the domain file (checked by
+pylogmine.domain) and this module only gives it types (and Appendix B's values where the file says nothing).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 from ..errors import DomainError, NotFoundError
 
@@ -89,7 +90,7 @@ class LearnConfig:
 
     def action(self, name: str) -> ActionSpec:
         if name not in self.actions:
-            raise NotFoundError(f"no action {name!r} in the domain's [learning.actions]; "
+            raise NotFoundError(f"no action {name!r} learned in the domain; "
                                 f"known: {', '.join(self.actions)}")
         return self.actions[name]
 
@@ -97,19 +98,22 @@ class LearnConfig:
 def _task(entry: dict[str, Any]) -> Task:
     kind = entry.get("kind", "regression")
     if kind not in ("regression", "classification"):
-        raise DomainError(f"[learning.actions] task {entry!r}: kind must be regression or classification")
+        raise DomainError(f"[actions.*.learning] task {entry!r}: kind must be regression or classification")
     return Task(str(entry.get("name") or "+".join(entry["targets"])), tuple(entry["targets"]), kind)
 
 
-def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
+def load_config(domain: Mapping[str, Any], **overrides: Any) -> LearnConfig:
     """Build the flow's settings from a loaded domain file; keyword overrides win (CLI flags, tests)."""
     learning = dict(domain.get("learning", {}))
     clustering = dict(domain.get("clustering", {}))
     actions: dict[str, ActionSpec] = {}
-    for name, entry in learning.pop("actions", {}).items():
+    for name, spec in domain.get("actions", {}).items():
+        if "learning" not in spec:
+            continue
+        entry = spec["learning"]
         actions[name] = ActionSpec(
             name=name,
-            dataset=entry.get("dataset", f"{name}_dataset"),
+            dataset=f"{name}_dataset",  # the blueprint sql/datasets/{action}_dataset.sql
             tasks=tuple(_task(t) for t in entry.get("tasks", [{"targets": ["p1"]}])),
             goal_view=entry.get("goal_view"),
             sample=entry.get("sample"),
@@ -119,7 +123,7 @@ def load_config(domain: dict[str, Any], **overrides: Any) -> LearnConfig:
     params = {name: dict(values) for name, values in APPENDIX_B.items()}
     for name, values in clustering.get("params", {}).items():
         if name not in params:
-            raise DomainError(f"{domain.get('_path', 'domain')}: [clustering.params.{name}] is not one of "
+            raise DomainError(f"[clustering.params.{name}] is not one of "
                              f"{', '.join(APPENDIX_B)}")
         params[name].update(values)
     settings: dict[str, Any] = {
