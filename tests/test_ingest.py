@@ -279,6 +279,8 @@ def test_plain_gzip_and_glob_named_files_give_the_same_rows(tmp_path: Path) -> N
 
 def test_jsonl_round_trip_gives_identical_rows(tmp_path: Path) -> None:
     from pylogmine.ingest.jsonl import export_jsonl
+    from pylogmine.ingest.load import match_id
+    from pylogmine.ingest.source import read_source
 
     base = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
     original = tmp_path / "original.duckdb"
@@ -287,19 +289,23 @@ def test_jsonl_round_trip_gives_identical_rows(tmp_path: Path) -> None:
         export_jsonl(ws.con, result.log_id, tmp_path / "match.jsonl.gz")
     with pylogmine.open(tmp_path / "copy.duckdb") as ws:
         (copy,) = ws.ingest([tmp_path / "match.jsonl.gz"])
-        assert copy.log_id == result.log_id
+        # the id is the hash of the JSONL text, not the LogId the file carries (that of the rcg+rcl it came from)
+        assert copy.log_id == match_id({"jsonl": read_source(tmp_path / "match.jsonl.gz")}) != result.log_id
         ws.con.execute(f"attach '{original}' as o (read_only)")
         for table in ["player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]:
             n = ws.con.execute(f"select count(*) from o.{table}").fetchone()[0]
             assert n > 0 or table == "player_type"
             diff = ws.con.execute(
-                f"select (select count(*) from (select * from o.{table} except all select * from {table})),"
-                f" (select count(*) from (select * from {table} except all select * from o.{table}))"
+                f"select (select count(*) from (select * exclude (log_id) from o.{table} except all "
+                f"select * exclude (log_id) from {table})),"
+                f" (select count(*) from (select * exclude (log_id) from {table} except all "
+                f"select * exclude (log_id) from o.{table}))"
             ).fetchone()
             assert diff == (0, 0), table
         same = ws.con.execute(
-            "select count(*) from log as a join o.log as b using (log_id) where a.team_l = b.team_l and "
-            "a.score_l = b.score_l and a.show_count = b.show_count and a.server_param = b.server_param"
+            "select count(*) from log as a, o.log as b where a.team_l = b.team_l and a.rcg_version = b.rcg_version and "
+            "a.score_l = b.score_l and a.show_count = b.show_count and a.server_param = b.server_param and "
+            "a.protocol_l = b.protocol_l and a.last_cycle = b.last_cycle and a.jsonl_file is not null"
         ).fetchone()[0]
         assert same == 1
 

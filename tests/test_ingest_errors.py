@@ -109,7 +109,7 @@ def test_garbage_rcg_line(tmp_path: Path, rcg_lines: list[str], garbage: str, me
     _assert_refused(tmp_path, [_write(tmp_path / "m.rcg", lines)], at + 1, message)
 
 
-@pytest.mark.parametrize("value,message", [("nan", "malformed show line"), ("1e300", "absurd ball position")])
+@pytest.mark.parametrize("value,message", [("nan", "malformed show line"), ("1e300", "absurd ball_x (allowed -1000 to 1000): 1e+300")])
 def test_nan_or_absurd_number_in_show(tmp_path: Path, rcg_lines: list[str], value: str, message: str) -> None:
     lines = list(rcg_lines)
     at = _first_show(lines) + 3
@@ -118,7 +118,8 @@ def test_nan_or_absurd_number_in_show(tmp_path: Path, rcg_lines: list[str], valu
     _assert_refused(tmp_path, [_write(tmp_path / "m.rcg", lines)], at + 1, message)
 
 
-@pytest.mark.parametrize("command,message", [("(dash nan)", "NaN"), ("(kick 1e99 0)", "absurd parameter"),
+@pytest.mark.parametrize("command,message", [("(dash nan)", "p1 is not a finite number: nan: (dash nan)"),
+                                             ("(kick 1e99 0)", "absurd p1 (allowed -1000000 to 1000000): 1e+99"),
                                              ("(kick 50)", "kick needs 2 numeric parameters"),
                                              ("(turn left)", "turn needs 1 numeric parameter")])
 @pytest.mark.parametrize("where", ["early", "late"])
@@ -206,7 +207,7 @@ def test_lenient_skips_bad_commands_and_keeps_the_rest(tmp_path: Path, rcl_lines
         ws.ingest([SMALL.with_suffix(".rcl.gz")])
         clean = ws.con.execute("select count(*) from agent_action").fetchone()[0]
     assert [(line, reason.split(":")[0]) for _, line, reason in result.skipped_lines] == [
-        (early + 1, "absurd parameter"), (late + 2, "absurd parameter")]
+        (early + 1, "absurd p1 (allowed -1000000 to 1000000)"), (late + 2, "absurd p1 (allowed -1000000 to 1000000)")]
     assert kept == (0,) and total == clean
 
 

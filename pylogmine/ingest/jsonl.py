@@ -11,16 +11,17 @@ domain writes the same keys from its own logs and loads through the same path.
 from __future__ import annotations
 
 import gzip
-import hashlib
+import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import duckdb
 
-from .source import LogFormatError, read_source, stage_lines
+from .checks import Column, bad_values, first_reason_per_line, shown
+from .source import LogFormatError, SourceText, report_bad_lines, stage, stage_lines
 
-if TYPE_CHECKING:
-    from .load import IngestResult
+STAGE = stage("jsonl")
 
 STEP_MS = 100
 RECORD_TABLES = {
@@ -31,6 +32,11 @@ RECORD_TABLES = {
 }
 EVENT_TABLES = ("referee_event", "team_event")
 LOG_KEYS_SKIPPED = {"log_id", "jsonl_file", "ingested_at"}
+RECORD_KEYS = {"TimeStamp", "RecordType"}
+# keys a record of each type may carry besides its table's columns; `LogId` and `stem` name the match the
+# file was exported from and are not used: a match's id is the hash of its content, its stem the file's name
+EXTRA_KEYS = {"Log": {"StepMs", "LogId"}, "Event": {"Table"}}
+TIMED = ("env_state", "agent_state", "agent_action", "referee_event", "team_event")
 
 
 def _columns(con: duckdb.DuckDBPyConnection, table: str) -> list[tuple[str, str]]:
@@ -88,94 +94,191 @@ def export_jsonl(con: duckdb.DuckDBPyConnection, log_id: str, out: Path) -> int:
     return len(lines)
 
 
-def ingest_jsonl(con: duckdb.DuckDBPyConnection, stem: str, path: Path, replace: bool = False) -> "IngestResult":
-    """Load one JSONL match in one transaction; errors name the file and line."""
-    from .load import TABLES, IngestResult
 
-    source = read_source(path)
-    stage_lines(con, source, "_jsonl_line", temp=True)
-    try:
-        bad = con.execute(
-            """
-            select line_no, case
-                when not json_valid(line) or json_type(line::json) <> 'OBJECT' then 'not a JSON object'
-                when line::json->>'RecordType' is null then 'no RecordType'
-                when line::json->>'RecordType' not in ('Log', 'EnvState', 'AgentState', 'AgentAction', 'PlayerType', 'Event')
-                    then 'unknown RecordType ' || (line::json->>'RecordType')
-                when try_cast(line::json->>'TimeStamp' as bigint) is null then 'no numeric TimeStamp'
-            end as reason
-            from _jsonl_line where reason is not null order by line_no limit 1
-            """
-        ).fetchall()
-        if bad:
-            raise LogFormatError(path, bad[0][0], bad[0][1])
-        con.execute("create or replace temp table _jsonl as select line_no, line::json as j from _jsonl_line")
-        header = con.execute(
-            "select j->>'LogId', coalesce(try_cast(j->>'StepMs' as integer), ?) from _jsonl where j->>'RecordType' = 'Log' limit 1",
-            [STEP_MS],
-        ).fetchone()
-        log_id = header[0] if header and header[0] else hashlib.blake2b(source.digest.encode(), digest_size=8).hexdigest()
-        step = header[1] if header else STEP_MS
-        result = IngestResult(stem, log_id, "loaded", [str(path)], [])
-        if con.execute("select count(*) from log where log_id = ?", [log_id]).fetchone()[0]:
-            if not replace:
-                result.status = "already loaded"
-                return result
-            result.status = "replaced"
-        con.execute("begin transaction")
-        try:
-            if result.status == "replaced":
-                for table in TABLES:
-                    con.execute(f"delete from {table} where log_id = ?", [log_id])
-            _insert_log(con, log_id, stem, path)
-            for record, table in RECORD_TABLES.items():
-                _insert_records(con, path, table, f"j->>'RecordType' = '{record}'", log_id, step)
-            for table in EVENT_TABLES:
-                _insert_records(con, path, table, f"j->>'RecordType' = 'Event' and j->>'Table' = '{table}'", log_id, step)
-            con.execute("commit")
-        except Exception:
-            con.execute("rollback")
-            raise
-    finally:
-        con.execute("drop table if exists _jsonl_line")
-        con.execute("drop table if exists _jsonl")
-    for table in TABLES:
-        result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
-    return result
+@dataclass
+class JsonlInfo:
+    """One staged JSONL match: its Log record's columns and where its rows wait."""
+
+    log: dict[str, Any]
+    tables: list[str]
+    skipped: list[tuple[int, str]]
+    kind: str = "jsonl"
+
+    @property
+    def teams(self) -> list[str]:
+        return [t for t in (self.log.get("team_l"), self.log.get("team_r")) if t is not None]
+
+    def log_row(self, team_l: str | None, team_r: str | None) -> dict[str, Any]:
+        """The Log record's columns (the teams too: the rows carry their own team and side)."""
+        return dict(self.log)
+
+    def write(self, con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+        for table in self.tables:
+            con.execute(f"insert into {table} by name select $log_id as log_id, * exclude (jsonl_line) "
+                        f"from {STAGE}.jsonl_{table} order by jsonl_line", {"log_id": log_id})
 
 
-def _insert_log(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, path: Path) -> None:
-    cols = [(n, t) for n, t in _columns(con, "log") if n not in LOG_KEYS_SKIPPED]
-    values = ", ".join(f"cast(j->>'{n}' as {t}) as {n}" if t != "JSON" else f"j->'{n}' as {n}" for n, t in cols
-                       if n != "stem")
-    con.execute(
-        f"""
-        insert into log by name
-        select $log_id as log_id, $stem as stem, $file as jsonl_file, current_timestamp as ingested_at, {values}
-        from (select j from _jsonl where j->>'RecordType' = 'Log' limit 1)
-        union all
-        select $log_id, $stem, $file, current_timestamp, {', '.join('null' for n, _ in cols if n != 'stem')}
-        where not exists (select 1 from _jsonl where j->>'RecordType' = 'Log')
-        """,
-        {"log_id": log_id, "stem": stem, "file": str(path)},
-    )
+def _carried(schema: dict[str, list[Column]], table: str) -> list[Column]:
+    """The columns a record of `table` carries by name (the id, the cycle and derived columns are not carried)."""
+    skip = LOG_KEYS_SKIPPED | {"stem"} if table == "log" else {"log_id", "cycle"}
+    return [c for c in schema[table] if c.name not in skip and not c.generated]
 
 
-def _insert_records(con: duckdb.DuckDBPyConnection, path: Path, table: str, where: str, log_id: str, step: int) -> None:
-    cols = _columns(con, table)
-    exprs = []
-    for name, dtype in cols:
-        if name == "cycle":
-            exprs.append(f"(cast(j->>'TimeStamp' as bigint) // {step})::integer as cycle")
-        elif dtype == "JSON":
-            exprs.append(f"j->'{name}' as {name}")
-        else:
-            exprs.append(f"cast(j->>'{name}' as {dtype}) as {name}")
+def _record_columns(schema: dict[str, list[Column]]) -> dict[str, list[Column]]:
+    """RecordType -> the columns of its table."""
+    out = {record: _carried(schema, table) for record, table in RECORD_TABLES.items()}
+    out["Log"] = _carried(schema, "log")
+    out["Event"] = [c for t in EVENT_TABLES for c in _carried(schema, t)]
+    return out
+
+
+def _structure(columns: list[Column]) -> str:
+    """The json_transform structure of every key: numbers and JSON as JSON text (so a string is not taken for a
+    number), everything else as text."""
+    kinds: dict[str, str] = {"TimeStamp": "JSON", "RecordType": "VARCHAR", "StepMs": "JSON", "LogId": "VARCHAR",
+                             "Table": "VARCHAR", "stem": "VARCHAR"}
+    for c in columns:
+        kinds[c.name] = "JSON" if c.numeric or c.type == "JSON" else "VARCHAR"
+    return "{" + ", ".join(f'"{k}": "{v}"' for k, v in kinds.items()) + "}"
+
+
+def _list(names: set[str] | list[str]) -> str:
+    return "[" + ", ".join("'" + n + "'" for n in sorted(names)) + "]"
+
+
+def _diagnose(con: duckdb.DuckDBPyConnection, source: SourceText, error: duckdb.Error) -> LogFormatError:
+    """The first line json_transform could not read, named (it only says a byte offset in one value)."""
+    bad = con.execute(
+        "select line_no from jsonl_line where not json_valid(line) or json_type(line::json) <> 'OBJECT' "
+        "order by line_no limit 1"
+    ).fetchone()
+    if bad:
+        return LogFormatError(source.path, bad[0], "not a JSON object")
+    return LogFormatError(source.path, None, f"cannot read the records ({error})")
+
+
+def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
+                schema: dict[str, list[Column]]) -> JsonlInfo:
+    """Check every record and stage typed rows, one table per raw table (jsonl_env_state, ...).
+
+    Each line is parsed once, into a struct of every key any record may carry; the values are then checked
+    like an rcg's or an rcl's (`checks.bad_values`), and a key no record of its type carries is refused by name.
+    """
+    skipped: list[tuple[int, str]] = []
+    stage_lines(con, source, "jsonl_line")
+    per_record = _record_columns(schema)
+    every = {c.name: c for cols in per_record.values() for c in cols}
     try:
         con.execute(
-            f"insert into {table} by name select $log_id as log_id, {', '.join(exprs)} from _jsonl where {where} order by line_no",
-            {"log_id": log_id},
+            f"""
+            create or replace table jsonl_rec as
+            select line_no, json_transform(line, $structure) as j, json_keys(line) as keys
+            from jsonl_line
+            """,
+            {"structure": _structure(list(every.values()))},
         )
     except duckdb.Error as error:
-        first = con.execute(f"select min(line_no) from _jsonl where {where}").fetchone()[0]
-        raise LogFormatError(path, first, f"{table} records do not fit the table ({error})") from error
+        raise _diagnose(con, source, error) from error
+    con.execute("drop table jsonl_line")
+    allowed = " ".join(
+        f"when '{record}' then {_list(RECORD_KEYS | EXTRA_KEYS.get(record, set()) | {c.name for c in cols} | ({'stem'} if record == 'Log' else set()))}"
+        for record, cols in per_record.items()
+    )
+    numbers = " ".join(
+        f"when j.\"{c.name}\" is not null and try_cast(j.\"{c.name}\"::varchar as double) is null "
+        f"then '{c.name} is not a number: ' || j.\"{c.name}\"::varchar"
+        for c in every.values() if c.numeric
+    )
+    header = con.execute(
+        "select count(*), min(line_no), arg_min(j.StepMs::varchar, line_no) from jsonl_rec where j.RecordType = 'Log'"
+    ).fetchone()
+    step = _step_ms(header[2]) if header[0] else STEP_MS
+    bad = con.execute(
+        f"""
+        select line_no, case
+            when j is null then 'not a JSON object'
+            when j.RecordType is null then 'no RecordType'
+            when j.RecordType not in {tuple(per_record)} then 'unknown RecordType ' || j.RecordType
+            when len(list_filter(keys, lambda k: not list_contains(case j.RecordType {allowed} end, k))) > 0
+                then 'unknown key ' || list_filter(keys, lambda k: not list_contains(case j.RecordType {allowed} end, k))[1]
+                     || ' in a ' || j.RecordType || ' record'
+            when j.RecordType = 'Event' and coalesce(j."Table", '') not in {EVENT_TABLES}
+                then 'an Event record names its Table: referee_event or team_event'
+            when j.RecordType = 'Log' and line_no <> $first_log then 'a second Log record'
+            when j.RecordType = 'Log' and $step is null then 'StepMs is not a positive number'
+            when try_cast(j.TimeStamp::varchar as double) is null then 'no numeric TimeStamp'
+            when not isfinite(j.TimeStamp::varchar::double) then 'TimeStamp is not a finite number'
+            when j.TimeStamp::varchar::double < 0 then 'negative TimeStamp ' || {shown('j.TimeStamp::varchar::double')}
+            when j.TimeStamp::varchar::double % $step_ms <> 0
+                then 'TimeStamp ' || {shown('j.TimeStamp::varchar::double')} || ' is not a multiple of StepMs'
+            {numbers}
+        end as reason
+        from jsonl_rec where reason is not null order by line_no
+        """,
+        {"first_log": header[1] or 0, "step": step, "step_ms": step or STEP_MS},
+    ).fetchall()
+    bad = first_reason_per_line(bad)
+    report_bad_lines(source, bad, lenient, skipped)
+    if bad:
+        con.execute("delete from jsonl_rec where line_no in (select unnest($lines))", {"lines": [b[0] for b in bad]})
+    step_ms = step or STEP_MS
+    tables = ["log", *RECORD_TABLES.values(), *EVENT_TABLES]
+    for table in tables:
+        _stage_table(con, schema, table, step_ms)
+    bad = []
+    for table in tables:
+        bad += bad_values(con, f"jsonl_{table}", schema[table], line="jsonl_line")
+    bad += con.execute(
+        """
+        select max(jsonl_line), 'the same player twice at one time (cycle ' || cycle::bigint || ', stopped '
+               || stopped::bigint || ', ' || side || ' ' || unum::bigint || ')'
+        from jsonl_agent_state where isfinite(cycle) and isfinite(stopped) and isfinite(unum)
+        group by cycle, stopped, side, unum having count(*) > 1
+        union all
+        select max(jsonl_line), 'two EnvState records at one time (cycle ' || cycle::bigint || ', stopped '
+               || stopped::bigint || ')'
+        from jsonl_env_state where isfinite(cycle) and isfinite(stopped) group by cycle, stopped having count(*) > 1
+        """
+    ).fetchall()
+    bad = first_reason_per_line(bad)
+    report_bad_lines(source, bad, lenient, skipped)
+    if bad:
+        for table in tables:
+            con.execute(f"delete from jsonl_{table} where jsonl_line in (select unnest($lines))",
+                        {"lines": [b[0] for b in bad]})
+    con.execute("drop table jsonl_rec")
+    row = con.execute("select * exclude (jsonl_line) from jsonl_log limit 1")
+    names = [d[0] for d in row.description]
+    values = row.fetchone()
+    log = dict(zip(names, values)) if values else {}
+    return JsonlInfo(log, tables[1:], skipped)
+
+
+def _step_ms(text: str | None) -> float | None:
+    """The Log record's StepMs (milliseconds per cycle; 100 when absent), or None when it is not a positive number."""
+    if text is None or text == "null":
+        return STEP_MS
+    try:
+        step = float(text)
+    except ValueError:
+        return None
+    return step if math.isfinite(step) and 0 < step <= 1e6 else None
+
+
+def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]], table: str, step: float) -> None:
+    """jsonl_<table>: the records of one table, numbers as DOUBLE (checked before they are cast)."""
+    if table == "log":
+        where = "j.RecordType = 'Log'"
+    elif table in EVENT_TABLES:
+        where = f"j.RecordType = 'Event' and j.\"Table\" = '{table}'"
+    else:
+        where = f"j.RecordType = '{next(r for r, t in RECORD_TABLES.items() if t == table)}'"
+    exprs = ["line_no as jsonl_line"]  # the line in the JSONL file (env_state's own line_no is the rcg's)
+    if table in TIMED:
+        exprs.append(f"j.TimeStamp::varchar::double / {float(step)!r} as cycle")
+    for c in _carried(schema, table):
+        if c.numeric:
+            exprs.append(f'try_cast(j."{c.name}"::varchar as double) as "{c.name}"')
+        else:
+            exprs.append(f'j."{c.name}" as "{c.name}"')
+    con.execute(f"create or replace table jsonl_{table} as select {', '.join(exprs)} from jsonl_rec where {where}")

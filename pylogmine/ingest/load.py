@@ -1,24 +1,29 @@
 """Loading matches: pair files by stem, parse each into staging tables, then write one transaction.
 
-Parsing, checking and typing happen in an in-memory stage before anything touches the real tables (the
-rcg and the rcl on two threads, each with its own cursor), and the inserts of one match run in a single
-transaction, so a bad file leaves the database exactly as it was.
+Every format is an adapter: `parse(cursor, source, lenient, schema)` checks a file and stages its typed rows,
+and the object it returns gives the log row's columns it knows (`log_row`) and writes its rows (`write`).
+Everything else is here, once for every format: reading and hashing the files (a match's id is the hash of
+their text, whatever a file claims), "already loaded", --replace, checking that an rcg and an rcl are of one
+match, the log row, the transaction and the row counts. Parsing happens in an in-memory stage before
+anything touches the real tables (the rcg and the rcl on two threads, each with its own cursor), so a bad
+file leaves the database exactly as it was.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, TypeVar
+from typing import Any, Callable, Protocol
 
 import duckdb
 
-from ..errors import IngestError
-from .rcg import RcgInfo, insert_rcg, parse_rcg
-from .rcl import RclInfo, insert_rcl, parse_rcl, teams_from_stem
+from ..errors import IngestError, PylogmineError
+from .checks import Column, read_schema
+from .jsonl import parse_jsonl
+from .rcg import parse_rcg
+from .rcl import parse_rcl, teams_from_stem
 from .source import (
     LogFormatError,
     SourceText,
@@ -30,7 +35,28 @@ from .source import (
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
 
-T = TypeVar("T")
+
+
+class Parsed(Protocol):
+    """What an adapter's parse leaves: one file's rows staged and checked, waiting for the transaction."""
+
+    kind: str
+    skipped: list[tuple[int, str]]
+
+    @property
+    def teams(self) -> list[str]: ...
+
+    def log_row(self, team_l: str | None, team_r: str | None) -> dict[str, Any]: ...
+
+    def write(self, con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None: ...
+
+
+Adapter = Callable[[duckdb.DuckDBPyConnection, SourceText, bool, dict[str, list[Column]]], Parsed]
+ADAPTERS: dict[str, Adapter] = {"rcg": parse_rcg, "rcl": parse_rcl, "jsonl": parse_jsonl}
+
+
+class IngestInterrupted(IngestError, KeyboardInterrupt):
+    """Ctrl-C during an ingest: the match being loaded was rolled back; said in one line like any refusal."""
 
 
 @dataclass
@@ -64,39 +90,65 @@ def group_by_match(paths: list[Path]) -> dict[str, dict[str, Path]]:
 
 def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: bool = False,
                  lenient: bool = False) -> list[IngestResult]:
-    results = []
+    """Load every match of `paths`, one transaction each; a refusal says which matches were loaded before it."""
+    groups = group_by_match(paths)
+    for files in groups.values():
+        if "jsonl" in files and len(files) > 1:
+            raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
+    schema = read_schema(con, TABLES)
+    results: list[IngestResult] = []
     with ThreadPoolExecutor(2) as pool:  # a match's two files are read, then parsed, side by side
-        for stem, files in group_by_match(paths).items():
-            if "jsonl" in files:
-                if len(files) > 1:
-                    raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
-                from .jsonl import ingest_jsonl
-
-                results.append(ingest_jsonl(con, stem, files["jsonl"], replace=replace))
-            else:
-                results.append(ingest_match(con, pool, stem, files, replace=replace, lenient=lenient))
+        for stem, files in groups.items():
+            try:
+                results.append(ingest_match(con, pool, schema, stem, files, replace=replace, lenient=lenient))
+            except KeyboardInterrupt:
+                raise IngestInterrupted(f"interrupted: nothing of match {stem} was written{_before(results)}") from None
+            except PylogmineError as error:
+                if not any(r.status != "already loaded" for r in results):
+                    raise
+                raise _with_note(error, _before(results)) from error
     return results
 
 
-def _on_stage(con: duckdb.DuckDBPyConnection, name: str, parse: Callable[..., T], *args: Any) -> T:
-    """Run a parser on its own cursor, in the stage database `name` (DuckDB runs cursors side by side)."""
+def _before(results: list[IngestResult]) -> str:
+    done = [r.stem for r in results if r.status != "already loaded"]
+    return f"; loaded before it: {', '.join(done)}" if done else ""
+
+
+def _with_note(error: PylogmineError, note: str) -> PylogmineError:
+    """The same refusal, saying what the command had loaded (committed) before it."""
+    if isinstance(error, LogFormatError):
+        return LogFormatError(error.path, error.line, error.reason + note)
+    return type(error)(f"{error}{note}")
+
+
+def _on_stage(con: duckdb.DuckDBPyConnection, kind: str, source: SourceText, lenient: bool,
+              schema: dict[str, list[Column]], cursors: list[duckdb.DuckDBPyConnection]) -> Parsed:
+    """Run a format's adapter on its own cursor, in its stage database (DuckDB runs cursors side by side)."""
     cursor = con.cursor()
+    cursors.append(cursor)
     try:
-        cursor.execute(f"use {stage(name)}")
-        return parse(cursor, *args)
+        cursor.execute(f"use {stage(kind)}")
+        return ADAPTERS[kind](cursor, source, lenient, schema)
     finally:
         cursor.close()
 
 
-def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, stem: str, files: dict[str, Path],
-                 replace: bool = False, lenient: bool = False) -> IngestResult:
-    """Load one match (an rcg, an rcl, or both) in one transaction, using the pool's two threads."""
+def match_id(sources: dict[str, SourceText]) -> str:
+    """A match's id: the hash of its files' text (decompressed), so the same match from plain or gzip files, or
+    from a copy under another name, is the same match, and a file cannot claim to be another."""
+    return hashlib.blake2b("|".join(f"{k}:{s.digest}" for k, s in sorted(sources.items())).encode(),
+                           digest_size=8).hexdigest()
+
+
+def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schema: dict[str, list[Column]],
+                 stem: str, files: dict[str, Path], replace: bool = False, lenient: bool = False) -> IngestResult:
+    """Load one match (an rcg, an rcl, both, or a JSONL file) in one transaction, using the pool's two threads."""
     kinds = sorted(files)
     sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient), kinds)))  # zlib, blake2b free the GIL
-    log_id = hashlib.blake2b("|".join(f"{k}:{s.digest}" for k, s in sorted(sources.items())).encode(),
-                             digest_size=8).hexdigest()
+    log_id = match_id(sources)
     result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()],
-                          [k for k in ("rcg", "rcl") if k not in files])
+                          [k for k in ("rcg", "rcl") if k not in files and "jsonl" not in files])
     if con.execute("select count(*) from log where log_id = ?", [log_id]).fetchone()[0]:
         if not replace:
             result.status = "already loaded"
@@ -116,12 +168,12 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, stem:
     for kind in kinds:
         con.execute(f"attach ':memory:' as {stage(kind)}")
     try:
-        infos = _parse_and_write(con, pool, log_id, stem, files, sources, lenient, old_ids)
+        parsed = _parse_and_write(con, pool, schema, log_id, stem, files, sources, lenient, old_ids)
     finally:
         for kind in kinds:
             con.execute(f"detach {stage(kind)}")
         con.execute("reset preserve_insertion_order")
-    for kind, info in infos.items():
+    for kind, info in parsed.items():
         skipped = [*sources[kind].skipped, *info.skipped]
         result.skipped_lines.extend((str(files[kind]), line, reason) for line, reason in skipped)
     for table in TABLES:
@@ -129,47 +181,95 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, stem:
     return result
 
 
-def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, log_id: str, stem: str,
-                     files: dict[str, Path], sources: dict[str, SourceText], lenient: bool,
-                     old_ids: list[str]) -> dict[str, RcgInfo | RclInfo]:
+def _settle(jobs: dict[str, Future], cursors: list[duckdb.DuckDBPyConnection]) -> None:
+    """After a failure: stop the parses still running and wait for them, so their stages can be detached."""
+    for cursor in cursors:
+        try:
+            cursor.interrupt()
+        except duckdb.Error:  # closed already
+            pass
+    for job in jobs.values():
+        try:
+            job.result()
+        except BaseException:  # noqa: BLE001 - the first failure is the one reported
+            pass
+
+
+def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schema: dict[str, list[Column]],
+                     log_id: str, stem: str, files: dict[str, Path], sources: dict[str, SourceText], lenient: bool,
+                     old_ids: list[str]) -> dict[str, Parsed]:
     """Parse on the pool's two threads while this one writes what is ready, all in one transaction: the
     rcg's rows are written while the rcl is parsed (the rcg's team line names the teams).
 
     While both files are parsed, each query gets half of DuckDB's threads: two queries on all of them would
     fight over the cores (~5% more CPU on two); the writes get them all back.
     """
+    kinds = sorted(files)  # rcg before rcl
+    cursors: list[duckdb.DuckDBPyConnection] = []
     threads = con.execute("select current_setting('threads')").fetchone()[0]
     con.execute(f"set threads = {max(1, threads // 2)}")
+    jobs = {k: pool.submit(_on_stage, con, k, sources[k], lenient, schema, cursors) for k in kinds}
     try:
-        rcg_job = pool.submit(_on_stage, con, "rcg", parse_rcg, sources["rcg"], lenient) if "rcg" in files else None
-        rcl_job = pool.submit(_on_stage, con, "rcl", parse_rcl, sources["rcl"], lenient) if "rcl" in files else None
-        rcg = rcg_job.result() if rcg_job else None
-    finally:
-        con.execute(f"set threads = {threads}")
-    con.execute("begin transaction")
-    try:
-        for old in old_ids:
-            for table in TABLES:
-                con.execute(f"delete from {table} where log_id = ?", [old])
-        early = rcg is not None and rcg.team_l is not None
-        if early:
-            insert_rcg(con, log_id, rcg.team_l, rcg.team_r)
-        rcl = rcl_job.result() if rcl_job else None
-        team_l, team_r = _insert_log(con, log_id, stem, files, rcg, rcl)
-        if rcg is not None and not early:
-            insert_rcg(con, log_id, team_l, team_r)
-        if rcl is not None:
-            insert_rcl(con, log_id, team_l, team_r)
-        con.execute("commit")
-    except BaseException:  # an interrupt too: nothing of the match stays
-        con.execute("rollback")
+        try:
+            first = jobs[kinds[0]].result()
+        finally:
+            con.execute(f"set threads = {threads}")
+        con.execute("begin transaction")
+        try:
+            for old in old_ids:
+                for table in TABLES:
+                    con.execute(f"delete from {table} where log_id = ?", [old])
+            written = set()
+            if first.kind == "rcg" and len(first.teams) == 2:
+                first.write(con, log_id, *first.teams)
+                written.add(first.kind)
+            parsed = {k: job.result() for k, job in jobs.items()}
+            check_pair(files, sources, parsed)
+            team_l, team_r = _teams(stem, parsed)
+            _insert_log(con, log_id, stem, files, parsed, team_l, team_r)
+            for kind, info in parsed.items():
+                if kind not in written:
+                    info.write(con, log_id, team_l, team_r)
+            con.execute("commit")
+        except BaseException:  # an interrupt too: nothing of the match stays
+            con.execute("rollback")
+            raise
+    except BaseException:
+        _settle(jobs, cursors)
         raise
-    return {k: v for k, v in (("rcg", rcg), ("rcl", rcl)) if v is not None}
+    return parsed
 
 
-def _teams(stem: str, rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | None, str | None]:
-    if rcg is not None and rcg.team_l is not None:
-        return rcg.team_l, rcg.team_r
+def check_pair(files: dict[str, Path], sources: dict[str, SourceText], parsed: dict[str, Parsed]) -> None:
+    """An rcg and an rcl of one stem must be of one match: the rcl's teams are the rcg's, and (unless lenient
+    mode cut either file) both end at the same cycle and the rcl's referee counts the rcg's goals."""
+    rcg, rcl = parsed.get("rcg"), parsed.get("rcl")
+    if rcg is None or rcl is None:
+        return
+    where = f"the game record {files['rcg'].name} is"
+    if len(rcg.teams) == 2:
+        stranger = [t for t in rcl.teams if t not in rcg.teams]
+        if stranger:
+            raise LogFormatError(files["rcl"], None, f"commands of team {stranger[0]}, but {where} a match of "
+                                 f"{rcg.teams[0]} and {rcg.teams[1]}: the two files are of different matches")
+    if any(s.skipped for s in sources.values()) or rcg.skipped or rcl.skipped:
+        return
+    if rcg.last_cycle is not None and rcl.last_cycle is not None and abs(rcg.last_cycle - rcl.last_cycle) > 1:
+        raise LogFormatError(files["rcl"], None, f"it ends at cycle {rcl.last_cycle}, but {where} ends at "
+                             f"{rcg.last_cycle}: the two files are of different matches")
+    final = rcg.final_team
+    if final is not None and (final["score_l"], final["score_r"]) != rcl.goals:
+        raise LogFormatError(files["rcl"], None, f"its referee counts {rcl.goals[0]}-{rcl.goals[1]} goals, but "
+                             f"{where} {final['score_l']}-{final['score_r']}: the two files are of different matches")
+
+
+def _teams(stem: str, parsed: dict[str, Parsed]) -> tuple[str | None, str | None]:
+    rcg, rcl, jsonl = parsed.get("rcg"), parsed.get("rcl"), parsed.get("jsonl")
+    if jsonl is not None:
+        log = jsonl.log_row(None, None)
+        return log.get("team_l"), log.get("team_r")
+    if rcg is not None and len(rcg.teams) == 2:
+        return rcg.teams[0], rcg.teams[1]
     left, right = teams_from_stem(stem)
     if rcl is not None and rcl.teams:
         known = set(rcl.teams)
@@ -180,30 +280,19 @@ def _teams(stem: str, rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | N
 
 
 def _insert_log(con: duckdb.DuckDBPyConnection, log_id: str, stem: str, files: dict[str, Path],
-                rcg: RcgInfo | None, rcl: RclInfo | None) -> tuple[str | None, str | None]:
-    team_l, team_r = _teams(stem, rcg, rcl)
-    final = (rcg.final_team if rcg else None) or {}
-    protocol = rcl.protocol if rcl else {}
-    spans = [(rcg.first_cycle, rcg.last_cycle)] if rcg else []
-    spans += [(rcl.first_cycle, rcl.last_cycle)] if rcl else []
-    cycles = [c for span in spans for c in span if c is not None]
-    con.execute(
-        """
-        insert into log values (?, ?, ?, ?, null, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, current_timestamp)
-        """,
-        [
-            log_id, stem, str(files["rcg"]) if "rcg" in files else None, str(files["rcl"]) if "rcl" in files else None,
-            rcg.version if rcg else None, protocol.get(team_l), protocol.get(team_r), team_l, team_r,
-            final.get("score_l"), final.get("score_r"), final.get("pen_score_l"), final.get("pen_miss_l"),
-            final.get("pen_score_r"), final.get("pen_miss_r"),
-            min(cycles) if cycles else None, max(cycles) if cycles else None,
-            rcg.show_count if rcg else None, rcl.line_count if rcl else None,
-            _compact(rcg.server_param) if rcg else None, _compact(rcg.player_param) if rcg else None,
-        ],
-    )
-    return team_l, team_r
-
-
-def _compact(params: dict) -> str:
-    """JSON as DuckDB writes it, so a JSONL round trip reproduces the stored text."""
-    return json.dumps(params, separators=(",", ":"))
+                parsed: dict[str, Parsed], team_l: str | None, team_r: str | None) -> None:
+    """The match's log row: what each file knows, the cycles spanning them all."""
+    row: dict[str, Any] = {}
+    cycles = []
+    for info in parsed.values():
+        part = info.log_row(team_l, team_r)
+        cycles += [part.pop(k) for k in ("first_cycle", "last_cycle") if k in part]
+        row.update(part)
+    cycles = [c for c in cycles if c is not None]
+    row.update({"log_id": log_id, "stem": stem, "team_l": team_l, "team_r": team_r,
+                "first_cycle": min(cycles) if cycles else None, "last_cycle": max(cycles) if cycles else None})
+    for kind, path in files.items():
+        row[f"{kind}_file"] = str(path)
+    names = list(row)
+    con.execute(f"insert into log ({', '.join(names)}, ingested_at) values ({', '.join('?' for _ in names)}, "
+                "current_timestamp)", [row[n] for n in names])

@@ -8,11 +8,13 @@ read; values are then cast, by token position, from the text exactly as the serv
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import duckdb
 
+from .checks import BOUNDS, PARAM_BOUND, Column, bad_values, first_reason_per_line, out_of_order, shown
 from .source import LogFormatError, SourceText, report_bad_lines, stage, stage_lines
 
 STAGE = stage("rcg")
@@ -30,8 +32,7 @@ PLAYER_TYPE_COLUMNS = [
     "kickable_margin", "kick_rand", "extra_stamina", "effort_max", "effort_min", "kick_power_rate",
     "foul_detect_probability", "catchable_area_l_stretch",
 ]
-# Values outside these bounds are not something a server writes: treat them as corrupt.
-LIMITS = {"position": 1000.0, "velocity": 100.0, "angle": 360.0, "stamina": 1e7}
+MAX_CYCLE_STEP = 100   # the most cycles one show may be ahead of the one before it
 
 
 @dataclass
@@ -46,6 +47,25 @@ class RcgInfo:
     last_cycle: int | None
     show_count: int
     skipped: list[tuple[int, str]]
+    kind: str = "rcg"
+
+    @property
+    def teams(self) -> list[str]:
+        """The teams the last team line names, left first (none before the first team line)."""
+        return [t for t in (self.team_l, self.team_r) if t is not None]
+
+    def log_row(self, team_l: str | None, team_r: str | None) -> dict[str, Any]:
+        """The log row's columns this file knows."""
+        final = self.final_team or {}
+        return {
+            "rcg_version": self.version, "first_cycle": self.first_cycle, "last_cycle": self.last_cycle,
+            "show_count": self.show_count, "server_param": compact_json(self.server_param),
+            "player_param": compact_json(self.player_param),
+            **{k: final.get(k) for k in ("score_l", "score_r", "pen_score_l", "pen_miss_l", "pen_score_r", "pen_miss_r")},
+        }
+
+    def write(self, con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+        insert_rcg(con, log_id, team_l, team_r)
 
 
 def _version(source: SourceText) -> int:
@@ -59,10 +79,12 @@ def _version(source: SourceText) -> int:
     raise LogFormatError(source.path, 1, f"not an rcg game log: the first line is {head[:20]!r}, expected ULG4, ULG5 or ULG6")
 
 
-def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RcgInfo:
+def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
+              schema: dict[str, list[Column]]) -> RcgInfo:
     """Check every line and stage typed rows (rcg_env, rcg_player, rcg_event, rcg_player_type).
 
-    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcl's parse.
+    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcl's parse;
+    `schema` is the raw tables' columns, which the staged values are checked against.
     """
     version = _version(source)
     skipped: list[tuple[int, str]] = []
@@ -95,7 +117,7 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         select line_no, cycle,
                (row_number() over (partition by cycle order by line_no) - 1)::integer as stopped,
                (row_number() over (order by line_no) - 1)::integer as show_no
-        from (select line_no, try_cast(split_part(left(line, 24), ' ', 2) as integer) as cycle
+        from (select line_no, try_cast(split_part(left(line, 24), ' ', 2) as double) as cycle
               from rcg_line where starts_with(line, '(show '))
         where cycle is not null
         """
@@ -103,22 +125,21 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     if bad:
         con.execute("delete from rcg_line where line_no in (select unnest(?))", [[b[0] for b in bad]])
 
-    params = _parse_params(con)
+    params = _parse_params(con, source, lenient, skipped)
     _parse_events(con)
     _parse_shows(con)
-
-    teams = con.execute(
-        "select team_l, team_r, score_l, score_r, pen_score_l, pen_miss_l, pen_score_r, pen_miss_r "
-        "from rcg_event where kind = 'team' order by line_no desc limit 1"
-    ).fetchone()
-    final_team = None
-    if teams:
-        keys = ["team_l", "team_r", "score_l", "score_r", "pen_score_l", "pen_miss_l", "pen_score_r", "pen_miss_r"]
-        final_team = dict(zip(keys, teams))
-    first, last, count = con.execute("select min(cycle), max(cycle), count(*) from rcg_env").fetchone()
     _parse_players(con, version)
     con.execute("drop table rcg_line")  # every line is parsed: its memory goes to the next steps (page faults are dear)
-    check_rcg(con, source, lenient, skipped)
+    check_rcg(con, source, lenient, skipped, schema)
+    first, last, count = con.execute("select min(cycle)::integer, max(cycle)::integer, count(*) from rcg_env").fetchone()
+    if count == 0:
+        raise LogFormatError(source.path, None, "no show lines: a game record without shows holds no match")
+    keys = ["team_l", "team_r", "score_l", "score_r", "pen_score_l", "pen_miss_l", "pen_score_r", "pen_miss_r"]
+    teams = con.execute(
+        f"select {', '.join(keys[:2])}, {', '.join(f'{k}::integer' for k in keys[2:])} "
+        "from rcg_event where kind = 'team' order by line_no desc limit 1"
+    ).fetchone()
+    final_team = dict(zip(keys, teams)) if teams else None
     return RcgInfo(
         version=version,
         server_param=params.get("server_param", {}),
@@ -133,6 +154,11 @@ def parse_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
     )
 
 
+def compact_json(params: dict) -> str:
+    """JSON as DuckDB writes it, so a JSONL round trip reproduces the stored text."""
+    return json.dumps(params, separators=(",", ":"))
+
+
 def _typed(value: str) -> Any:
     if value.startswith('"'):
         return value[1:-1]
@@ -143,7 +169,19 @@ def _typed(value: str) -> Any:
     return int(number) if number.is_integer() and "." not in value and "e" not in value.lower() else number
 
 
-def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
+def _param_problem(kind: str, record: dict[str, Any], type_id: Any) -> str | None:
+    """Why a parameter line cannot be stored as JSON, or None: every number finite and of a sane size."""
+    for name, value in record.items():
+        if isinstance(value, (int, float)) and not (math.isfinite(value) and abs(value) <= PARAM_BOUND):
+            return f"absurd {kind} value ({name} {value})"
+    if kind == "player_type":
+        if not isinstance(type_id, int) or not 0 <= type_id <= BOUNDS["id"][1]:
+            return f"absurd player_type id ({type_id})"
+    return None
+
+
+def _parse_params(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
+                  skipped: list[tuple[int, str]]) -> dict[str, dict[str, Any]]:
     rows = con.execute(
         """
         select line_no, regexp_extract(line, '^\\(([a-z_]+)', 1) as kind,
@@ -157,12 +195,18 @@ def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
     ).fetchall()
     out: dict[str, dict[str, Any]] = {}
     types = []
-    for _, kind, names, values in rows:
+    bad = []
+    for line_no, kind, names, values in rows:
         record = {n: _typed(v) for n, v in zip(names, values)}
-        if kind == "player_type":
-            types.append(record)
+        type_id = record.get("id", len(types))  # the n-th player_type line, when it names no id
+        problem = _param_problem(kind, record, type_id)
+        if problem is not None:
+            bad.append((line_no, problem))
+        elif kind == "player_type":
+            types.append((type_id, record))
         else:
             out[kind] = record
+    report_bad_lines(source, bad, lenient, skipped)
     con.execute(
         "create or replace table rcg_player_type as select * from (select 0 as id, ''::json as params) where false"
     )
@@ -170,7 +214,7 @@ def _parse_params(con: duckdb.DuckDBPyConnection) -> dict[str, dict[str, Any]]:
         con.execute(
             "create or replace table rcg_player_type as "
             "select cast(unnest(?) as integer) as id, cast(unnest(?) as json) as params",
-            [[int(t.get("id", i)) for i, t in enumerate(types)], [json.dumps(t, separators=(",", ":")) for t in types]],
+            [[i for i, _ in types], [json.dumps(t, separators=(",", ":")) for _, t in types]],
         )
     return out
 
@@ -181,17 +225,17 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
         create or replace table rcg_event as
         with
         playmode as (
-            select line_no, cast(regexp_extract(line, '^\\(playmode (\\d+)', 1) as integer) as cycle,
+            select line_no, cast(regexp_extract(line, '^\\(playmode (\\d+)', 1) as double) as cycle,
                    'playmode' as kind, regexp_extract(line, '^\\(playmode \\d+ ([a-z_]+)', 1) as playmode,
-                   null::varchar as team_l, null::varchar as team_r, null::integer as score_l, null::integer as score_r,
-                   null::integer as pen_score_l, null::integer as pen_miss_l, null::integer as pen_score_r,
-                   null::integer as pen_miss_r, null::integer as board, null::varchar as message
+                   null::varchar as team_l, null::varchar as team_r, null::double as score_l, null::double as score_r,
+                   null::double as pen_score_l, null::double as pen_miss_l, null::double as pen_score_r,
+                   null::double as pen_miss_r, null::double as board, null::varchar as message
             from rcg_line where starts_with(line, '(playmode ')
         ),
         team as (
-            select line_no, t.cycle::integer, 'team', null, t.team_l, t.team_r, t.score_l::integer, t.score_r::integer,
-                   nullif(t.psl, '')::integer, nullif(t.pml, '')::integer, nullif(t.psr, '')::integer,
-                   nullif(t.pmr, '')::integer, null, null
+            select line_no, t.cycle::double, 'team', null, t.team_l, t.team_r, t.score_l::double, t.score_r::double,
+                   nullif(t.psl, '')::double, nullif(t.pml, '')::double, nullif(t.psr, '')::double,
+                   nullif(t.pmr, '')::double, null, null
             from (
                 select line_no, regexp_extract(line, '^\\(team (\\d+) (\\S+) (\\S+) (\\d+) (\\d+)(?: (\\d+) (\\d+) (\\d+) (\\d+))?\\)$',
                     ['cycle', 'team_l', 'team_r', 'score_l', 'score_r', 'psl', 'pml', 'psr', 'pmr']) as t
@@ -199,8 +243,8 @@ def _parse_events(con: duckdb.DuckDBPyConnection) -> None:
             )
         ),
         msg as (
-            select line_no, m.cycle::integer, 'msg', null, null, null, null, null, null, null, null, null,
-                   m.board::integer, m.message
+            select line_no, m.cycle::double, 'msg', null, null, null, null, null, null, null, null, null,
+                   m.board::double, m.message
             from (
                 select line_no, regexp_extract(line, '^\\(msg (\\d+) (\\d+) "(.*)"\\)$', ['cycle', 'board', 'message']) as m
                 from rcg_line where starts_with(line, '(msg ')
@@ -234,7 +278,7 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
         create or replace table rcg_env as
         with
         shows as (
-            select line_no, h.cycle::integer as cycle, h.bx::double as ball_x, h.by::double as ball_y,
+            select line_no, h.cycle::double as cycle, h.bx::double as ball_x, h.by::double as ball_y,
                    h.bvx::double as ball_vx, h.bvy::double as ball_vy
             from (
                 select line_no, regexp_extract(line, '^\\(show (\\d+) \\(\\(b\\) ({NUM}) ({NUM}) ({NUM}) ({NUM})\\)',
@@ -254,7 +298,7 @@ def _parse_shows(con: duckdb.DuckDBPyConnection) -> None:
         )
         select s.cycle, k.stopped, k.show_no,
                s.line_no::integer as line_no, s.playmode, s.ball_x, s.ball_y, s.ball_vx, s.ball_vy,
-               s.score_l::integer as score_l, s.score_r::integer as score_r
+               s.score_l, s.score_r
         from with_score as s
         inner join rcg_show_key as k using (line_no)
         """
@@ -275,11 +319,11 @@ def _player_columns(version: int) -> str:
     f_mark = after_s + 4 + capacity
     n_counters = 12 if version == 6 else 11
     counts = ", ".join(
-        f"t[{i - n_counters}]::integer as count_{name}" if i < n_counters else f"null::integer as count_{name}"
+        f"t[{i - n_counters}]::double as count_{name}" if i < n_counters else f"null::double as count_{name}"
         for i, name in enumerate(COUNTERS)
     )
     return f"""
-        t[1] as side, t[2]::integer as unum, t[3]::integer as player_type, t[4]::uinteger as state,
+        t[1] as side, t[2]::double as unum, t[3]::double as player_type, try_cast(t[4] as uinteger) as state,
         t[5]::double as x, t[6]::double as y, t[7]::double as vx, t[8]::double as vy,
         t[9]::double as body, t[10]::double as neck,
         case when k = 2 then t[11]::double end as point_x, case when k = 2 then t[12]::double end as point_y,
@@ -290,7 +334,7 @@ def _player_columns(version: int) -> str:
         t[{after_s + 3} + k]::double as recovery,
         {f"t[{after_s + 4} + k]::double" if capacity else "null::double"} as capacity,
         case when t[{f_mark} + k] = 'f' then t[{f_mark + 1} + k] end as attention_side,
-        case when t[{f_mark} + k] = 'f' then t[{f_mark + 2} + k]::integer end as attention_unum,
+        case when t[{f_mark} + k] = 'f' then t[{f_mark + 2} + k]::double end as attention_unum,
         {counts}"""
 
 
@@ -338,36 +382,37 @@ def insert_rcg(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
 
 
 def check_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
-              skipped: list[tuple[int, str]]) -> None:
-    """Values no server writes (checked on the staged rows); lenient mode drops those shows."""
-    limit = LIMITS
-    bad = con.execute(
+              skipped: list[tuple[int, str]], schema: dict[str, list[Column]]) -> None:
+    """Values no server writes, and a clock that does not run as a server's does (checked on the staged rows);
+    lenient mode drops those lines.
+
+    The clock: show cycles never go back, step at most MAX_CYCLE_STEP at a time (a server that misses cycles
+    skips one or two), and a cycle is shown again only while the clock is stopped (a playmode other than
+    play_on in force): a show repeated during play_on would invent a stoppage.
+    """
+    bad = [*bad_values(con, "rcg_env", schema["env_state"]), *bad_values(con, "rcg_player", schema["agent_state"]),
+           *bad_values(con, "rcg_event", schema["team_event"])]
+    bad += out_of_order(con, "rcg_env", "cycle", f"'cycle ' || {shown('cycle')}")
+    bad += con.execute(
         f"""
         select line_no, reason from (
             select line_no, case
-                when abs(x) > {limit['position']} or abs(y) > {limit['position']} then 'absurd player position'
-                when abs(vx) > {limit['velocity']} or abs(vy) > {limit['velocity']} then 'absurd player velocity'
-                when abs(body) > {limit['angle']} or abs(neck) > {limit['angle']} then 'absurd player angle'
-                when stamina > {limit['stamina']} then 'absurd stamina'
+                when playmode = 'play_on' and row_number() over (partition by cycle order by line_no) > 1
+                    then 'cycle ' || {shown('cycle')} || ' shown again during play_on (only a stopped clock repeats a cycle)'
+                when cycle - lag(cycle) over (order by line_no) > {MAX_CYCLE_STEP}
+                    then 'cycle jumps from ' || {shown('lag(cycle) over (order by line_no)')} || ' to ' || {shown('cycle')}
             end as reason
-            from rcg_player
-            union all
-            select line_no, case
-                when abs(ball_x) > {limit['position']} or abs(ball_y) > {limit['position']} then 'absurd ball position'
-                when abs(ball_vx) > {limit['velocity']} or abs(ball_vy) > {limit['velocity']} then 'absurd ball velocity'
-                when cycle > 1000000 then 'absurd cycle'
-            end
             from rcg_env
             union all
             select line_no, 'the same player twice in one show'
             from rcg_player group by line_no, side, unum having count(*) > 1
         )
         where reason is not null
-        order by line_no
         """
     ).fetchall()
+    bad = first_reason_per_line(bad)
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
         lines = {"lines": [b[0] for b in bad]}
-        con.execute("delete from rcg_player where line_no in (select unnest($lines))", lines)
-        con.execute("delete from rcg_env where line_no in (select unnest($lines))", lines)
+        for table in ("rcg_player", "rcg_env", "rcg_event"):
+            con.execute(f"delete from {table} where line_no in (select unnest($lines))", lines)

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import duckdb
 
+from .checks import Column, bad_values, first_reason_per_line, out_of_order, shown
 from .source import SourceText, report_bad_lines, stage, stage_lines
 
 STAGE = stage("rcl")
@@ -20,7 +22,9 @@ STAGE = stage("rcl")
 _ATOM = r'[^()"]|"[^"]*"'
 CMD_RE = rf'\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM}|\((?:{_ATOM})*\))*\))*\))*\)'
 NUMERIC_ACTIONS = {"dash": 1, "kick": 2, "turn": 1, "turn_neck": 1, "tackle": 1, "catch": 1, "move": 2}
-ABSURD = 1e6
+# how many numbers each may take at most, and the words it may take after them (tackle's foul flag)
+MAX_NUMBERS = {"dash": 2, "kick": 2, "turn": 1, "turn_neck": 1, "tackle": 1, "catch": 1, "move": 2}
+FLAGS = {"tackle": ("on", "off", "true", "false")}
 
 
 @dataclass
@@ -31,6 +35,16 @@ class RclInfo:
     first_cycle: int | None
     last_cycle: int | None
     skipped: list[tuple[int, str]]
+    goals: tuple[int, int] = (0, 0)  # goal_l_N and goal_r_N referee lines: the score an rcg must agree with
+    kind: str = "rcl"
+
+    def log_row(self, team_l: str | None, team_r: str | None) -> dict[str, Any]:
+        """The log row's columns this file knows."""
+        return {"protocol_l": self.protocol.get(team_l), "protocol_r": self.protocol.get(team_r),
+                "first_cycle": self.first_cycle, "last_cycle": self.last_cycle, "rcl_line_count": self.line_count}
+
+    def write(self, con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+        insert_rcl(con, log_id, team_l, team_r)
 
 
 def _scan_commands(body: str) -> list[str] | None:
@@ -84,10 +98,12 @@ def _diagnose(line: str) -> tuple[str | None, list[str] | None]:
     return None, commands
 
 
-def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool = False) -> RclInfo:
+def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
+              schema: dict[str, list[Column]]) -> RclInfo:
     """Check every line and stage every command, typed, in rcl_command (and rcl_referee the referee's).
 
-    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse.
+    Runs on a cursor whose default database is the in-memory stage, so it can run beside the rcg's parse;
+    `schema` is the raw tables' columns, which the staged values are checked against.
     """
     skipped: list[tuple[int, str]] = []
     stage_lines(con, source, "rcl_line")
@@ -116,14 +132,22 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         group by team order by first_line
         """
     ).fetchall()
-    first, last, count = con.execute(
-        "select min(split_part(line, ',', 1)::integer), max(split_part(line, ',', 1)::integer), count(*) from rcl_line"
-    ).fetchone()
-    count += len(bad)  # the file's lines, the skipped ones included
+    count = con.execute("select count(*) from rcl_line").fetchone()[0] + len(bad)  # the skipped lines included
+    con.execute(
+        """
+        create or replace table rcl_clock as
+        select line_no, split_part(line, ',', 1)::double as cycle,
+               split_part(split_part(line, chr(9), 1), ',', 2)::double as stopped
+        from rcl_line
+        """
+    )
     _parse_commands(con)
     _parse_referee(con)
     con.execute("drop table rcl_line")  # every line is parsed: its memory goes to the next steps (page faults are dear)
-    check_rcl(con, source, lenient, skipped)
+    check_rcl(con, source, lenient, skipped, schema)
+    first, last = con.execute("select min(cycle)::integer, max(cycle)::integer from rcl_clock").fetchone()
+    goals = con.execute("select count(*) filter (where playmode = 'goal_l'), count(*) filter (where playmode = 'goal_r') "
+                        "from rcl_referee").fetchone()
     return RclInfo(
         line_count=count,
         teams=[t for t, _, _ in inits],
@@ -131,6 +155,7 @@ def parse_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool 
         first_cycle=first,
         last_cycle=last,
         skipped=skipped,
+        goals=tuple(goals),
     )
 
 
@@ -143,12 +168,12 @@ def _parse_commands(con: duckdb.DuckDBPyConnection) -> None:
             -- who sent the line, once per line rather than per command; names are TEAM_UNUM, TEAM_Coach or
             -- Coach (checked by LINE_RE), and team names may hold '_': the team is what precedes the last one
             select line_no, cycle, stopped, sender, team,
-                   case when sender = 'player' then right(name, strpos(reverse(name), '_') - 1)::integer end as unum,
+                   case when sender = 'player' then right(name, strpos(reverse(name), '_') - 1)::double end as unum,
                    cmds
             from (
                 select line_no,
-                       split_part(line, ',', 1)::integer as cycle,
-                       split_part(split_part(line, chr(9), 1), ',', 2)::integer as stopped,
+                       split_part(line, ',', 1)::double as cycle,
+                       split_part(split_part(line, chr(9), 1), ',', 2)::double as stopped,
                        split_part(split_part(line, ': ', 1), 'Recv ', 2) as name,
                        substr(line, strpos(line, ': ') + 2) as cmds,
                        case when name = 'Coach' then 'trainer'
@@ -206,8 +231,8 @@ def _parse_referee(con: duckdb.DuckDBPyConnection) -> None:
     con.execute(
         r"""
         create or replace table rcl_referee as
-        select line_no, split_part(line, ',', 1)::integer as cycle,
-               split_part(split_part(line, ',', 2), chr(9), 1)::integer as stopped,
+        select line_no, split_part(line, ',', 1)::double as cycle,
+               split_part(split_part(line, ',', 2), chr(9), 1)::double as stopped,
                event, regexp_replace(event, '_\d+$', '') as playmode
         from (
             select *, regexp_extract(line, '\t\(referee ([A-Za-z0-9_]+)\)$', 1) as event
@@ -232,29 +257,49 @@ def insert_rcl(con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, 
 
 
 def check_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
-              skipped: list[tuple[int, str]]) -> None:
-    """Parameters no client can have meant (checked on the staged rows); lenient mode drops those lines."""
-    checks = " ".join(
+              skipped: list[tuple[int, str]], schema: dict[str, list[Column]]) -> None:
+    """Values no client can have meant, and a clock that runs backwards (checked on the staged rows);
+    lenient mode drops those lines.
+
+    The clock (cycle, stopped) of the lines never goes back: the server writes commands as it receives them.
+    A numeric command takes at most its numbers (and tackle its foul flag): `(turn 10 20 30 40)` is refused,
+    not stored as turn 10 with the rest as text.
+    """
+    needs = " ".join(
         f"when action = '{a}' and ({' or '.join(f'p{i + 1} is null' for i in range(n))}) "
         f"then '{a} needs {n} numeric parameter{'s' if n > 1 else ''}: ' || raw"
         for a, n in NUMERIC_ACTIONS.items()
     )
-    bad = con.execute(
+    extra = " ".join(
+        f"when action = '{a}' and ({'p2 is not null or ' if n == 1 else ''}arg is not null"
+        f"{' and arg not in (' + ', '.join(repr(f) for f in FLAGS[a]) + ')' if a in FLAGS else ''}) "
+        f"then '{a} takes at most {n} number{'s' if n > 1 else ''}"
+        f"{' and ' + '/'.join(FLAGS[a]) if a in FLAGS else ''}: ' || raw"
+        for a, n in MAX_NUMBERS.items()
+    )
+    bad = [*bad_values(con, "rcl_clock", schema["agent_action"]),
+           *bad_values(con, "rcl_command", schema["agent_action"], context="raw"),
+           *bad_values(con, "rcl_referee", schema["referee_event"])]
+    bad += out_of_order(con, "rcl_clock", "cycle * 1048576 + stopped",
+                        f"'cycle ' || {shown('cycle')} || ',' || {shown('stopped')}")
+    bad += con.execute(
         f"""
         select line_no, reason from (
             select line_no, case
                 when not regexp_full_match(action, '[A-Za-z_][A-Za-z0-9_]*') then 'command without a name: ' || raw
-                when isnan(p1) or isnan(p2) or isinf(p1) or isinf(p2) then 'NaN or infinite parameter: ' || raw
-                when abs(p1) > {ABSURD} or abs(p2) > {ABSURD} then 'absurd parameter: ' || raw
-                {checks}
+                {needs}
+                {extra}
             end as reason
             from rcl_command
-        ) where reason is not null order by line_no
+        ) where reason is not null
         """
     ).fetchall()
+    bad = first_reason_per_line(bad)
     report_bad_lines(source, bad, lenient, skipped)
     if bad:
-        con.execute("delete from rcl_command where line_no in (select unnest($lines))", {"lines": [b[0] for b in bad]})
+        lines = {"lines": [b[0] for b in bad]}
+        for table in ("rcl_command", "rcl_referee", "rcl_clock"):
+            con.execute(f"delete from {table} where line_no in (select unnest($lines))", lines)
 
 
 STEM = re.compile(r"^(?:\d{14}-)?(?P<left>.+?)(?:_(?P<sl>\d+))?-vs-(?P<right>.+?)(?:_(?P<sr>\d+))?$")

@@ -63,8 +63,11 @@ def _gunzip(path: Path, data: bytes) -> bytes:
         raise LogFormatError(path, None, f"corrupt gzip data ({error})") from error
     if not inflater.eof:
         raise TruncatedGzip(path, out[: out.rfind(b"\n") + 1])
-    if inflater.unused_data.startswith(b"\x1f\x8b"):  # concatenated members, as `cat a.gz b.gz` makes
-        out += _gunzip(path, inflater.unused_data)
+    rest = inflater.unused_data
+    if rest.startswith(b"\x1f\x8b"):  # concatenated members, as `cat a.gz b.gz` makes
+        out += _gunzip(path, rest)
+    elif rest:
+        raise LogFormatError(path, None, f"{len(rest)} bytes of junk after the gzip stream (a damaged or appended file)")
     return out
 
 
@@ -91,6 +94,12 @@ def read_source(path: Path, lenient: bool = False) -> SourceText:
     nul = data.find(b"\x00")
     if nul >= 0:
         raise LogFormatError(path, data.count(b"\n", 0, nul) + 1, "binary data (NUL byte) in a text log")
+    cr = data.find(b"\r")
+    if cr >= 0:  # no simulator writes one; a file copied through Windows has them on every line
+        line = data.count(b"\n", 0, cr) + 1
+        if data[cr + 1: cr + 2] == b"\n":
+            raise LogFormatError(path, line, "CRLF line endings: convert the file to LF endings (dos2unix)")
+        raise LogFormatError(path, line, "carriage return (\\r) inside a line")
     # DuckDB reads a plain file itself unless its name would be taken for a glob pattern
     keep = gzipped or any(c in str(path) for c in "*?[")
     return SourceText(path, hashlib.blake2b(data, digest_size=16).hexdigest(), data[:256].decode("utf-8", "replace"),
