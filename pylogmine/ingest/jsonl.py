@@ -133,17 +133,10 @@ def _record_columns(schema: dict[str, list[Column]]) -> dict[str, list[Column]]:
 
 
 def _structure(columns: list[Column]) -> str:
-    """The json_transform structure of every key: numbers and JSON as JSON text (so a string is not taken for a
-    number), everything else as text."""
-    kinds: dict[str, str] = {"TimeStamp": "JSON", "RecordType": "VARCHAR", "StepMs": "JSON", "LogId": "VARCHAR",
-                             "Table": "VARCHAR", "stem": "VARCHAR"}
-    for c in columns:
-        kinds[c.name] = "JSON" if c.numeric or c.type == "JSON" else "VARCHAR"
+    """The json_transform structure of one record type: JSON columns as JSON, every other value as its text (so a
+    string or an object where a number belongs is reported, not read as NULL)."""
+    kinds = {"TimeStamp": "VARCHAR", **{c.name: "JSON" if c.type == "JSON" else "VARCHAR" for c in columns}}
     return "{" + ", ".join(f'"{k}": "{v}"' for k, v in kinds.items()) + "}"
-
-
-def _list(names: set[str] | list[str]) -> str:
-    return "[" + ", ".join("'" + n + "'" for n in sorted(names)) + "]"
 
 
 def _diagnose(con: duckdb.DuckDBPyConnection, source: SourceText, error: duckdb.Error) -> LogFormatError:
@@ -161,70 +154,58 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
                 schema: dict[str, list[Column]]) -> JsonlInfo:
     """Check every record and stage typed rows, one table per raw table (jsonl_env_state, ...).
 
-    Each line is parsed once, into a struct of every key any record may carry; the values are then checked
-    like an rcg's or an rcl's (`checks.bad_values`), and a key no record of its type carries is refused by name.
+    A line is read three times: for its RecordType, for its keys (a key no record of its type carries is
+    refused by name) and into the columns of its table; the values are then checked like an rcg's or an
+    rcl's (`checks.bad_values`).
     """
     skipped: list[tuple[int, str]] = []
     stage_lines(con, source, "jsonl_line")
     per_record = _record_columns(schema)
-    every = {c.name: c for cols in per_record.values() for c in cols}
     try:
         con.execute(
-            f"""
-            create or replace table jsonl_rec as
-            select line_no, json_transform(line, $structure) as j, json_keys(line) as keys
+            """
+            create or replace table jsonl_kind as
+            select line_no, line, json_extract_string(line, 'RecordType') as rt, json_extract_string(line, 'Table') as tbl
             from jsonl_line
-            """,
-            {"structure": _structure(list(every.values()))},
+            """
         )
+        keys = con.execute(
+            "select rt, k, min(line_no) from (select line_no, rt, unnest(json_keys(line)) as k from jsonl_kind) group by all"
+        ).fetchall()
     except duckdb.Error as error:
         raise _diagnose(con, source, error) from error
     con.execute("drop table jsonl_line")
-    allowed = " ".join(
-        f"when '{record}' then {_list(RECORD_KEYS | EXTRA_KEYS.get(record, set()) | {c.name for c in cols} | ({'stem'} if record == 'Log' else set()))}"
-        for record, cols in per_record.items()
-    )
-    numbers = " ".join(
-        f"when j.\"{c.name}\" is not null and try_cast(j.\"{c.name}\"::varchar as double) is null "
-        f"then '{c.name} is not a number: ' || j.\"{c.name}\"::varchar"
-        for c in every.values() if c.numeric
-    )
+    allowed = {r: RECORD_KEYS | EXTRA_KEYS.get(r, set()) | {c.name for c in cols} | ({"stem"} if r == "Log" else set())
+               for r, cols in per_record.items()}
+    bad = [(line, f"unknown key {key} in a {record} record") for record, key, line in keys
+           if record in allowed and key not in allowed[record]]
     header = con.execute(
-        "select count(*), min(line_no), arg_min(j.StepMs::varchar, line_no) from jsonl_rec where j.RecordType = 'Log'"
+        "select count(*), min(line_no), arg_min(json_extract_string(line, 'StepMs'), line_no) from jsonl_kind "
+        "where rt = 'Log'"
     ).fetchone()
     step = _step_ms(header[2]) if header[0] else STEP_MS
-    bad = con.execute(
+    bad += con.execute(
         f"""
         select line_no, case
-            when j is null then 'not a JSON object'
-            when j.RecordType is null then 'no RecordType'
-            when j.RecordType not in {tuple(per_record)} then 'unknown RecordType ' || j.RecordType
-            when len(list_filter(keys, lambda k: not list_contains(case j.RecordType {allowed} end, k))) > 0
-                then 'unknown key ' || list_filter(keys, lambda k: not list_contains(case j.RecordType {allowed} end, k))[1]
-                     || ' in a ' || j.RecordType || ' record'
-            when j.RecordType = 'Event' and coalesce(j."Table", '') not in {EVENT_TABLES}
+            when rt is null then 'not a JSON object with a RecordType'
+            when rt not in {tuple(per_record)} then 'unknown RecordType ' || rt
+            when rt = 'Event' and coalesce(tbl, '') not in {EVENT_TABLES}
                 then 'an Event record names its Table: referee_event or team_event'
-            when j.RecordType = 'Log' and line_no <> $first_log then 'a second Log record'
-            when j.RecordType = 'Log' and $step is null then 'StepMs is not a positive number'
-            when try_cast(j.TimeStamp::varchar as double) is null then 'no numeric TimeStamp'
-            when not isfinite(j.TimeStamp::varchar::double) then 'TimeStamp is not a finite number'
-            when j.TimeStamp::varchar::double < 0 then 'negative TimeStamp ' || {shown('j.TimeStamp::varchar::double')}
-            when j.TimeStamp::varchar::double % $step_ms <> 0
-                then 'TimeStamp ' || {shown('j.TimeStamp::varchar::double')} || ' is not a multiple of StepMs'
-            {numbers}
+            when rt = 'Log' and line_no <> $first_log then 'a second Log record'
+            when rt = 'Log' and $step is null then 'StepMs is not a positive number'
         end as reason
-        from jsonl_rec where reason is not null order by line_no
+        from jsonl_kind where reason is not null
         """,
-        {"first_log": header[1] or 0, "step": step, "step_ms": step or STEP_MS},
+        {"first_log": header[1] or 0, "step": step},
     ).fetchall()
-    bad = first_reason_per_line(bad)
-    report_bad_lines(source, bad, lenient, skipped)
-    if bad:
-        con.execute("delete from jsonl_rec where line_no in (select unnest($lines))", {"lines": [b[0] for b in bad]})
     step_ms = step or STEP_MS
     tables = ["log", *RECORD_TABLES.values(), *EVENT_TABLES]
     for table in tables:
-        _stage_table(con, schema, table, step_ms)
+        bad += _stage_table(con, schema, table, step_ms)
+    con.execute("drop table jsonl_kind")
+    bad = first_reason_per_line(bad)
+    report_bad_lines(source, bad, lenient, skipped)
+    _drop_lines(con, tables, bad)
     bad = []
     for table in tables:
         bad += bad_values(con, f"jsonl_{table}", schema[table], line="jsonl_line")
@@ -242,16 +223,20 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
     ).fetchall()
     bad = first_reason_per_line(bad)
     report_bad_lines(source, bad, lenient, skipped)
-    if bad:
-        for table in tables:
-            con.execute(f"delete from jsonl_{table} where jsonl_line in (select unnest($lines))",
-                        {"lines": [b[0] for b in bad]})
-    con.execute("drop table jsonl_rec")
+    _drop_lines(con, tables, bad)
     row = con.execute("select * exclude (jsonl_line) from jsonl_log limit 1")
     names = [d[0] for d in row.description]
     values = row.fetchone()
     log = dict(zip(names, values)) if values else {}
     return JsonlInfo(log, tables[1:], skipped)
+
+
+def _drop_lines(con: duckdb.DuckDBPyConnection, tables: list[str], bad: list[tuple[int, str]]) -> None:
+    """Lenient mode: the bad lines' rows leave the stage."""
+    if bad:
+        for table in tables:
+            con.execute(f"delete from jsonl_{table} where jsonl_line in (select unnest($lines))",
+                        {"lines": [b[0] for b in bad]})
 
 
 def _step_ms(text: str | None) -> float | None:
@@ -265,20 +250,44 @@ def _step_ms(text: str | None) -> float | None:
     return step if math.isfinite(step) and 0 < step <= 1e6 else None
 
 
-def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]], table: str, step: float) -> None:
-    """jsonl_<table>: the records of one table, numbers as DOUBLE (checked before they are cast)."""
+def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]], table: str,
+                 step: float) -> list[tuple[int, str]]:
+    """jsonl_<table>: the records of one table, numbers as DOUBLE (checked before they are cast); returns the
+    lines whose TimeStamp or numbers are not numbers."""
     if table == "log":
-        where = "j.RecordType = 'Log'"
+        where = "rt = 'Log'"
     elif table in EVENT_TABLES:
-        where = f"j.RecordType = 'Event' and j.\"Table\" = '{table}'"
+        where = f"rt = 'Event' and tbl = '{table}'"
     else:
-        where = f"j.RecordType = '{next(r for r, t in RECORD_TABLES.items() if t == table)}'"
+        where = f"rt = '{next(r for r, t in RECORD_TABLES.items() if t == table)}'"
+    columns = _carried(schema, table)
+    con.execute(
+        f"create or replace table jsonl_raw as select line_no, unnest(json_transform(line, $structure)) "
+        f"from jsonl_kind where {where}",
+        {"structure": _structure(columns)},
+    )
+    ts = "try_cast(\"TimeStamp\" as double)"
+    numbers = " ".join(
+        f"when \"{c.name}\" is not null and try_cast(\"{c.name}\" as double) is null "
+        f"then '{c.name} is not a number: ' || \"{c.name}\""
+        for c in columns if c.numeric
+    )
+    bad = con.execute(
+        f"""
+        select line_no, case
+            when {ts} is null then 'no numeric TimeStamp'
+            when not isfinite({ts}) then 'TimeStamp is not a finite number'
+            when {ts} < 0 then 'negative TimeStamp ' || {shown(ts)}
+            when {ts} % {float(step)!r} <> 0 then 'TimeStamp ' || {shown(ts)} || ' is not a multiple of StepMs'
+            {numbers}
+        end as reason
+        from jsonl_raw where reason is not null
+        """
+    ).fetchall()
     exprs = ["line_no as jsonl_line"]  # the line in the JSONL file (env_state's own line_no is the rcg's)
     if table in TIMED:
-        exprs.append(f"j.TimeStamp::varchar::double / {float(step)!r} as cycle")
-    for c in _carried(schema, table):
-        if c.numeric:
-            exprs.append(f'try_cast(j."{c.name}"::varchar as double) as "{c.name}"')
-        else:
-            exprs.append(f'j."{c.name}" as "{c.name}"')
-    con.execute(f"create or replace table jsonl_{table} as select {', '.join(exprs)} from jsonl_rec where {where}")
+        exprs.append(f"{ts} / {float(step)!r} as cycle")
+    exprs += [f'try_cast("{c.name}" as double) as "{c.name}"' if c.numeric else f'"{c.name}"' for c in columns]
+    con.execute(f"create or replace table jsonl_{table} as select {', '.join(exprs)} from jsonl_raw")
+    con.execute("drop table jsonl_raw")
+    return bad

@@ -27,8 +27,10 @@ from .rcl import parse_rcl, teams_from_stem
 from .source import (
     LogFormatError,
     SourceText,
+    file_hash,
     file_kind,
     match_stem,
+    read_file,
     read_source,
     stage,
 )
@@ -134,6 +136,21 @@ def _on_stage(con: duckdb.DuckDBPyConnection, kind: str, source: SourceText, len
         cursor.close()
 
 
+def _loaded_from(con: duckdb.DuckDBPyConnection, hashes: dict[str, str]) -> str | None:
+    """The match loaded from exactly these files (by the hash of their bytes), if there is one."""
+    row = con.execute(
+        """
+        select log_id from ingest_file
+        group by log_id
+        having count(*) = len($kinds)
+           and count(*) filter (where list_contains($pairs, kind || ':' || file_hash)) = len($kinds)
+        limit 1
+        """,
+        {"kinds": list(hashes), "pairs": [f"{k}:{h}" for k, h in hashes.items()]},
+    ).fetchone()
+    return row[0] if row else None
+
+
 def match_id(sources: dict[str, SourceText]) -> str:
     """A match's id: the hash of its files' text (decompressed), so the same match from plain or gzip files, or
     from a copy under another name, is the same match, and a file cannot claim to be another."""
@@ -145,10 +162,15 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schem
                  stem: str, files: dict[str, Path], replace: bool = False, lenient: bool = False) -> IngestResult:
     """Load one match (an rcg, an rcl, both, or a JSONL file) in one transaction, using the pool's two threads."""
     kinds = sorted(files)
-    sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient), kinds)))  # zlib, blake2b free the GIL
+    stored = dict(zip(kinds, pool.map(lambda k: read_file(files[k]), kinds)))
+    hashes = dict(zip(kinds, pool.map(lambda k: file_hash(stored[k]), kinds)))  # zlib, blake2b free the GIL
+    missing = [k for k in ("rcg", "rcl") if k not in files and "jsonl" not in files]
+    known = _loaded_from(con, hashes)
+    if known is not None and not replace:  # the very files loaded before: no need to read their text
+        return IngestResult(stem, known, "already loaded", [str(p) for p in files.values()], missing)
+    sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient, stored.pop(k)), kinds)))
     log_id = match_id(sources)
-    result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()],
-                          [k for k in ("rcg", "rcl") if k not in files and "jsonl" not in files])
+    result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()], missing)
     if con.execute("select count(*) from log where log_id = ?", [log_id]).fetchone()[0]:
         if not replace:
             result.status = "already loaded"
@@ -168,7 +190,7 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schem
     for kind in kinds:
         con.execute(f"attach ':memory:' as {stage(kind)}")
     try:
-        parsed = _parse_and_write(con, pool, schema, log_id, stem, files, sources, lenient, old_ids)
+        parsed = _parse_and_write(con, pool, schema, log_id, stem, files, sources, hashes, lenient, old_ids)
     finally:
         for kind in kinds:
             con.execute(f"detach {stage(kind)}")
@@ -196,8 +218,8 @@ def _settle(jobs: dict[str, Future], cursors: list[duckdb.DuckDBPyConnection]) -
 
 
 def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schema: dict[str, list[Column]],
-                     log_id: str, stem: str, files: dict[str, Path], sources: dict[str, SourceText], lenient: bool,
-                     old_ids: list[str]) -> dict[str, Parsed]:
+                     log_id: str, stem: str, files: dict[str, Path], sources: dict[str, SourceText],
+                     hashes: dict[str, str], lenient: bool, old_ids: list[str]) -> dict[str, Parsed]:
     """Parse on the pool's two threads while this one writes what is ready, all in one transaction: the
     rcg's rows are written while the rcl is parsed (the rcg's team line names the teams).
 
@@ -217,7 +239,7 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, s
         con.execute("begin transaction")
         try:
             for old in old_ids:
-                for table in TABLES:
+                for table in [*TABLES, "ingest_file"]:
                     con.execute(f"delete from {table} where log_id = ?", [old])
             written = set()
             if first.kind == "rcg" and len(first.teams) == 2:
@@ -227,6 +249,7 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, s
             check_pair(files, sources, parsed)
             team_l, team_r = _teams(stem, parsed)
             _insert_log(con, log_id, stem, files, parsed, team_l, team_r)
+            con.executemany("insert into ingest_file values (?, ?, ?)", [[log_id, k, h] for k, h in hashes.items()])
             for kind, info in parsed.items():
                 if kind not in written:
                     info.write(con, log_id, team_l, team_r)

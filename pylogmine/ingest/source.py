@@ -71,15 +71,27 @@ def _gunzip(path: Path, data: bytes) -> bytes:
     return out
 
 
-def read_source(path: Path, lenient: bool = False) -> SourceText:
-    """Read and hash a log file (inflating gzip); refuse empty files and NUL bytes.
+def read_file(path: Path) -> bytes:
+    """A log file's bytes as stored."""
+    try:
+        return path.read_bytes()
+    except OSError as error:
+        raise LogFormatError(path, None, f"cannot read file ({error.strerror})") from error
+
+
+def file_hash(data: bytes) -> str:
+    """The hash of a file's bytes as stored: what "already loaded" is looked up by, before any inflating."""
+    return hashlib.blake2b(data, digest_size=16).hexdigest()
+
+
+def read_source(path: Path, lenient: bool = False, data: bytes | None = None) -> SourceText:
+    """Read (unless `data` holds the file's bytes) and hash a log file's text, inflating gzip; refuse empty
+    files, NUL bytes, carriage returns and junk after a gzip stream.
 
     Lenient mode loads a truncated gzip file up to its last complete line and reports the cut.
     """
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise LogFormatError(path, None, f"cannot read file ({error.strerror})") from error
+    if data is None:
+        data = read_file(path)
     skipped: tuple[tuple[int, str], ...] = ()
     gzipped = data[:2] == b"\x1f\x8b"
     if gzipped:
