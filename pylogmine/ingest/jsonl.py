@@ -262,7 +262,7 @@ def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]]
         where = f"rt = '{next(r for r, t in RECORD_TABLES.items() if t == table)}'"
     columns = _carried(schema, table)
     con.execute(
-        f"create or replace table jsonl_raw as select line_no, unnest(json_transform(line, $structure)) "
+        f"create or replace table jsonl_raw as select line_no as jsonl_line, unnest(json_transform(line, $structure)) "
         f"from jsonl_kind where {where}",
         {"structure": _structure(columns)},
     )
@@ -274,7 +274,7 @@ def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]]
     )
     bad = con.execute(
         f"""
-        select line_no, case
+        select jsonl_line, case
             when {ts} is null then 'no numeric TimeStamp'
             when not isfinite({ts}) then 'TimeStamp is not a finite number'
             when {ts} < 0 then 'negative TimeStamp ' || {shown(ts)}
@@ -284,7 +284,7 @@ def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]]
         from jsonl_raw where reason is not null
         """
     ).fetchall()
-    exprs = ["line_no as jsonl_line"]  # the line in the JSONL file (env_state's own line_no is the rcg's)
+    exprs = ["jsonl_line"]  # the line in the JSONL file (env_state's own line_no is the rcg's)
     if table in TIMED:
         exprs.append(f"{ts} / {float(step)!r} as cycle")
     exprs += [f'try_cast("{c.name}" as double) as "{c.name}"' if c.numeric else f'"{c.name}"' for c in columns]
