@@ -5,6 +5,8 @@ pair, each as a ratio to `cat` (`zcat` for .gz) of the same files, and the peak 
 The host's speed drifts by up to a third over minutes, so it also times a fixed CPU loop on both cores
 before and after, and prints the ingest time as a multiple of it: that ratio is what compares across runs.
 Usage: python benchmarks/ingest.py [STEM]   (default: the first full match in ../shared/data/robocup/full)
+       python benchmarks/ingest.py --jsonl [STEM]   the same match as JSONL (exported with `pylogmine export-jsonl`)
+       against its rcg+rcl, and the time to answer "already loaded" for it
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 import gzip
+import os
 import resource
 import subprocess
 import tempfile
@@ -77,5 +80,56 @@ def main() -> None:
     print(f"peak RSS of an ingest process: {rss:.0f} MB (target < 2048 MB); target <= 1.5 s for the plain pair")
 
 
+def cli_prefix() -> list[str]:
+    script = Path(sys.executable).parent / "pylogmine"
+    return [str(script)] if script.exists() else [sys.executable, "-m", "pylogmine"]
+
+
+def run_cpu(cmd: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, of the child) of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def jsonl_case(base: Path, repeat: int = 2) -> None:
+    """JSONL ingest of one match against the rcg+rcl ingest of the same match (target: within 2x), and the
+    re-ingest of the JSONL file, answered from the file hash (target: well under a second)."""
+    prefix = cli_prefix()
+    pair = [str(base.with_suffix(".rcg.gz")), str(base.with_suffix(".rcl.gz"))]
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        subprocess.run([*prefix, "ingest", *pair, "--db", str(work / "src.duckdb")], check=True, stdout=subprocess.DEVNULL)
+        subprocess.run([*prefix, "export-jsonl", "--db", str(work / "src.duckdb"), "--out", str(work)], check=True,
+                       stdout=subprocess.DEVNULL)
+        jsonl = work / f"{base.name}.jsonl.gz"
+        best: dict[str, tuple[float, float]] = {}
+        for label, files in (("rcg+rcl", pair), ("jsonl", [str(jsonl)])):
+            for i in range(repeat):
+                db = work / f"{label}{i}.duckdb"
+                timing = run_cpu([*prefix, "ingest", *files, "--db", str(db)])
+                best[label] = min(best.get(label, timing), timing)
+                if i < repeat - 1:
+                    db.unlink()
+        again = min(run_cpu([*prefix, "ingest", str(jsonl), "--db", str(work / f"jsonl{repeat - 1}.duckdb")])
+                    for _ in range(repeat))
+        start = run_cpu([sys.executable, "-c", "import pylogmine.cli"])
+    for label, (wall, cpu) in best.items():
+        print(f"{label:8s} ingest {wall:.2f} s wall, {cpu:.2f} s CPU (whole CLI call)")
+    ratio_wall = best["jsonl"][0] / best["rcg+rcl"][0]
+    ratio_cpu = best["jsonl"][1] / best["rcg+rcl"][1]
+    print(f"jsonl / rcg+rcl: {ratio_wall:.2f}x wall, {ratio_cpu:.2f}x CPU (target <= 2x)")
+    print(f"already loaded (jsonl again): {again[0]:.2f} s wall, of which {start[0]:.2f} s is the CLI start-up "
+          f"(target well under 1 s)")
+    print(f"load average {os.getloadavg()[0]:.1f}")
+
+
 if __name__ == "__main__":
-    main()
+    if "--jsonl" in sys.argv[1:]:
+        rest = [a for a in sys.argv[1:] if a != "--jsonl"]
+        jsonl_case(Path(rest[0]) if rest else DEFAULT)
+    else:
+        main()

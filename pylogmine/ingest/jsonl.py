@@ -165,10 +165,11 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
         con.execute(
             """
             create or replace table jsonl_kind as
-            select line_no, line, json_extract_string(line, 'RecordType') as rt, json_extract_string(line, 'Table') as tbl
-            from jsonl_line
+            select line_no, line, kind[1] as rt, kind[2] as tbl
+            from (select *, json_extract_string(line, ['RecordType', 'Table']) as kind from jsonl_line)
             """
         )
+        # the distinct keys per record type, each with the first line that has it
         keys = con.execute(
             "select rt, k, min(line_no) from (select line_no, rt, unnest(json_keys(line)) as k from jsonl_kind) group by all"
         ).fetchall()

@@ -223,13 +223,13 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, s
     """Parse on the pool's two threads while this one writes what is ready, all in one transaction: the
     rcg's rows are written while the rcl is parsed (the rcg's team line names the teams).
 
-    While both files are parsed, each query gets half of DuckDB's threads: two queries on all of them would
+    While two files are parsed, each query gets half of DuckDB's threads: two queries on all of them would
     fight over the cores (~5% more CPU on two); the writes get them all back.
     """
     kinds = sorted(files)  # rcg before rcl
     cursors: list[duckdb.DuckDBPyConnection] = []
     threads = con.execute("select current_setting('threads')").fetchone()[0]
-    con.execute(f"set threads = {max(1, threads // 2)}")
+    con.execute(f"set threads = {max(1, threads // len(kinds))}")  # a lone file (a JSONL match) keeps them all
     jobs = {k: pool.submit(_on_stage, con, k, sources[k], lenient, schema, cursors) for k in kinds}
     try:
         try:
