@@ -178,7 +178,7 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
     con.execute("drop table jsonl_line")
     allowed = {r: RECORD_KEYS | EXTRA_KEYS.get(r, set()) | {c.name for c in cols} | ({"stem"} if r == "Log" else set())
                for r, cols in per_record.items()}
-    bad = [(line, f"unknown key {key} in a {record} record") for record, key, line in keys
+    bad = [(line, f"unknown key {key} for RecordType {record}") for record, key, line in keys
            if record in allowed and key not in allowed[record]]
     header = con.execute(
         "select count(*), min(line_no), arg_min(json_extract_string(line, 'StepMs'), line_no) from jsonl_kind "

@@ -269,21 +269,21 @@ def check_pair(files: dict[str, Path], sources: dict[str, SourceText], parsed: d
     rcg, rcl = parsed.get("rcg"), parsed.get("rcl")
     if rcg is None or rcl is None:
         return
-    where = f"the game record {files['rcg'].name} is"
+    record = f"the game record {files['rcg'].name}"
     if len(rcg.teams) == 2:
         stranger = [t for t in rcl.teams if t not in rcg.teams]
         if stranger:
-            raise LogFormatError(files["rcl"], None, f"commands of team {stranger[0]}, but {where} a match of "
+            raise LogFormatError(files["rcl"], None, f"commands of team {stranger[0]}, but {record} is a match of "
                                  f"{rcg.teams[0]} and {rcg.teams[1]}: the two files are of different matches")
     if any(s.skipped for s in sources.values()) or rcg.skipped or rcl.skipped:
         return
     if rcg.last_cycle is not None and rcl.last_cycle is not None and abs(rcg.last_cycle - rcl.last_cycle) > 1:
-        raise LogFormatError(files["rcl"], None, f"it ends at cycle {rcl.last_cycle}, but {where} ends at "
+        raise LogFormatError(files["rcl"], None, f"it ends at cycle {rcl.last_cycle}, but {record} ends at "
                              f"{rcg.last_cycle}: the two files are of different matches")
     final = rcg.final_team
     if final is not None and (final["score_l"], final["score_r"]) != rcl.goals:
         raise LogFormatError(files["rcl"], None, f"its referee counts {rcl.goals[0]}-{rcl.goals[1]} goals, but "
-                             f"{where} {final['score_l']}-{final['score_r']}: the two files are of different matches")
+                             f"{record} ends {final['score_l']}-{final['score_r']}: the two files are of different matches")
 
 
 def _teams(stem: str, parsed: dict[str, Parsed]) -> tuple[str | None, str | None]:
