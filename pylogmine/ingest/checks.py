@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Callable
 
 import duckdb
 
@@ -162,21 +163,21 @@ def bad_values(con: duckdb.DuckDBPyConnection, staged: str, columns: list[Column
     ).fetchall()
 
 
-def out_of_order(con: duckdb.DuckDBPyConnection, table: str, key: str, shown: str,
+def out_of_order(con: duckdb.DuckDBPyConnection, table: str, key: str, shown_as: Callable[[str], str],
                  line: str = "line_no") -> list[tuple[int, str]]:
     """Lines whose `key` (a number that only grows through the file) runs backwards.
 
     The line to blame is the one that stands out: a lone value too high (cycle 999999 between 57 and 58, or the
     first of two swapped lines) is reported itself, not the line after it; any other step back is reported at
-    the line where it happens. `shown` is how the key reads in the message (say `cycle`).
+    the line where it happens. `shown_as(expr)` is the SQL text of a key in the message (only flagged lines are
+    formatted).
     """
     return con.execute(
         f"""
         with
         keyed as (
-            select {line} as line, {key} as k, {shown} as shown,
-                   lag({key}) over (order by {line}) as prev, lead({key}) over (order by {line}) as next,
-                   lag({shown}) over (order by {line}) as prev_shown, lead({shown}) over (order by {line}) as next_shown
+            select {line} as line, {key} as k, lag({key}) over (order by {line}) as prev,
+                   lead({key}) over (order by {line}) as next
             from {table}
         ),
         spikes as (
@@ -184,10 +185,10 @@ def out_of_order(con: duckdb.DuckDBPyConnection, table: str, key: str, shown: st
         ),
         flagged as (
             select line, case
-                when spike then 'out of order: ' || shown || ' after ' || coalesce(prev_shown, 'the start')
-                                || ' and before ' || next_shown
-                when k < prev and not lag(spike) over (order by line) then 'goes backwards: ' || shown || ' after '
-                                || prev_shown
+                when spike then 'out of order: ' || {shown_as('k')} || ' after '
+                                || coalesce({shown_as('prev')}, 'the start') || ' and before ' || {shown_as('next')}
+                when k < prev and not lag(spike) over (order by line)
+                    then 'goes backwards: ' || {shown_as('k')} || ' after ' || {shown_as('prev')}
             end as reason
             from spikes
         )

@@ -392,7 +392,7 @@ def check_rcg(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
     """
     bad = [*bad_values(con, "rcg_env", schema["env_state"]), *bad_values(con, "rcg_player", schema["agent_state"]),
            *bad_values(con, "rcg_event", schema["team_event"])]
-    bad += out_of_order(con, "rcg_env", "cycle", f"'cycle ' || {shown('cycle')}")
+    bad += out_of_order(con, "rcg_env", "cycle", lambda k: f"'cycle ' || {shown(k)}")
     bad += con.execute(
         f"""
         select line_no, reason from (

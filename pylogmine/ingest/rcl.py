@@ -25,6 +25,7 @@ NUMERIC_ACTIONS = {"dash": 1, "kick": 2, "turn": 1, "turn_neck": 1, "tackle": 1,
 # how many numbers each may take at most, and the words it may take after them (tackle's foul flag)
 MAX_NUMBERS = {"dash": 2, "kick": 2, "turn": 1, "turn_neck": 1, "tackle": 1, "catch": 1, "move": 2}
 FLAGS = {"tackle": ("on", "off", "true", "false")}
+CLOCK = 2 ** 20  # more than the largest `stopped` the value rules allow
 
 
 @dataclass
@@ -280,8 +281,8 @@ def check_rcl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
     bad = [*bad_values(con, "rcl_clock", schema["agent_action"]),
            *bad_values(con, "rcl_command", schema["agent_action"], context="raw"),
            *bad_values(con, "rcl_referee", schema["referee_event"])]
-    bad += out_of_order(con, "rcl_clock", "cycle * 1048576 + stopped",
-                        f"'cycle ' || {shown('cycle')} || ',' || {shown('stopped')}")
+    bad += out_of_order(con, "rcl_clock", f"cycle * {CLOCK} + stopped",  # (cycle, stopped) as one number
+                        lambda k: f"'cycle ' || {shown(f'floor({k} / {CLOCK})')} || ',' || {shown(f'({k} % {CLOCK})')}")
     bad += con.execute(
         f"""
         select line_no, reason from (
