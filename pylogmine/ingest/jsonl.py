@@ -251,6 +251,37 @@ def _step_ms(text: str | None) -> float | None:
     return step if math.isfinite(step) and 0 < step <= 1e6 else None
 
 
+def _read_records(con: duckdb.DuckDBPyConnection, columns: list[Column], where: str) -> bool:
+    """jsonl_raw: the records of one table, one column per key; True when its numbers are typed already.
+
+    When every record has every key and every number is a JSON number (what export-jsonl writes), the strict
+    transform reads the numbers as DOUBLE at once; it fails on a missing key or a value that is no number, and
+    then (or when a line holds a JSON true/false, which it would take for 1/0) every value is read as text
+    and checked one by one, so that the message can name the line.
+    """
+    strict = "{" + ", ".join(
+        f'"{k}": "{v}"' for k, v in {"TimeStamp": "DOUBLE", **{
+            c.name: "DOUBLE" if c.numeric else "JSON" if c.type == "JSON" else "VARCHAR" for c in columns}}.items()
+    ) + "}"
+    flags = con.execute(
+        f"select bool_or(regexp_matches(line, ':\\s*(?:true|false)\\s*[,}}]')) from jsonl_kind where {where}"
+    ).fetchone()[0]
+    if not flags:
+        try:
+            con.execute(f"create or replace table jsonl_raw as select line_no as jsonl_line, "
+                        f"unnest(json_transform_strict(line, $structure)) from jsonl_kind where {where}",
+                        {"structure": strict})
+            return True
+        except duckdb.Error:
+            pass
+    con.execute(
+        f"create or replace table jsonl_raw as select line_no as jsonl_line, unnest(json_transform(line, $structure)) "
+        f"from jsonl_kind where {where}",
+        {"structure": _structure(columns)},
+    )
+    return False
+
+
 def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]], table: str,
                  step: float) -> list[tuple[int, str]]:
     """jsonl_<table>: the records of one table, numbers as DOUBLE (checked before they are cast); returns the
@@ -262,13 +293,9 @@ def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]]
     else:
         where = f"rt = '{next(r for r, t in RECORD_TABLES.items() if t == table)}'"
     columns = _carried(schema, table)
-    con.execute(
-        f"create or replace table jsonl_raw as select line_no as jsonl_line, unnest(json_transform(line, $structure)) "
-        f"from jsonl_kind where {where}",
-        {"structure": _structure(columns)},
-    )
-    ts = "try_cast(\"TimeStamp\" as double)"
-    numbers = " ".join(
+    typed = _read_records(con, columns, where)
+    ts = "\"TimeStamp\"" if typed else "try_cast(\"TimeStamp\" as double)"
+    numbers = "" if typed else " ".join(
         f"when \"{c.name}\" is not null and try_cast(\"{c.name}\" as double) is null "
         f"then '{c.name} is not a number: ' || \"{c.name}\""
         for c in columns if c.numeric
@@ -288,7 +315,8 @@ def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]]
     exprs = ["jsonl_line"]  # the line in the JSONL file (env_state's own line_no is the rcg's)
     if table in TIMED:
         exprs.append(f"{ts} / {float(step)!r} as cycle")
-    exprs += [f'try_cast("{c.name}" as double) as "{c.name}"' if c.numeric else f'"{c.name}"' for c in columns]
+    exprs += [f'try_cast("{c.name}" as double) as "{c.name}"' if c.numeric and not typed else f'"{c.name}"'
+              for c in columns]
     con.execute(f"create or replace table jsonl_{table} as select {', '.join(exprs)} from jsonl_raw")
     con.execute("drop table jsonl_raw")
     return bad
