@@ -255,6 +255,27 @@ def test_jsonl_values(base_db: Path, tmp_path: Path, jsonl: list[dict], key: str
     refused(base_db, tmp_path, [_write_jsonl(tmp_path / "m.jsonl", records)], at + 1, message)
 
 
+@pytest.mark.parametrize("value", [True, {"a": 1}])
+def test_jsonl_no_number_where_one_belongs(base_db: Path, tmp_path: Path, jsonl: list[dict], value: object) -> None:
+    records = [dict(r) for r in jsonl]
+    at = _first(records, "AgentState") + 7
+    records[at]["stamina"] = value
+    refused(base_db, tmp_path, [_write_jsonl(tmp_path / "m.jsonl", records)], at + 1, "stamina is not a number")
+
+
+def test_jsonl_missing_nullable_keys_load_as_null(tmp_path: Path, jsonl: list[dict]) -> None:
+    # export-jsonl writes every key; a file without the ones that are NULL anyway gives the same rows
+    full = _write_jsonl(tmp_path / "full.jsonl", jsonl)
+    sparse = _write_jsonl(tmp_path / "sparse.jsonl", [{k: v for k, v in r.items() if v is not None} for r in jsonl])
+    rows = []
+    for path in (full, sparse):
+        with pylogmine.open() as ws:
+            ws.ingest([path])
+            rows.append([ws.con.execute(f"select * exclude (log_id) from {t} order by all").fetchall()
+                         for t in ("env_state", "agent_state", "agent_action", "team_event")])
+    assert rows[0] == rows[1] and len(rows[0][1]) == 7546
+
+
 def test_jsonl_line_no_overflowing_int32(base_db: Path, tmp_path: Path, jsonl: list[dict]) -> None:
     records = [dict(r) for r in jsonl]
     at = _first(records, "AgentAction") + 3
