@@ -65,7 +65,7 @@ class _Lattice:
         post = con.execute(
             """
             select p.pos, p.node, list(g.row order by g.row) as rows
-            from summary_posting as p
+            from internal.summary_posting as p
             inner join lattice_ground as g using (seq)
             where p.run_id = ?
             group by p.pos, p.node

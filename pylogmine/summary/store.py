@@ -252,7 +252,7 @@ def candidates(
     )
     con.execute(
         "create or replace temp table candidate_weight as "
-        "select g.seq, p.col, psi_1_correct(g.freq, p.freq / p.n_leaves) as weight "
+        "select g.seq, p.col, internal.psi_1_correct(g.freq, p.freq / p.n_leaves) as weight "
         "from candidate_gen as g inner join candidate_pick as p using (pattern)"
     )
     picked = con.execute("select pattern, freq, n_leaves from candidate_pick order by col").fetchnumpy()

@@ -1,4 +1,5 @@
 -- action_target: one row per executed command of an action listed in the domain's [actions]: who, when (the show it was decided on and the show it was executed into) and its parameters raw, mirrored and cyclic.
+-- build: table, incremental by log_id
 {#- Shared by the *_dataset views. A command logged at (T, s) is decided on show (T, s) (the last show at or before
     it, executed_action.decided_*) and executed into the next show (exec_*). Parameters: a flag read from arg becomes
     1.0 / 0.0, an omitted parameter takes its domain default; angle parameters get _mirror, _sign, _sin and _cos

@@ -1,4 +1,5 @@
 -- kick_dataset: one row per executed kick: the kicker's S_t (agent_view) and B_t (belief) at the show it decided on, with the kick's parameters raw, mirrored and cyclic.
+-- build: table, incremental by log_id
 -- COLUMN NAMING CONTRACT (the learning flow depends on it; every *_dataset view follows it):
 -- identity   log_id, cycle, stopped (the show the agent decided on: a command logged at (T, s) is decided on show
 --            (T, s) and executed into the next show, exec_cycle / exec_stopped), side, unum, team, is_goalie,

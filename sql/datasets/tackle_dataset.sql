@@ -1,4 +1,5 @@
 -- tackle_dataset: one row per executed tackle: the agent's S_t and B_t at the show it decided on, with direction (raw, mirrored, cyclic) and foul flag (columns as in kick_dataset).
+-- build: table, incremental by log_id
 with
 
 action_target as (select * from {{ ref('action_target') }}),

@@ -1,4 +1,5 @@
 -- ball_touch: one row per executed touch of the ball (kick, tackle that hit the ball, goalie catch), in log order.
+-- build: table, incremental by log_id
 -- The executed rows of touch_attempt (missed attempts stay there). `touch_no` numbers the touches of a log by the show
 -- where they took effect; `simultaneous` counts the other touches that took effect in the same step (two players
 -- kicking the same ball), which the look-ahead skips: the next touch is the first one in a later show.

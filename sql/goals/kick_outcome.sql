@@ -1,4 +1,5 @@
 -- kick_outcome: one row per executed kick, with the goal it led to (`label`, never NULL) and the facts behind it.
+-- build: table, incremental by log_id
 -- The "FastForward Perfect" label of thesis 5.2 for the learning flow. Keyed like the command that caused it:
 -- (log_id, cycle, stopped, side, unum) is the show the kicker decided on, which is the rcl kick command's
 -- (cycle, stopped); exec_cycle / exec_stopped is the show where the kick took effect (ROBOCUP.md alignment). The

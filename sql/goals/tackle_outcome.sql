@@ -1,4 +1,5 @@
 -- tackle_outcome: one row per executed tackle command (hit or missed), with what it led to (`label`, never NULL).
+-- build: table, incremental by log_id
 -- Thesis Appendix C: the fast-forward goal of a tackle. Keyed like kick_outcome: (log_id, cycle, stopped, side, unum)
 -- is the show the tackler decided on (the rcl command's cycle, stopped), exec_cycle / exec_stopped where it took
 -- effect. Every tackle whose counter rose is here, also the missed ones (TACKLE_FAULT), since a miss is an outcome

@@ -1,4 +1,5 @@
 -- touch_lookahead: one row per executed touch (ball_touch), with what happened next: the next touch by anyone, the next
+-- build: view, schema internal
 -- stoppage, and which of the two came first (`next_event`: 'touch', 'stoppage' or 'end' when the log ends first).
 -- Fast forward (thesis 5.2) in window functions over one stream of touches and stoppages per log, the same SQL for
 -- both teams. A stoppage is a show whose play mode differs from the previous show's and is not play_on (goal_l,

@@ -1,4 +1,5 @@
 -- agent_view: one row per connected player per show: S_t of thesis Table 3.2, own state in its own frame and the perceived ball, goals, teammates and opponents flattened into fixed columns.
+-- build: table, incremental by log_id
 {#- Slots come in two orders (domain agent_view.orders): "unum" (s_tm<n>_*, s_op<n>_*: slot n is uniform number n)
     and "distance" (ord_tm<k>_*, ord_op<k>_*: the k-th nearest perceived agent, the thesis' reordering of 4.2).
     A slot whose agent is not perceived (domain agent_view.perceived) is NULL. Every angle also comes as _sin/_cos

@@ -1,4 +1,5 @@
 -- action_symbol: one row per executed body command (and turn_neck) of a player, in log order within its play segment, with its symbol and every parameter's label at every level of its scale.
+-- build: table, incremental by log_id
 -- The commands, their parameters and the levels are the domain file's [symbols] and [taxonomy.scales] (thesis 7.1: kick#70#30 is a kick at power 70 to 30 degrees).
 -- A play segment ends at every referee line of the rcl (each playmode change writes one), so no sequence runs across a stoppage; a log without referee lines uses the rcg's playmode changes.
 -- Commands the server did not execute are left out, and so are commands whose execution the rcg cannot show (executed

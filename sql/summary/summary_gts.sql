@@ -1,4 +1,5 @@
 -- summary_gts: one row per summary tuple per leaf of its pattern; the ground tuple set gts(s, c) (eq. 8.6), c spread uniformly over Leaves(s).
+-- build: view, schema internal
 with
 
 summary_tuple as (select * from {{ ref('summary_tuple') }}),

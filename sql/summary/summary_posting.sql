@@ -1,4 +1,5 @@
 -- summary_posting: one row per run per distinct ground sequence of D per position per taxonomy node that equals or generalises its item there (the lists integrated counting intersects).
+-- build: view, schema internal
 with
 
 summary_ground_count as (select * from {{ ref('summary_ground_count') }}),
