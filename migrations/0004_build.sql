@@ -41,3 +41,4 @@ comment on table summary_run is 'one row per summary run: a dataset D, how its s
 comment on table summary_element is 'one row per element of a run''s dataset D (a ground sequence)';
 comment on table summary_tuple is 'one row per tuple (pattern, count) of a run''s summary';
 comment on table param_cluster is 'one row per dataset row per clustering algorithm (pylogmine learn), keyed like the datasets';
+comment on table schema_version is 'one row per schema migration applied to this database';

@@ -211,19 +211,25 @@ class BuildReport:
 
 
 def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str] | None = None,
-          progress: Optional[Progress] = None, plain: bool = False) -> BuildReport:
+          progress: Optional[Progress] = None, plain: bool = False,
+          log_ids: Iterable[str] | None = None) -> BuildReport:
     """Create or refresh the named views (default: all) and what they read; build each stale table by match.
 
-    With `plain` every relation is created as a view (nothing stored): the from-scratch reference a test
-    compares a build with.
+    `log_ids` limits the tables' builds to those matches (ingest builds the matches it loaded); with `plain`
+    every relation is created as a view (nothing stored): the from-scratch reference a test compares with.
     """
     started, cpu = time.perf_counter(), time.process_time()
     built = plan(domain, names, plain)
     report = BuildReport(names=[v.name for v in built.views])
-    _create(con, built, report, progress)
-    tables = [v for v in built.views if built.kind(v) == "table"]
-    if tables:
-        _fill(con, built, tables, report, progress)
+    bar = con.execute("select current_setting('enable_progress_bar')").fetchone()[0]
+    con.execute("set enable_progress_bar = false")  # the caller draws one bar per stage
+    try:
+        _create(con, built, report, progress)
+        tables = [v for v in built.views if built.kind(v) == "table"]
+        if tables:
+            _fill(con, built, tables, report, progress, None if log_ids is None else set(log_ids))
+    finally:
+        con.execute(f"set enable_progress_bar = {'true' if bar else 'false'}")
     report.seconds, report.cpu_seconds = time.perf_counter() - started, time.process_time() - cpu
     return report
 
@@ -304,16 +310,17 @@ def _inline(built: Plan, view: RenderedView, log_id: str) -> str:
 
 
 def _fill(con: duckdb.DuckDBPyConnection, built: Plan, tables: list[RenderedView], report: BuildReport,
-          progress: Optional[Progress]) -> None:
-    """Build every table's missing matches, one match (one transaction) at a time."""
-    lacking = {t.name: _missing_logs(con, t.name, built.fingerprints[t.name]) for t in tables}
+          progress: Optional[Progress], only: set[str] | None) -> None:
+    """Build every table's missing matches (of `only`, when given), one match (one transaction) at a time."""
+    lacking = {t.name: [(log, at) for log, at in _missing_logs(con, t.name, built.fingerprints[t.name])
+                        if only is None or log in only] for t in tables}
     logs: dict[str, Any] = {}
     for rows in lacking.values():
         logs.update(rows)
     totals = {name: len(rows) for name, rows in lacking.items()}
     done = dict.fromkeys(totals, 0)
     for name in totals:
-        if progress:
+        if progress and totals[name]:
             progress(name, 0, totals[name])
     preserve = con.execute("select current_setting('preserve_insertion_order')").fetchone()[0]
     con.execute("set preserve_insertion_order = false")  # row order means nothing here: write in parallel
@@ -322,19 +329,21 @@ def _fill(con: duckdb.DuckDBPyConnection, built: Plan, tables: list[RenderedView
             if log_id not in logs:
                 continue
             todo = [t.name for t in tables if any(l == log_id for l, _ in lacking[t.name])]
-            rows = _build_match(con, built, log_id, logs[log_id], todo)
-            for name in todo:
+
+            def one_done(name: str, rows: int) -> None:
                 done[name] += 1
                 report.matches[name] = report.matches.get(name, 0) + 1
-                report.rows[name] = report.rows.get(name, 0) + rows[name]
+                report.rows[name] = report.rows.get(name, 0) + rows
                 if progress:
                     progress(name, done[name], totals[name])
+
+            _build_match(con, built, log_id, logs[log_id], todo, one_done)
     finally:
         con.execute(f"set preserve_insertion_order = {'true' if preserve else 'false'}")
 
 
 def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, ingested_at: Any,
-                 todo: list[str]) -> dict[str, int]:
+                 todo: list[str], on_done: Callable[[str, int], None]) -> None:
     """One match's rows of the tables in `todo`, each view they need computed once, in one transaction."""
     views = built.by_name
     targets = set(todo)
@@ -380,6 +389,7 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
                 con.execute("delete from built_log where name = ? and log_id = ?", [name, log_id])
                 con.execute("insert into built_log values (?, ?, ?, ?, ?, current_timestamp)",
                             [name, log_id, ingested_at, built.fingerprints[name], counts[name]])
+                on_done(name, counts[name])
         con.execute("commit")
     except BaseException:
         con.execute("rollback")
@@ -387,7 +397,6 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
     finally:
         for name in order:
             con.execute(f'drop table if exists temp.main."{_TEMP}{name}"')
-    return counts
 
 
 # -- the old in-session materialisation ------------------------------------------------------------------------------

@@ -45,14 +45,26 @@ class Workspace:
         return self.con.execute(query, list(params) if params is not None else None).df()
 
     def table(self, name: str) -> "pd.DataFrame":
-        """A whole table or view as a DataFrame."""
-        return self.con.execute(f'select * from "{name}"').df()
-
-    def build_views(self, names: Iterable[str] | None = None) -> list[str]:
-        """Create the domain's views (default: all) in the database."""
+        """A whole table or view as a DataFrame; a view of sql/ is built (or refreshed) first, so it is never stale."""
         from . import views
 
-        return views.create_views(self.con, self.domain, names)
+        if name in views.catalog():
+            self.build([name])
+            name = views.qualified(name)
+            return self.con.execute(f"select * from {name}").df()
+        return self.con.execute(f'select * from "{name}"').df()
+
+    def build(self, names: Iterable[str] | None = None, progress: Any = None,
+              log_ids: Iterable[str] | None = None) -> Any:
+        """Create what is missing or stale of the domain's views (default: all) and build their tables match by
+        match (pylogmine.build); returns a BuildReport."""
+        from .build import build
+
+        return build(self.con, self.domain, names, progress=progress, log_ids=log_ids)
+
+    def build_views(self, names: Iterable[str] | None = None, progress: Any = None) -> list[str]:
+        """Build the domain's views (default: all); return their names in creation order."""
+        return self.build(names, progress=progress).names
 
     # -- ingest ----------------------------------------------------------------------------------
     def ingest(self, paths: Iterable[str | Path] | str | Path, replace: bool = False,
