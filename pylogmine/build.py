@@ -173,7 +173,9 @@ def status(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterab
         kind, fp = built.kind(view), built.fingerprints[view.name]
         record = records.get(view.name)
         exists = relations.get((view.build.schema, view.name)) == kind
-        if not exists or record is None:
+        if record is None and relations.get((view.build.schema, view.name)) == "table":
+            state, detail = "fresh", "a table no build created: left as it is"
+        elif not exists or record is None:
             state, detail = "missing", "not built"
         elif record[2] != fp or record[1] != kind or record[0] != view.build.schema:
             state, detail = "stale", "its SQL, the domain file or pylogmine changed since it was built"
@@ -224,8 +226,9 @@ def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterabl
     bar = con.execute("select current_setting('enable_progress_bar')").fetchone()[0]
     con.execute("set enable_progress_bar = false")  # the caller draws one bar per stage
     try:
-        _create(con, built, report, progress)
-        tables = [v for v in built.views if built.kind(v) == "table"]
+        foreign = _foreign(con, built)
+        _create(con, built, report, progress, foreign)
+        tables = [v for v in built.views if built.kind(v) == "table" and v.name not in foreign]
         if tables:
             _fill(con, built, tables, report, progress, None if log_ids is None else set(log_ids))
     finally:
@@ -239,7 +242,15 @@ def _drop(con: duckdb.DuckDBPyConnection, schema: str, name: str, kind: str) -> 
     con.execute(f'drop {what} if exists "{schema}"."{name}"')
 
 
-def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, progress: Optional[Progress]) -> None:
+def _foreign(con: duckdb.DuckDBPyConnection, built: Plan) -> set[str]:
+    """Tables under a view's name that no build created (a user's or a test's own rows): left as they are."""
+    relations, records = _relations(con), _records(con)
+    return {v.name for v in built.views
+            if v.name not in records and relations.get((v.build.schema, v.name)) == "table"}
+
+
+def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, progress: Optional[Progress],
+            foreign: set[str]) -> None:
     """One transaction: (re)create every relation whose fingerprint changed, and forget removed matches."""
     relations, records = _relations(con), _records(con)
     dhash, version = built.domain_hash, _package_version()
@@ -251,7 +262,8 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
             kind, fp = built.kind(view), built.fingerprints[view.name]
             schema = view.build.schema
             record = records.get(view.name)
-            if record is not None and record[2] == fp and relations.get((schema, view.name)) == kind:
+            if view.name in foreign or (
+                    record is not None and record[2] == fp and relations.get((schema, view.name)) == kind):
                 continue
             for (old_schema, old_name), old_kind in relations.items():
                 if old_name == view.name and (old_schema in (schema, record[0] if record else schema)):
@@ -281,7 +293,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
             if progress:
                 progress("views", i + 1, len(built.views))
         for view in built.views:  # a match that left the database leaves nothing behind
-            if built.kind(view) == "table":
+            if built.kind(view) == "table" and view.name not in foreign:
                 con.execute(f"delete from {view.qualified} where log_id not in (select log_id from log)")
                 con.execute("delete from built_log where name = ? and log_id not in (select log_id from log)",
                             [view.name])

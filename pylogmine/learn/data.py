@@ -1,5 +1,5 @@
-"""Reading the learning datasets from the database: every input of the flow is a dataset view (issue 3) and,
-for the goal features, a fast-forward view (issue 4), joined and sampled in SQL.
+"""Reading the learning datasets from the database: every input of the flow is a dataset view and, for the goal
+features, a fast-forward view, joined and sampled in SQL.
 
 One dataset per (team, role): a team's outfield players are merged into one agent (thesis 3.3.1) and the goalie,
 whose policy differs, is its own dataset.
@@ -64,7 +64,7 @@ def load_dataset(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: Learn
                  teams: list[str] | None = None) -> pd.DataFrame:
     """All learning rows of an action (optionally some teams), in a fixed order."""
     if not relation_exists(con, spec.dataset):
-        raise LookupError(f"the database has no view {spec.dataset}: run `pylogmine features` (issue 3) first")
+        raise LookupError(f"the database has no view {spec.dataset}: run `pylogmine build` first")
     sql, params = dataset_sql(con, spec, config, teams)
     con.execute("set enable_progress_bar = false")  # the flow draws its own progress bar
     frame = con.execute(sql, params).df()

@@ -404,8 +404,9 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         "logs": [r[0] for r in con.execute("select log_id from log order by log_id").fetchall()]
         if _has_log(con) else [],
     })
+    _build_inputs(con, domain, config, specs, feature_sets)  # a set that cannot run fails here, before any worker starts
     with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool:
-        pool.start()  # the workers import scikit-learn while DuckDB computes the dataset views
+        pool.start()  # the workers import scikit-learn while DuckDB reads the dataset tables
         loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
         if total:
             total(sum(count_steps(s, config, len(g), feature_sets, models) for s, g in loaded))
@@ -440,6 +441,31 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)
     return result
+
+
+def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config: LearnConfig,
+                  specs: list[ActionSpec], feature_sets: list[str]) -> None:
+    """Build (or refresh) every relation the requested actions and feature sets read; refuse a feature set whose
+    input the domain does not define, so no set is skipped for want of a view."""
+    from .. import views
+
+    known = views.catalog()
+    parsed = [FeatureSet.parse(f) for f in feature_sets]
+    needed: list[str] = []
+    for spec in specs:
+        needed.append(spec.dataset)
+        if spec.same_cycle_as:
+            needed.append(config.action(spec.same_cycle_as).dataset)
+        for fs in parsed:
+            if fs.ff and not spec.goal_view:
+                raise LookupError(f"feature set {fs.name} needs fast-forward labels for {spec.name}, and the domain's "
+                                  f"[learning.actions.{spec.name}] names no goal_view")
+        if any(fs.ff for fs in parsed) and spec.goal_view:
+            needed.append(spec.goal_view)
+    unknown = [n for n in dict.fromkeys(needed) if n not in known]
+    if unknown:
+        raise LookupError(f"the learning flow reads {', '.join(unknown)}, which no view file of sql/ defines")
+    views.create_views(con, domain, list(dict.fromkeys(needed)))
 
 
 def _clustered(pool: WorkerPool, scoring: _GroupScoring, config: LearnConfig, states: bool,
