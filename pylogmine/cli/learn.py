@@ -55,6 +55,12 @@ def learn(
         chosen_models: str | list[str] = models if models in ("fast", "all") else [
             m.strip() for m in models.split(",") if m.strip()]
         sets = [f.strip() for f in feature_sets.split(",") if f.strip()] if feature_sets else None
+        from ..learn.flow import build_inputs
+
+        try:  # a set that cannot run is refused here, before the progress bar and any worker
+            build_inputs(ws.con, ws.domain, actions, sets)
+        except (KeyError, LookupError, ValueError) as error:
+            raise fail(str(error).strip("'\""))
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                       console=err_console, transient=False) as progress:
             bar = progress.add_task("loading datasets", total=None)

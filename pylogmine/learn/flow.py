@@ -458,14 +458,22 @@ def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config
             needed.append(config.action(spec.same_cycle_as).dataset)
         for fs in parsed:
             if fs.ff and not spec.goal_view:
-                raise LookupError(f"feature set {fs.name} needs fast-forward labels for {spec.name}, and the domain's "
-                                  f"[learning.actions.{spec.name}] names no goal_view")
+                raise LookupError(f"feature set {fs.name} needs fast-forward labels for {spec.name}, and the domain "
+                                  f"file's learning.actions.{spec.name} names no goal_view")
         if any(fs.ff for fs in parsed) and spec.goal_view:
             needed.append(spec.goal_view)
     unknown = [n for n in dict.fromkeys(needed) if n not in known]
     if unknown:
         raise LookupError(f"the learning flow reads {', '.join(unknown)}, which no view file of sql/ defines")
     views.create_views(con, domain, list(dict.fromkeys(needed)))
+
+
+def build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions: Iterable[str],
+                 feature_sets: Iterable[str] | None = None) -> None:
+    """What run_learning checks and builds first, for a caller that wants the refusal before its own output."""
+    config = load_config(domain)
+    sets = [FeatureSet.parse(f).name for f in (feature_sets or config.feature_sets)]
+    _build_inputs(con, domain, config, [config.action(a) for a in actions], sets)
 
 
 def _clustered(pool: WorkerPool, scoring: _GroupScoring, config: LearnConfig, states: bool,

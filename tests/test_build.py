@@ -1,0 +1,178 @@
+"""The path a user walks: `pylogmine ingest` of one short real match builds every view, the duckdb CLI reads the
+stored relations, `learn` runs every requested feature set, and re-ingest, --replace, a removed match and a changed
+domain file leave the stored rows equal to a from-scratch build (every relation a plain view), EXCEPT ALL both ways.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import duckdb
+import pytest
+
+import pylogmine
+from pylogmine import build
+from pylogmine.domain import domain_path, load_domain
+
+from conftest import ROBOCUP
+
+#: 1000 cycles (ULG4), both teams connected: 177 kicks
+SHORT = ROBOCUP / "league" / "20261213192826-Cyrus2DBase_0-vs-HELIOS_base_0"
+#: 277 cycles, only the left team connected: its rcl alone, then rcg + rcl, is one match loaded from other files
+TINY = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
+CLI_RELATIONS = ("perception", "kick_outcome", "team_summary", "kick_dataset")
+
+
+def pylogmine_cli(*args: str, timeout: int = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pylogmine", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def files(stem: Path, *kinds: str) -> list[str]:
+    return [str(stem.with_suffix(f".{kind}.gz")) for kind in kinds or ("rcg", "rcl")]
+
+
+@pytest.fixture(scope="module")
+def cli_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A fresh database made by the command line only: `pylogmine ingest` of the short match."""
+    path = tmp_path_factory.mktemp("cli") / "logs.duckdb"
+    run = pylogmine_cli("ingest", *files(SHORT), "--db", str(path))
+    assert run.returncode == 0, run.stderr
+    assert "built 1 match(es)" in run.stderr
+    return path
+
+
+def plain_copy(db: Path, out: Path, domain: dict | None = None) -> Path:
+    """The same raw rows with every relation of sql/ a plain view: what a build must equal."""
+    shutil.copy(db, out)
+    with pylogmine.open(out) as ws:
+        build.build(ws.con, domain or load_domain(), plain=True)
+    return out
+
+
+def differences(db: Path, reference: Path, domain: dict | None = None) -> dict[str, tuple[int, int, int]]:
+    """Per stored table: (rows, rows only in the build, rows only in the reference); EXCEPT ALL both ways."""
+    out = {}
+    with duckdb.connect(str(db), read_only=True) as con:
+        con.execute(f"attach '{reference}' as ref (read_only)")
+        for view in build.plan(domain or load_domain()).views:
+            if view.build.kind != "table":
+                continue
+            q = view.qualified
+            rows = con.execute(f"select count(*) from {q}").fetchone()[0]
+            extra = con.execute(f"select count(*) from (from {q} except all from ref.{q})").fetchone()[0]
+            lost = con.execute(f"select count(*) from (from ref.{q} except all from {q})").fetchone()[0]
+            out[view.name] = (rows, extra, lost)
+    return out
+
+
+def assert_equal_to_scratch(db: Path, tmp_path: Path, domain: dict | None = None) -> dict[str, tuple[int, int, int]]:
+    found = differences(db, plain_copy(db, tmp_path / "scratch.duckdb", domain), domain)
+    assert {name: d[1:] for name, d in found.items()} == {name: (0, 0) for name in found}, found
+    return found
+
+
+def test_duckdb_cli_reads_the_built_relations(cli_db: Path, tmp_path: Path) -> None:
+    cli = shutil.which("duckdb") or str(Path(sys.executable).parent / "duckdb")
+    version = subprocess.run([cli, "--version"], capture_output=True, text=True, check=True).stdout
+    assert version.startswith("v1.5."), version  # the README's claim: the 1.5.x CLI opens the files
+    reference = plain_copy(cli_db, tmp_path / "scratch.duckdb")
+    with duckdb.connect(str(reference), read_only=True) as con:
+        expected = {r: con.execute(f"select count(*) from {r}").fetchone()[0] for r in CLI_RELATIONS}
+    # hand-checked sizes of this match: 1,149 shows x 22 players x 24 other objects; 177 executed kicks
+    assert expected["perception"] == 1149 * 22 * 24 and expected["kick_outcome"] == 177
+    assert expected["team_summary"] == 2 and expected["kick_dataset"] == 177
+    query = " union all ".join(f"select '{r}', count(*) from {r}" for r in CLI_RELATIONS)
+    run = subprocess.run([cli, "-readonly", "-csv", "-noheader", str(cli_db), "-c", query + ";"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    got = {name: int(n) for name, n in (line.split(",") for line in run.stdout.split())}
+    assert got == expected
+    kinds = dict(duckdb.connect(str(cli_db), read_only=True).execute(
+        "select table_name, comment from duckdb_tables() where table_name in ('kick_dataset', 'kick_outcome')"
+    ).fetchall())
+    assert set(kinds) == {"kick_dataset", "kick_outcome"}  # stored, under the names the README documents
+    assert kinds["kick_outcome"].startswith("one row per executed kick")
+
+
+def test_learn_runs_every_requested_feature_set(cli_db: Path, tmp_path: Path) -> None:
+    run = pylogmine_cli("learn", "--db", str(cli_db), "--feature-sets", "S,S+B,S+B+FF-Perfect", "--models",
+                        "RandomForestRegressor", "--no-write", "--out", str(tmp_path / "out"), timeout=900)
+    assert run.returncode == 0, run.stderr
+    records = json.loads((tmp_path / "out" / "results.json").read_text())["records"]
+    assert [r for r in records if r["status"] != "ok"] == []
+    assert {(r["team"], r["feature_set"]) for r in records} == {
+        (team, fs) for team in ("Cyrus2DBase", "HELIOS_base") for fs in ("S", "S+B", "S+B+FF-Perfect")}
+
+
+def test_learn_refuses_a_set_it_cannot_build_before_any_fit(cli_db: Path, tmp_path: Path) -> None:
+    run = pylogmine_cli("learn", "--db", str(cli_db), "--action", "dash", "--feature-sets", "S+FF-Perfect",
+                        "--out", str(tmp_path / "out"))
+    assert run.returncode == 1
+    assert run.stderr.count("\n") == 1 and "goal_view" in run.stderr and "Traceback" not in run.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_no_build_leaves_the_database_stale_and_reads_say_what_to_run(tmp_path: Path) -> None:
+    db = tmp_path / "raw.duckdb"
+    run = pylogmine_cli("ingest", *files(TINY), "--db", str(db), "--no-build")
+    assert run.returncode == 0, run.stderr
+    info = pylogmine_cli("info", "--db", str(db))
+    assert info.returncode == 0 and "not built or stale" in info.stdout and "kick_dataset (missing)" in info.stdout
+    query = pylogmine_cli("sql", "--db", str(db), "select count(*) from kick_outcome")
+    assert query.returncode == 1 and f"run `pylogmine build --db {db}` first" in query.stderr
+    raw = pylogmine_cli("sql", "--db", str(db), "select count(*) as n from env_state", "--csv")
+    assert raw.returncode == 0 and raw.stdout.split() == ["n", "343"]
+    with pylogmine.open(db) as ws:  # a Python read builds what it reads first
+        assert len(ws.table("kick_outcome")) > 0
+        assert {s.state for s in build.status(ws.con, ws.domain, ["kick_outcome"])} == {"fresh"}
+    done = pylogmine_cli("build", "--db", str(db))
+    assert done.returncode == 0, done.stderr
+    assert "all" in pylogmine_cli("info", "--db", str(db)).stdout.splitlines()[-1]
+
+
+def test_reingest_replace_and_a_removed_match_keep_the_rows_consistent(cli_db: Path, tmp_path: Path) -> None:
+    db = tmp_path / "league.duckdb"
+    shutil.copy(cli_db, db)
+    again = pylogmine_cli("ingest", *files(SHORT), "--db", str(db))
+    assert again.returncode == 0 and "already loaded" in again.stdout
+    replaced = pylogmine_cli("ingest", *files(SHORT), "--db", str(db), "--replace")
+    assert replaced.returncode == 0 and "replaced" in replaced.stdout and "built 1 match(es)" in replaced.stderr
+    alone = pylogmine_cli("ingest", *files(TINY, "rcl"), "--db", str(db))
+    assert alone.returncode == 0, alone.stderr
+    with duckdb.connect(str(db), read_only=True) as con:
+        old = con.execute("select log_id from log where rcg_file is null").fetchone()[0]
+        assert con.execute("select count(*) from action_symbol where log_id = ?", [old]).fetchone()[0] > 0
+    both = pylogmine_cli("ingest", *files(TINY), "--db", str(db), "--replace")
+    assert both.returncode == 0, both.stderr
+    with duckdb.connect(str(db), read_only=True) as con:
+        assert con.execute("select count(*) from log").fetchone()[0] == 2
+        left = con.execute("select count(*) from built_log where log_id = ?", [old]).fetchone()[0]
+        assert left == 0 and con.execute("select count(*) from action_symbol where log_id = ?", [old]).fetchone()[0] == 0
+        stale = con.execute("select count(*) from built_log b join log l using (log_id) "
+                            "where b.ingested_at <> l.ingested_at").fetchone()[0]
+        assert stale == 0
+    found = assert_equal_to_scratch(db, tmp_path)
+    assert found["kick_outcome"][0] > 177 and found["agent_view"][0] == (1149 * 22 + 343 * 11)
+
+
+def test_a_changed_domain_file_changes_the_views_after_build(cli_db: Path, tmp_path: Path) -> None:
+    db = tmp_path / "domain.duckdb"
+    shutil.copy(cli_db, db)
+    edited = tmp_path / "robocup.toml"
+    edited.write_text(domain_path().read_text() + '\n[[beliefs]]\nname = "ball_ahead"\ntype = "bool"\n'
+                      'description = "the ball is 20 m or more into the opponent half"\nexpr = "ball_x >= 20"\n')
+    stale = pylogmine_cli("info", "--db", str(db), "--domain", str(edited))
+    assert "belief (stale)" in stale.stdout and "kick_dataset (stale)" in stale.stdout
+    run = pylogmine_cli("build", "--db", str(db), "--domain", str(edited))
+    assert run.returncode == 0, run.stderr
+    domain = load_domain(edited)
+    with duckdb.connect(str(db), read_only=True) as con:
+        ahead, kicks = con.execute("select count(*) filter (where b_ball_ahead), count(*) from kick_dataset").fetchone()
+        assert kicks == 177 and 0 < ahead < kicks
+        assert con.execute("select count(*) filter (where b_ball_ahead <> (ball_x >= 20)) from belief_context "
+                           "join belief using (log_id, cycle, stopped, side, unum)").fetchone()[0] == 0
+    assert_equal_to_scratch(db, tmp_path, domain)
