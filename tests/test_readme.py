@@ -34,3 +34,33 @@ def test_command_line_starts_without_loading_the_heavy_libraries(tmp_path: Path)
     out = subprocess.run([sys.executable, "-c", code, str(db)], capture_output=True, text=True, check=True)
     assert "no such database" in out.stderr
     assert out.stdout.strip() == "[]"
+
+
+#: the README's tour loads the first full match; the test runs the same commands on a short real match (1000 cycles)
+TOUR_MATCH = "robocup/full/20261212192240-HELIOS_base_2-vs-HeliosB_1"
+SHORT_MATCH = "robocup/league/20261213192826-Cyrus2DBase_0-vs-HELIOS_base_0"
+
+
+def _tour_commands() -> list[str]:
+    """Every line of every fenced shell block from "A short tour" on, in order."""
+    text = (ROOT / "README.md").read_text()
+    tour = text[text.index("## A short tour"):]
+    blocks = re.findall(r"```(?:bash|sh)\n(.*?)```", tour, flags=re.S)
+    return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
+
+
+def test_the_tour_runs_literally(tmp_path: Path) -> None:
+    import os
+
+    from conftest import SHARED_DATA
+
+    commands = _tour_commands()
+    assert commands[0].startswith("pylogmine ingest ../shared/data/" + TOUR_MATCH)
+    assert any(c.startswith("duckdb logs.duckdb") for c in commands) and any("pylogmine learn" in c for c in commands)
+    bin_dir = str(Path(sys.executable).parent)
+    env = {**os.environ, "PATH": bin_dir + os.pathsep + os.environ.get("PATH", "")}
+    for command in commands:
+        line = command.replace(TOUR_MATCH, SHORT_MATCH).replace("../shared/data", str(SHARED_DATA))
+        run = subprocess.run(["bash", "-c", line], cwd=tmp_path, env=env, capture_output=True, text=True,
+                             timeout=900)
+        assert run.returncode == 0, f"README command failed ({run.returncode}): {command}\n{run.stderr[-2000:]}"
