@@ -1,7 +1,8 @@
 """Time `pylogmine ingest` of one full match (rcg ~22 MB + rcl ~12.5 MB) into a fresh database.
 
-Prints seconds for the whole CLI call (start-up included), for the uncompressed pair and for the .gz
-pair, each as a ratio to `cat` (`zcat` for .gz) of the same files, and the peak RSS of the ingest process.
+Prints seconds for the whole CLI call (start-up included) of `ingest --no-build` (ingest alone), for the
+uncompressed pair and for the .gz pair, each as a ratio to `cat` (`zcat` for .gz) of the same files; then of
+`ingest` of the .gz pair with its build (every view, the stored tables of the match); and the peak RSS of each.
 The host's speed drifts by up to a third over minutes, so it also times a fixed CPU loop on both cores
 before and after, and prints the ingest time as a multiple of it: that ratio is what compares across runs.
 Usage: python benchmarks/ingest.py [STEM]   (default: the first full match in ../shared/data/robocup/full)
@@ -31,7 +32,7 @@ def timed(cmd: list[str], repeat: int = 3) -> float:
     return best
 
 
-def ingest_time(files: list[Path], work: Path, repeat: int = 3) -> float:
+def ingest_time(files: list[Path], work: Path, repeat: int = 3, build: bool = False) -> float:
     best = float("inf")
     # the console script pip installed beside this interpreter (a pyenv or asdf shim on PATH adds ~0.2 s of bash)
     script = Path(sys.executable).parent / "pylogmine"
@@ -39,7 +40,8 @@ def ingest_time(files: list[Path], work: Path, repeat: int = 3) -> float:
     for i in range(repeat):
         db = work / f"bench{i}.duckdb"
         start = time.perf_counter()
-        subprocess.run([*prefix, "ingest", *map(str, files), "--db", str(db)], check=True, stdout=subprocess.DEVNULL)
+        subprocess.run([*prefix, "ingest", *map(str, files), "--db", str(db), *([] if build else ["--no-build"])],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         best = min(best, time.perf_counter() - start)
         db.unlink()
     return best
@@ -69,12 +71,17 @@ def main() -> None:
             cat = timed(["zcat" if label == "gz" else "cat", *map(str, files)])
             seconds = ingest_time(files, work)
             times[label] = seconds
-            print(f"{label:5s} {mb:.1f} MB: ingest {seconds:.2f} s (whole CLI call), cat {cat:.3f} s, ratio {seconds / cat:.0f}x")
+            print(f"{label:5s} {mb:.1f} MB: ingest {seconds:.2f} s (whole CLI call, --no-build), cat {cat:.3f} s, "
+                  f"ratio {seconds / cat:.0f}x")
+        ingest_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        times["build"] = ingest_time(gz, work, repeat=1, build=True)
+        print(f"gz    {mb:.1f} MB: ingest + build {times['build']:.2f} s (whole CLI call, every view built)")
     loop = (before + reference_loop()) / 2
     print(f"reference loop {loop:.2f} s (before {before:.2f}): ingest = {times['plain'] / loop:.2f}x it plain, "
           f"{times['gz'] / loop:.2f}x gz")
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    print(f"peak RSS of an ingest process: {rss:.0f} MB (target < 2048 MB); target <= 1.5 s for the plain pair")
+    print(f"peak RSS: ingest {ingest_rss:.0f} MB, ingest + build {rss:.0f} MB; targets <= 1.5 s for the plain pair, "
+          f"<= 4 s for ingest + build")
 
 
 if __name__ == "__main__":

@@ -19,13 +19,15 @@ import re
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 import duckdb
-import jinja2
 
 from .errors import ViewError
 from .resources import sql_dir
+
+if TYPE_CHECKING:
+    import jinja2
 
 MAIN = "main"
 _BUILD_LINE = re.compile(r"^--\s*build:\s*(.*?)\s*$", re.M)
@@ -110,7 +112,9 @@ def qualified(name: str) -> str:
     return f"{files[name].build.qualified_prefix}{name}" if name in files else name
 
 
-def _environment() -> jinja2.Environment:
+def _environment() -> "jinja2.Environment":
+    import jinja2  # here, not at the top: every command imports this module, few render
+
     return jinja2.Environment(
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,

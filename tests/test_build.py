@@ -176,3 +176,20 @@ def test_a_changed_domain_file_changes_the_views_after_build(cli_db: Path, tmp_p
         assert con.execute("select count(*) filter (where b_ball_ahead <> (ball_x >= 20)) from belief_context "
                            "join belief using (log_id, cycle, stopped, side, unum)").fetchone()[0] == 0
     assert_equal_to_scratch(db, tmp_path, domain)
+
+
+def test_summary_views_read_the_built_action_symbols(cli_db: Path, tmp_path: Path) -> None:
+    """The recursive summary views once failed over the action_symbol view (an AsOf join inside a recursive CTE);
+    over the stored table each of them answers, and summary_measure agrees with what the command printed."""
+    db = tmp_path / "summary.duckdb"
+    shutil.copy(cli_db, db)
+    run = pylogmine_cli("summarize", "--db", str(db), "--team", "HELIOS_base", "--length", "3", "--k", "5")
+    assert run.returncode == 0, run.stderr
+    printed = json.loads(run.stdout)
+    names = ["summary_candidate_weight", "summary_generalisation", "summary_ground", "internal.summary_gts",
+             "summary_leaves", "summary_minimal", "summary_pattern_count"]
+    with duckdb.connect(str(db), read_only=True) as con:
+        counts = {n: con.execute(f"select count(*) from {n}").fetchone()[0] for n in names}
+        accuracy = con.execute("select accuracy from summary_measure").fetchone()[0]
+    assert all(n > 0 for n in counts.values()), counts
+    assert accuracy == pytest.approx(printed["accuracy"])
