@@ -127,8 +127,13 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         lap("ingest")
         # 3. every view of the domain
         report("views", 0, None)
-        result.views = len(ws.build_views())
-        report("views", 1, 1)
+        build_steps: dict[str, tuple[int, int]] = {}
+
+        def build_step(stage: str, done: int, total: int) -> None:  # every stage of the build on one bar
+            build_steps[stage] = (done, total)
+            report("views", sum(d for d, _ in build_steps.values()), sum(t for _, t in build_steps.values()))
+
+        result.views = len(ws.build_views(progress=build_step))
         lap("views")
         # 4. fast-forward labels against the planted intents
         report("goals", 0, 1)

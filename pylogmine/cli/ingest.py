@@ -22,13 +22,27 @@ def ingest(
     domain: Optional[Path] = typer.Option(None, "--domain", help="domain file the build uses (default: robocup)"),
 ) -> None:
     """Load match logs, one transaction per match, then build the views for the new matches."""
-    from ..ingest import IngestError, LogFormatError
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from ..ingest import IngestError, LogFormatError
+    from ..ingest.load import group_by_match
+
+    try:
+        matches = group_by_match(files)
+    except LogFormatError as error:
+        raise fail(str(error))
     with open_workspace(db, must_exist=False, domain=domain) as ws:
-        try:
-            results = ws.ingest(files, replace=replace, lenient=lenient)
-        except (LogFormatError, IngestError) as error:
-            raise fail(str(error))
+        results = []
+        with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=err_console, transient=False) as progress:
+            bar = progress.add_task("ingest", total=len(matches))
+            for match in matches.values():  # one match at a time, so the bar moves
+                try:
+                    results += ws.ingest(list(match.values()), replace=replace, lenient=lenient)
+                except (LogFormatError, IngestError) as error:
+                    progress.stop()
+                    raise fail(str(error))
+                progress.advance(bar)
         for r in results:
             missing = f" (no {' and no '.join(r.missing)})" if r.missing else ""
             rows = ", ".join(f"{t} {n:,}" for t, n in r.rows.items() if t != "log")
