@@ -17,7 +17,6 @@ from that match's rows alone (every view of sql/ does: they partition by log_id)
 
 from __future__ import annotations
 
-import graphlib
 import hashlib
 import json
 import time
