@@ -253,7 +253,9 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
     """One transaction: (re)create every relation whose fingerprint changed, and forget removed matches."""
     relations, records = _relations(con), _records(con)
     dhash, version = built.domain_hash, _package_version()
-    import sqlglot  # its version is recorded beside each view (the checker that accepted it)
+    from importlib.metadata import version as installed
+
+    sqlglot_version = installed("sqlglot")  # recorded beside each view; importing sqlglot costs 0.1 s
 
     con.execute("begin transaction")
     try:
@@ -268,7 +270,6 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
                 if old_name == view.name and (old_schema in (schema, record[0] if record else schema)):
                     if not (old_schema == schema and old_kind == kind and kind == "view"):
                         _drop(con, old_schema, old_name, old_kind)
-            check(view)
             if schema != MAIN:
                 con.execute(f'create schema if not exists "{schema}"')
             try:
@@ -279,6 +280,10 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
                 else:
                     con.execute(_statement(view))
             except duckdb.Error as error:
+                try:  # sqlglot says where a template went wrong, when it can
+                    check(view)
+                except ValueError as parse_error:
+                    raise ViewError(str(parse_error)) from error
                 raise ViewError(f"view {view.name}: {error}") from error
             if kind != "statement":
                 what = "table" if kind == "table" else "view"
@@ -286,7 +291,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
             con.execute(
                 "insert or replace into rendered_view values (?, ?, ?, ?, ?, ?, ?, ?, ?, current_timestamp)",
                 [view.name, schema, kind, view.sql, hashlib.blake2b(view.sql.encode(), digest_size=8).hexdigest(),
-                 fp, dhash, version, sqlglot.__version__],
+                 fp, dhash, version, sqlglot_version],
             )
             report.created.append(view.name)
             if progress:
