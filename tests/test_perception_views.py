@@ -39,8 +39,13 @@ def test_view_parses_in_every_dialect_and_follows_the_conventions(name: str) -> 
 def test_views_exist_in_the_ingested_database(full_match_db: Path) -> None:
     with duckdb.connect(str(full_match_db), read_only=True) as con:
         have = {r[0] for r in con.execute("select view_name from duckdb_views() where not internal").fetchall()}
-        stored = {r[0] for r in con.execute("select name from rendered_view").fetchall()}
-    assert set(MINE) <= have and set(MINE) <= stored
+        tables = {r[0] for r in con.execute("select table_name from duckdb_tables()").fetchall()}
+        kept = dict(con.execute("select name, kind from rendered_view").fetchall())
+    assert set(MINE) <= have | tables and set(MINE) <= set(kept)
+    # the header of each file decides: the heavy chain is stored, the rest are views
+    assert {n for n in MINE if kept[n] == "table"} == {"agent_view", "belief", "action_target", "kick_dataset",
+                                                      "tackle_dataset"}
+    assert all((n in tables) == (kept[n] == "table") for n in MINE)
 
 
 def test_render_command_prints_the_sql() -> None:
