@@ -58,7 +58,7 @@ def learn(
         from ..learn.flow import build_inputs
 
         try:  # a set that cannot run is refused here, before the progress bar and any worker
-            build_inputs(ws.con, ws.domain, actions, sets)
+            build_inputs(ws.con, ws.domain, actions, sets, team or None, prior_run)
         except (KeyError, LookupError, ValueError) as error:
             raise fail(str(error).strip("'\""))
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

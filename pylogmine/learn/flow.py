@@ -404,7 +404,8 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         "logs": [r[0] for r in con.execute("select log_id from log order by log_id").fetchall()]
         if _has_log(con) else [],
     })
-    _build_inputs(con, domain, config, specs, feature_sets)  # a set that cannot run fails here, before any worker starts
+    # a set that cannot run fails here, before any worker starts
+    _build_inputs(con, domain, config, specs, feature_sets, teams, prior_run)
     with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool:
         pool.start()  # the workers import scikit-learn while DuckDB reads the dataset tables
         loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
@@ -444,7 +445,8 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
 
 
 def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config: LearnConfig,
-                  specs: list[ActionSpec], feature_sets: list[str]) -> None:
+                  specs: list[ActionSpec], feature_sets: list[str], teams: list[str] | None = None,
+                  prior_run: int | None = None) -> None:
     """Build (or refresh) every relation the requested actions and feature sets read; refuse a feature set whose
     input the domain does not define, so no set is skipped for want of a view."""
     from .. import views
@@ -466,14 +468,24 @@ def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config
     if unknown:
         raise LookupError(f"the learning flow reads {', '.join(unknown)}, which no view file of sql/ defines")
     views.create_views(con, domain, list(dict.fromkeys(needed)))
+    if any(fs.prior for fs in parsed) and prior_run is None:
+        from .prior import latest_run
+
+        for spec in specs:
+            found = [t for (t,) in con.execute(f"select distinct team from {spec.dataset} order by 1").fetchall()]
+            lacking = [t for t in found if (not teams or t in teams) and latest_run(con, t) is None]
+            if lacking:
+                raise LookupError(f"the prior feature sets need a stored summary run for {', '.join(lacking)}: "
+                                  "run `pylogmine summarize --db DB --team TEAM --length L --k K` first")
 
 
 def build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions: Iterable[str],
-                 feature_sets: Iterable[str] | None = None) -> None:
+                 feature_sets: Iterable[str] | None = None, teams: list[str] | None = None,
+                 prior_run: int | None = None) -> None:
     """What run_learning checks and builds first, for a caller that wants the refusal before its own output."""
     config = load_config(domain)
     sets = [FeatureSet.parse(f).name for f in (feature_sets or config.feature_sets)]
-    _build_inputs(con, domain, config, [config.action(a) for a in actions], sets)
+    _build_inputs(con, domain, config, [config.action(a) for a in actions], sets, teams, prior_run)
 
 
 def _clustered(pool: WorkerPool, scoring: _GroupScoring, config: LearnConfig, states: bool,
