@@ -1,14 +1,14 @@
-"""`pylogmine ingest`: load match logs into a database."""
+"""`pylogmine ingest`: load match logs into a database, then build the views for the matches it loaded."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Optional
 
 import typer
 
 from ..errors import PylogmineError
-from .app import app, check_database, open_workspace, print_plain
+from .app import app, check_database, err_console, open_workspace, print_plain
 
 if TYPE_CHECKING:
     from ..ingest import IngestResult
@@ -22,24 +22,41 @@ def ingest(
     db: Path = DB_OPTION,
     replace: bool = typer.Option(False, "--replace", help="reload matches that are already in the database"),
     lenient: bool = typer.Option(False, "--lenient", help="skip malformed lines (and report them) instead of failing"),
+    no_build: bool = typer.Option(False, "--no-build", help="only load: leave the views to `pylogmine build`"),
+    domain: Optional[Path] = typer.Option(None, "--domain", help="domain file the build uses (default: robocup)"),
 ) -> None:
-    """Load match logs, one transaction per match."""
+    """Load match logs, one transaction per match, then build the views for the new matches."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     from ..ingest.load import group_by_match
 
     check_database(db)
     matches = group_by_match(files)  # every file is checked (exists, kind, pairing) before any is loaded
-    with open_workspace(db, must_exist=False) as ws:
-        done: list[str] = []
-        for group in matches.values():
-            try:
-                results = ws.ingest(list(group.values()), replace=replace, lenient=lenient)
-            except PylogmineError as error:  # the matches before this one stay loaded: say which
-                if not done:
-                    raise
-                raise PylogmineError(f"{error} (loaded before it: {', '.join(done)})") from error
-            for r in results:
-                _report(r)
-                done.append(r.stem)
+    with open_workspace(db, must_exist=False, domain=domain) as ws:
+        results: list[IngestResult] = []
+        with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=err_console, transient=False) as progress:
+            bar = progress.add_task("ingest", total=len(matches))
+            for group in matches.values():  # one match at a time, so the bar moves
+                try:
+                    loaded = ws.ingest(list(group.values()), replace=replace, lenient=lenient)
+                except PylogmineError as error:  # the matches before this one stay loaded: say which
+                    progress.stop()
+                    if not results:
+                        raise
+                    raise PylogmineError(f"{error} (loaded before it: {', '.join(r.stem for r in results)})") from error
+                for r in loaded:
+                    _report(r)
+                results += loaded
+                progress.advance(bar)
+        if no_build:
+            print_plain(f"views not built: run `pylogmine build --db {db}`", stderr=True)
+            return
+        from .build import build_with_progress
+
+        report = build_with_progress(ws, log_ids=[r.log_id for r in results])
+    built = max(report.matches.values(), default=0)
+    print_plain(f"built {built} match(es) in {report.seconds:.1f} s", stderr=True)
 
 
 def _report(r: "IngestResult") -> None:

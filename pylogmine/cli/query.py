@@ -5,25 +5,33 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.table import Table
 from rich.text import Text
 
-from .app import app, console, fail, open_workspace
+from .app import app, console, fail, open_workspace, print_plain
+
+if TYPE_CHECKING:
+    from ..workspace import Workspace
 
 
 @app.command()
 def info(
     db: Path = typer.Option(..., "--db", help="DuckDB database file"),
     as_json: bool = typer.Option(False, "--json", help="print JSON instead of a table"),
+    views: bool = typer.Option(False, "--views", help="also list every table and view: what one row is, and "
+                                                      "whether it is built and current"),
+    domain: Optional[Path] = typer.Option(None, "--domain", help="domain file the views are checked against "
+                                                                 "(default: robocup)"),
 ) -> None:
-    """List the matches in a database: teams, score, cycles, rows per table."""
+    """List the matches in a database: teams, score, cycles, rows per table; and the views that are not built."""
     from ..ingest import TABLES
 
     tables = [t for t in TABLES if t != "log"]
-    with open_workspace(db, writes=False) as ws:
+    with open_workspace(db, writes=False, domain=domain) as ws:
+        states = _view_states(ws)
         counts = ", ".join(f"(select count(*) from {t} where log_id = l.log_id) as {t}" for t in tables)
         frame = ws.sql(
             f"""
@@ -35,10 +43,15 @@ def info(
             from log as l order by l.stem
             """
         )
+        built = {s.name for s in states}
+        raw = [(n, c) for n, c in ws.con.execute(
+            "select table_name, comment from duckdb_tables() where database_name = current_database() "
+            "and schema_name = 'main' and not temporary order by table_name").fetchall() if n not in built]
     if as_json:
         matches = [{**{k: _plain(row[k]) for k in frame.columns if k not in tables},
                     "rows": {t: int(row[t]) for t in tables}} for _, row in frame.iterrows()]
-        print(json.dumps({"database": str(db), "matches": matches}, indent=2))
+        relations = [{"name": s.name, "schema": s.schema, "kind": s.kind, "state": s.state} for s in states]
+        print(json.dumps({"database": str(db), "matches": matches, "views": relations}, indent=2))
         return
     table = Table(title=Text(f"{db}: {len(frame)} matches"), caption=Text("rows: " + " / ".join(tables)))
     for column in ("id", "teams", "score", "cycles", "files", "rows"):
@@ -53,6 +66,61 @@ def info(
             " / ".join(f"{int(row[t]):,}" for t in tables),
         )))
     console.print(table)
+    if views:
+        console.print(_relations_table(raw, states))
+    bad = [s for s in states if s.state != "fresh"]
+    if bad:
+        listed = ", ".join(f"{s.name} ({s.state})" for s in bad)
+        print_plain(f"{len(bad)} of {len(states)} views not built or stale: {listed}; "
+                    f"run `pylogmine build --db {db}`")
+    else:
+        print_plain(f"all {len(states)} views built and current")
+
+
+def _view_states(ws: "Workspace") -> list:
+    """Every view's build status, or a clean error when the domain file cannot be rendered."""
+    from ..build import status
+    from ..errors import PylogmineError
+
+    try:
+        return status(ws.con, ws.domain)
+    except PylogmineError as error:
+        raise fail(str(error))
+
+
+def _relations_table(raw: list[tuple[str, str]], states: list) -> Table:
+    """Raw tables and the views of sql/, each with what one row is (its COMMENT) and its build state."""
+    from rich.markup import escape
+
+    table = Table(title="relations")
+    for column in ("relation", "kept as", "state", "one row per ..."):
+        table.add_column(column)
+    for name, comment in raw:
+        table.add_row(name, "raw table", "", escape(comment or ""))
+    for s in sorted(states, key=lambda s: (s.schema != "main", s.name)):
+        name = s.name if s.schema == "main" else f"{s.schema}.{s.name}"
+        kind = {"table": "table by log_id", "statement": "macro"}.get(s.kind, s.kind)
+        table.add_row(name, kind, s.state + (f": {s.detail}" if s.state == "partial" else ""), escape(s.comment))
+    return table
+
+
+def _refuse_stale(ws: "Workspace", query: str, db: Path) -> None:
+    """A query that names a view which is not built or is stale is refused with the command that builds it."""
+    import re
+
+    from ..views import catalog
+
+    words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", query))
+    named = sorted(words & set(catalog()))
+    if not named:
+        return
+    from ..build import require_fresh
+    from ..errors import PylogmineError
+
+    try:
+        require_fresh(ws.con, ws.domain, named, f"pylogmine build --db {db}")
+    except PylogmineError as error:
+        raise fail(str(error))
 
 
 def _missing(value: object) -> bool:
@@ -88,6 +156,7 @@ def sql(
     if csv and as_json:
         raise typer.BadParameter("give --csv or --json, not both", param_hint="--json")
     with open_workspace(db, writes=False) as ws:
+        _refuse_stale(ws, query, db)
         try:
             relation = ws.con.sql(query)
             if relation is None:  # a statement without rows (create, insert, set ...)

@@ -68,7 +68,7 @@ def load_dataset(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: Learn
                  teams: list[str] | None = None) -> pd.DataFrame:
     """All learning rows of an action (optionally some teams), in a fixed order."""
     if not relation_exists(con, spec.dataset):
-        raise ViewError(f"the database has no view {spec.dataset}: run `pylogmine features` first")
+        raise ViewError(f"the database has no view {spec.dataset}: run `pylogmine build` first")
     sql, params = dataset_sql(con, spec, config, teams)
     frame = con.execute(sql, params).df()
     if "ff_label" in frame.columns:

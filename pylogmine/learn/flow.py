@@ -113,21 +113,6 @@ def _missing_inputs(fs: FeatureSet, frame: pd.DataFrame, spec: ActionSpec) -> st
     return None
 
 
-def _check_inputs(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], feature_sets: list[str]) -> None:
-    """Refuse, before any worker starts, a request whose input is not in the database: each action's dataset
-    view, and its goal view when a feature set uses fast-forward labels. A set skipped for that reason would
-    read as a result. (An action without a goal view in the domain has no FF sets to give: those stay skipped.)"""
-    ff = [f for f in feature_sets if FeatureSet.parse(f).ff]
-    for spec in specs:
-        if not relation_exists(con, spec.dataset):
-            raise ViewError(f"the database has no view {spec.dataset}: build it first "
-                            f"(pylogmine features --view {spec.dataset})")
-        if ff and spec.goal_view and not relation_exists(con, spec.goal_view):
-            raise ViewError(f"feature set {', '.join(ff)} needs the fast-forward labels of view {spec.goal_view}, "
-                            f"which is not in the database: build it first (pylogmine features --view "
-                            f"{spec.goal_view})")
-
-
 def _for_pool(config: LearnConfig, pool: WorkerPool) -> LearnConfig:
     """Each fit single-threaded when the pool's workers fit side by side (they are the parallelism); the
     domain's n_jobs when fits run one at a time in this process. Same numbers either way: a forest's trees are
@@ -399,9 +384,10 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         "logs": [r[0] for r in con.execute("select log_id from log order by log_id").fetchall()]
         if _has_log(con) else [],
     })
-    _check_inputs(con, specs, feature_sets)
+    # a set that cannot run fails here, before any worker starts
+    _build_inputs(con, domain, config, specs, feature_sets, teams, prior_run)
     with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool:
-        pool.start()  # the workers import scikit-learn while DuckDB computes the dataset views
+        pool.start()  # the workers import scikit-learn while DuckDB reads the dataset tables
         loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
         if total:
             total(sum(count_steps(s, config, len(g), feature_sets, models) for s, g in loaded))
@@ -436,6 +422,50 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)
     return result
+
+
+def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config: LearnConfig,
+                  specs: list[ActionSpec], feature_sets: list[str], teams: list[str] | None = None,
+                  prior_run: int | None = None) -> None:
+    """Build (or refresh) every relation the requested actions and feature sets read; refuse a feature set whose
+    input the domain does not define, so no set is skipped for want of a view."""
+    from .. import views
+
+    known = views.catalog()
+    parsed = [FeatureSet.parse(f) for f in feature_sets]
+    needed: list[str] = []
+    for spec in specs:
+        needed.append(spec.dataset)
+        if spec.same_cycle_as:
+            needed.append(config.action(spec.same_cycle_as).dataset)
+        for fs in parsed:
+            if fs.ff and not spec.goal_view:
+                raise LookupError(f"feature set {fs.name} needs fast-forward labels for {spec.name}, and the domain "
+                                  f"file's learning.actions.{spec.name} names no goal_view")
+        if any(fs.ff for fs in parsed) and spec.goal_view:
+            needed.append(spec.goal_view)
+    unknown = [n for n in dict.fromkeys(needed) if n not in known]
+    if unknown:
+        raise LookupError(f"the learning flow reads {', '.join(unknown)}, which no view file of sql/ defines")
+    views.create_views(con, domain, list(dict.fromkeys(needed)))
+    if any(fs.prior for fs in parsed) and prior_run is None:
+        from .prior import latest_run
+
+        for spec in specs:
+            found = [t for (t,) in con.execute(f"select distinct team from {spec.dataset} order by 1").fetchall()]
+            lacking = [t for t in found if (not teams or t in teams) and latest_run(con, t) is None]
+            if lacking:
+                raise LookupError(f"the prior feature sets need a stored summary run for {', '.join(lacking)}: "
+                                  "run `pylogmine summarize --db DB --team TEAM --length L --k K` first")
+
+
+def build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions: Iterable[str],
+                 feature_sets: Iterable[str] | None = None, teams: list[str] | None = None,
+                 prior_run: int | None = None) -> None:
+    """What run_learning checks and builds first, for a caller that wants the refusal before its own output."""
+    config = load_config(domain)
+    sets = [FeatureSet.parse(f).name for f in (feature_sets or config.feature_sets)]
+    _build_inputs(con, domain, config, [config.action(a) for a in actions], sets, teams, prior_run)
 
 
 def _clustered(pool: WorkerPool, scoring: _GroupScoring, config: LearnConfig, states: bool,

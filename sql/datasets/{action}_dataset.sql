@@ -1,4 +1,5 @@
 -- {{ action }}_dataset: one row per executed {{ action }}: the agent's S_t (agent_view) and B_t (belief) at the show it decided on, with its parameters ({% for p in spec.params %}{{ p.name }} {{ p.get('meaning', p.name) | comment }}{{ ', ' if not loop.last }}{% endfor %}) raw, mirrored and cyclic.
+-- build: table, incremental by log_id
 {#- A blueprint: one view per [actions.<name>] table that has a learning table, named <name>_dataset (the view names
     the learning flow reads); `action` is the name and `spec` the table. A new action in the domain file gets its
     dataset view without a new SQL file. #}
