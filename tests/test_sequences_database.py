@@ -36,15 +36,15 @@ def test_real_2018_figures(real_2018_db: Path, tmp_path: Path) -> None:
         run = mine_workspace(ws, MiningParams(100, 1, 3))
         stored = ws.sql("select * from pattern_run where run_id = ?", [run.run_id]).iloc[0]
         in_table = ws.sql("select count(*) as n from pattern where run_id = ?", [run.run_id])["n"][0]
-    assert (written.n_sequences, written.n_items, written.n_edges) == (1891, 303380, 1264)
-    assert (run.stats.n_sequences, run.stats.n_items, run.stats.n_nodes) == (1891, 303380, 630)
-    assert run.stats.patterns_by_length == {2: 4062, 3: 85636}
-    assert stored["n_patterns"] == in_table == 89698
+    assert (written.n_sequences, written.n_items, written.n_edges) == (1891, 303380, 8704)
+    assert (run.stats.n_sequences, run.stats.n_items, run.stats.n_nodes) == (1891, 303380, 5077)
+    assert run.stats.patterns_by_length == {2: 6327, 3: 83574}
+    assert stored["n_patterns"] == in_table == 89901
     assert (stored["min_support"], stored["gap"], stored["max_len"]) == (100, 1, 3)
 
     top = run.patterns.iloc[0]
     assert (top["pattern"], top["support"]) == ("turn#? turn_neck#?", 1876)
-    assert (written.seq_path.read_text().count("\n"), written.tax_path.read_text().count("\n")) == (1891, 1264)
+    assert (written.seq_path.read_text().count("\n"), written.tax_path.read_text().count("\n")) == (1891, 8704)
 
 
 def test_team_selection_and_levels(real_2018_db: Path, tmp_path: Path) -> None:
@@ -61,12 +61,12 @@ def test_team_selection_and_levels(real_2018_db: Path, tmp_path: Path) -> None:
     assert runs["team"].tolist() == ["MT2018"] and runs["n_sequences"][0] == sizes[0]
     assert not frame.empty and (frame["length"] == 2).all() and (frame["support"] >= 200).all()
     assert frame["support"].max() <= sizes[0]
-    # levels: coarsening steps from a logged symbol, so turn#? is 2 above turn#0 and a logged symbol is 0
+    # levels: coarsening steps from a logged symbol, so turn#? is 3 above turn#0 (FwdR, Fwd, ?), a logged symbol 0
     by_pattern = dict(zip(frame["pattern"], frame["levels"].map(list)))
     general = next(p for p in by_pattern if p.split(" ")[0] == "turn#?")
-    assert by_pattern[general][0] == 2
+    assert by_pattern[general][0] == 3
     assert all(len(levels) == 2 for levels in by_pattern.values())
-    coarse = ("?", "Fwd", "Bwd", "Back", "Low", "Med", "High", "MAX")
+    coarse = ("?", "Fwd", "Bwd", "Back", "Low", "Medium", "High", "MAX")
     ground = [p for p in by_pattern if not any(part in p for part in coarse)]
     assert ground and all(by_pattern[p] == [0, 0] for p in ground)
 

@@ -1,9 +1,8 @@
 """The domain file's [symbols] and [taxonomy] sections, checked and turned into the SQL the sequence views use.
 
-The expert writes each discretisation level as a SQL expression over the raw value `v`; like every domain expression
-it is parsed with sqlglot and accepted only as a plain scalar expression (pylogmine.domain.compile_expression), so
-a domain file cannot smuggle a statement into the views. The result is what sql/sequences/*.sql read as
-`domain.symbols_sql`.
+The expert writes each scale as nested partitions of the value range (numbers and class labels, pylogmine.sequences.
+scales checks that they nest); the SQL of every level is generated from them, so no text of the domain file becomes
+SQL. The result is what sql/sequences/*.sql read as `domain.symbols_sql`.
 """
 
 from __future__ import annotations
@@ -11,6 +10,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 from typing import Any, Mapping
+
+from .scales import bin_sql, level_sql, parse_scale
 
 #: Raw columns a symbol parameter may read (agent_action's numeric parameters).
 PARAM_COLUMNS = ("p1", "p2")
@@ -30,11 +31,12 @@ def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> dict[str, An
     """Check [symbols] and [taxonomy.scales]; return the SQL fragments the sequence views render.
 
     {'separator': literal, 'wildcard': literal, 'min_sequence_length': int,
-     'actions': [{'name': str, 'literal': str, 'params': [{'value': sql, 'levels': [sql, ...]}, ...]}],
+     'actions': [{'name': str, 'literal': str, 'params': [{'value': sql, 'bin': sql, 'levels': [sql, ...]}, ...]}],
      'n_slots': the most parameters any action has}
-    where each level is a varchar-valued expression over the column `v`.
+    where `bin` is the finest bin (a double) of the raw value `v` and each level a varchar over that bin `b`, fine
+    to coarse, the wildcard last.
     """
-    from ..domain import DomainError, compile_expression
+    from ..domain import DomainError
 
     symbols = domain.get("symbols")
     scales = domain.get("taxonomy", {}).get("scales")
@@ -50,17 +52,13 @@ def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> dict[str, An
     if not isinstance(min_length, int) or isinstance(min_length, bool) or min_length < 1:
         raise DomainError(f"{where}.min_sequence_length: a positive integer, got {min_length!r}")
 
-    compiled_scales: dict[str, list[str]] = {}
-    for name, levels in scales.items():
+    compiled_scales: dict[str, dict[str, Any]] = {}
+    for name, table in scales.items():
         swhere = f"{path}: taxonomy.scales.{name}"
         if not _NAME.match(name):
             raise DomainError(f"{swhere}: scale names are lower-case identifiers")
-        if not isinstance(levels, list) or not levels:
-            raise DomainError(f"{swhere}: a list of level expressions, fine to coarse")
-        compiled_scales[name] = [
-            f"cast(({compile_expression(level, ['v'], f'{swhere}[{i}]')}) as varchar)" for i, level in enumerate(levels)
-        ]
-    compiled_scales_with_wildcard = {k: v + [sql_literal(wildcard)] for k, v in compiled_scales.items()}
+        scale = parse_scale(name, table, swhere, reserved={wildcard, separator})
+        compiled_scales[name] = {"bin": bin_sql(scale, "v"), "levels": level_sql(scale, "b") + [sql_literal(wildcard)]}
 
     actions = symbols.get("actions")
     if not isinstance(actions, Mapping) or not actions:
@@ -87,7 +85,7 @@ def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> dict[str, An
                 if not isinstance(default, (int, float)) or isinstance(default, bool):
                     raise DomainError(f"{pwhere}: default must be a number, got {default!r}")
                 value = f"coalesce({column}, {float(default)!r})"
-            compiled_params.append({"value": value, "levels": compiled_scales_with_wildcard[scale]})
+            compiled_params.append({"value": value, **compiled_scales[scale]})
         compiled_actions.append({"name": action, "literal": sql_literal(action), "params": compiled_params})
     return {
         "separator": sql_literal(separator),

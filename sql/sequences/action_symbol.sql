@@ -1,11 +1,20 @@
 -- action_symbol: one row per executed body command (and turn_neck) of a player, in log order within its play segment, with its symbol and every parameter's label at every level of its scale.
 -- The commands, their parameters and the levels are the domain file's [symbols] and [taxonomy.scales] (thesis 7.1: kick#70#30 is a kick at power 70 to 30 degrees).
+-- A parameter's value is first binned at its scale's finest level (b: clamped or wrapped, floored at the resolution and at every
+-- coarser boundary); level 1 is the class of that bin, every later level a function of the label below, so the levels nest.
 -- A play segment ends at every referee line of the rcl (each playmode change writes one), so no sequence runs across a stoppage; a log without referee lines uses the rcg's playmode changes.
 -- Commands the server did not execute are left out, and so are commands whose execution the rcg cannot show (executed
 -- is NULL in a match with an rcg: those logged after its last show, with no next show to carry them). Only a match
 -- without a game record (no rcg, no shows: executed is NULL for every command) keeps every logged command.
 -- A command that lacks a parameter without a default has no symbol and is left out.
 {%- set s = domain.symbols_sql %}
+{%- macro bin_of(slot) -%}
+    case action
+        {%- for a in s.actions if a.params | length > slot %}
+        when {{ a.literal }} then {{ a.params[slot].bin }}
+        {%- endfor %}
+    end
+{%- endmacro %}
 {%- macro value_of(slot) -%}
     case action
         {%- for a in s.actions if a.params | length > slot %}
@@ -127,12 +136,19 @@ first_value as (
     from segmented
 ),
 
+first_binned as (
+    select
+        *,
+        {% if s.n_slots > 0 %}{{ bin_of(0) }}{% else %}null::double{% endif %} as b,
+    from first_value
+),
+
 first_labelled as (
     select
-        * exclude (v),
+        * exclude (v, b),
         v as v1,
         {% if s.n_slots > 0 %}{{ levels_of(0) }}{% else %}null::varchar[]{% endif %} as p1_levels,
-    from first_value
+    from first_binned
 ),
 
 second_value as (
@@ -142,12 +158,19 @@ second_value as (
     from first_labelled
 ),
 
+second_binned as (
+    select
+        *,
+        {% if s.n_slots > 1 %}{{ bin_of(1) }}{% else %}null::double{% endif %} as b,
+    from second_value
+),
+
 second_labelled as (
     select
-        * exclude (v),
+        * exclude (v, b),
         v as v2,
         {% if s.n_slots > 1 %}{{ levels_of(1) }}{% else %}null::varchar[]{% endif %} as p2_levels,
-    from second_value
+    from second_binned
 ),
 
 complete as (

@@ -1,6 +1,7 @@
 -- taxonomy_edge: one row per edge (child, parent) of the action taxonomy: the parent coarsens one parameter of the child by one level of its scale (thesis 8.1.1).
--- Built from the level labels of the logged commands, so a symbol has a parent for every coarse class its raw values fall into
--- (kick#0#0 -> kick#0#FwdL and kick#0#FwdR when both signs were logged), and symbols no command reaches are not made up.
+-- Built from the level labels of the logged commands (action_symbol), so symbols no command reaches are not made up. The domain's
+-- scales nest (each level a function of the one below), so a node has one parent per parameter and every ancestor of a leaf is
+-- a class that contains the leaf's value.
 {%- set s = domain.symbols_sql %}
 with
 
