@@ -189,7 +189,7 @@ def test_bad_settings_are_refused() -> None:
         ("a b\n", "a X\nb\n", r"in\.tax:2: expected `child parent`"),
         ("a b\n", "a X\nb Y Z\n", r"in\.tax:2: expected `child parent`"),
         ("a b\n", "a a\n", r"in\.tax:1: 'a' is its own parent"),
-        ("a b\n", "a X\nX Y\nY a\n", r"in\.tax: the taxonomy has a cycle .*lines"),
+        ("a b\n", "a X\nX Y\nY a\n", r"in\.tax:1: the taxonomy has a cycle .* \(lines 1, 2, 3\)"),
     ],
 )
 def test_malformed_files_name_file_and_line(tmp_path: Path, seq_text: str, tax_text: str, message: str) -> None:

@@ -1,8 +1,13 @@
 """The LASH/DESQ text formats: sequences (.seq), taxonomies (.tax) and pattern lists (.tsv), plain or gzipped.
 
 A .seq file has one sequence per line, items separated by single spaces; a .tax file one `child parent` edge per
-line. Reading them is the one step done in Python rather than SQL: a malformed line must be reported with its file
-and line number, and the items become integer ids (1..n, the engine packs them into pattern keys) on the way.
+line, a DAG; a pattern list (a mined result, or a summary) one `items<TAB>count` line per pattern, the count a
+non-negative integer. This module is the one reader and writer of the three for every command (mine, summarize,
+score-summary, export-sequences), so a file one command refuses no other command accepts: a malformed line is
+reported with its file and line number, and so is a cycle of the taxonomy.
+
+Reading is the one step done in Python rather than SQL: the messages need the line numbers, and for counting the
+items become integer ids (1..n, the engine packs them into pattern keys) on the way.
 """
 
 from __future__ import annotations
@@ -12,11 +17,13 @@ import io
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator
+from typing import Hashable, Iterable, Iterator, TypeVar
 
 import numpy as np
 
 from ..errors import InputError
+
+Node = TypeVar("Node", bound=Hashable)
 
 _GZIP_MAGIC = b"\x1f\x8b"
 #: Whitespace that may not appear inside an item (checked per line before the slower per-item test).
@@ -95,6 +102,19 @@ class EncodedTaxonomy:
     parent: np.ndarray
 
 
+def sequence_lines(path: str | Path) -> Iterator[tuple[int, list[str]]]:
+    """(line number, items) per line of a .seq file; an empty line is an empty sequence (no items)."""
+    path = Path(path)
+    for number, line in _lines(path):
+        if not line:
+            yield number, []
+            continue
+        tokens = line.split(" ")
+        if "" in tokens or any(ch in line for ch in _OTHER_SPACE):
+            _check_items(path, number, line, tokens)
+        yield number, tokens
+
+
 def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences:
     """Read a .seq file; every line is one sequence (an empty line is an empty sequence)."""
     path = Path(path)
@@ -103,17 +123,14 @@ def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences
     items: list[int] = []
     lookup = vocabulary.id
     n = 0
-    for number, line in _lines(path):
+    for number, tokens in sequence_lines(path):
         n += 1
-        if not line:
-            continue
-        tokens = line.split(" ")
-        if "" in tokens or any(ch in line for ch in _OTHER_SPACE):
-            _check_items(path, number, line, tokens)
         ids = [lookup(t) for t in tokens]
         items.extend(ids)
         sids.extend([number - 1] * len(ids))
         positions.extend(range(len(ids)))
+    if not items:
+        raise InputError(f"{path}: no sequences (the file has no items)")
     return EncodedSequences(
         np.asarray(sids, dtype=np.uint32),
         np.asarray(positions, dtype=np.uint32),
@@ -122,10 +139,18 @@ def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences
     )
 
 
-def read_taxonomy(path: str | Path, vocabulary: Vocabulary) -> EncodedTaxonomy:
-    """Read a .tax file of `child parent` lines; refuse self-loops and cycles (a taxonomy is a DAG)."""
+def read_sequence_items(path: str | Path) -> list[list[str]]:
+    """Every non-empty sequence of a .seq file as its items (the summaries' D; an empty line has no window)."""
+    found = [tokens for _, tokens in sequence_lines(path) if tokens]
+    if not found:
+        raise InputError(f"{path}: no sequences (the file has no items)")
+    return found
+
+
+def taxonomy_edges(path: str | Path) -> list[tuple[str, str, int]]:
+    """(child, parent, line number) per edge of a .tax file, each edge once; refuse self-loops and cycles."""
     path = Path(path)
-    edges: dict[tuple[int, int], int] = {}
+    edges: dict[tuple[str, str], int] = {}
     for number, line in _lines(path):
         if not line.strip():
             continue
@@ -138,19 +163,62 @@ def read_taxonomy(path: str | Path, vocabulary: Vocabulary) -> EncodedTaxonomy:
         child, parent = tokens
         if child == parent:
             raise InputError(f"{path}:{number}: {child!r} is its own parent")
-        edges.setdefault((vocabulary.id(child), vocabulary.id(parent)), number)
-    _refuse_cycles(path, edges, vocabulary)
-    pairs = np.asarray(list(edges), dtype=np.uint32).reshape(-1, 2)
+        edges.setdefault((child, parent), number)
+    _refuse_cycles(path, edges)
+    check_taxonomy_shape(path, edges)
+    return [(c, p, number) for (c, p), number in edges.items()]
+
+
+def read_taxonomy(path: str | Path, vocabulary: Vocabulary) -> EncodedTaxonomy:
+    """Read a .tax file of `child parent` lines as integer ids (see taxonomy_edges)."""
+    pairs = np.asarray([(vocabulary.id(c), vocabulary.id(p)) for c, p, _ in taxonomy_edges(path)],
+                       dtype=np.uint32).reshape(-1, 2)
     return EncodedTaxonomy(pairs[:, 0].copy(), pairs[:, 1].copy())
 
 
-def find_cycle(pairs: Iterable[tuple[int, int]]) -> list[int] | None:
+#: A taxonomy deeper than this, or an item with more parents, makes every window generalise into more patterns than
+#: any count or summary can hold (the thesis' taxonomy is 5 steps deep with 2 parents a node).
+MAX_TAXONOMY_DEPTH = 64
+MAX_TAXONOMY_PARENTS = 64
+
+
+def check_taxonomy_shape(path: Path, edges: dict[tuple[str, str], int]) -> None:
+    """Refuse a taxonomy too deep or too wide to count over, before any closure is computed (edges form a DAG)."""
+    parents: dict[str, list[str]] = defaultdict(list)
+    for child, parent in edges:
+        parents[child].append(parent)
+    for child, found in parents.items():
+        if len(found) > MAX_TAXONOMY_PARENTS:
+            line = edges[(child, found[MAX_TAXONOMY_PARENTS])]
+            raise InputError(
+                f"{path}:{line}: {child!r} has {len(found):,} parents (at most {MAX_TAXONOMY_PARENTS}): "
+                "every window would generalise into too many patterns; coarsen the taxonomy"
+            )
+    depth: dict[str, int] = {}
+    for start in parents:
+        stack = [(start, iter(parents[start]))]
+        while stack:  # longest path up from each node, iteratively (a 5,000-deep chain must not recurse)
+            node, pending = stack[-1]
+            parent = next(pending, None)
+            if parent is None:
+                stack.pop()
+                depth[node] = 1 + max((depth.get(p, 0) for p in parents.get(node, [])), default=-1)
+                if depth[node] > MAX_TAXONOMY_DEPTH:
+                    raise InputError(
+                        f"{path}: the taxonomy is more than {MAX_TAXONOMY_DEPTH} levels deep above {node!r} (at most "
+                        f"{MAX_TAXONOMY_DEPTH}): every window would generalise into too many patterns"
+                    )
+            elif parent not in depth and parent in parents:
+                stack.append((parent, iter(parents[parent])))
+
+
+def find_cycle(pairs: Iterable[tuple[Node, Node]]) -> list[Node] | None:
     """A cycle of (child, parent) edges as its nodes, first repeated last, or None for a DAG.
 
     Kahn's algorithm; when nodes remain, walk parents among them until one repeats.
     """
-    parents: dict[int, list[int]] = defaultdict(list)
-    indegree: dict[int, int] = defaultdict(int)
+    parents: dict[Node, list[Node]] = defaultdict(list)
+    indegree: dict[Node, int] = defaultdict(int)
     for child, parent in pairs:
         parents[child].append(parent)
         indegree[parent] += 1
@@ -168,21 +236,21 @@ def find_cycle(pairs: Iterable[tuple[int, int]]) -> list[int] | None:
         return None
     remaining = {node for node, d in indegree.items() if d > 0}
     node = next(iter(remaining))
-    seen: list[int] = []
+    seen: list[Node] = []
     while node not in seen:
         seen.append(node)
         node = next(p for p in parents[node] if p in remaining)
     return seen[seen.index(node):] + [node]
 
 
-def _refuse_cycles(path: Path, edges: dict[tuple[int, int], int], vocabulary: Vocabulary) -> None:
+def _refuse_cycles(path: Path, edges: dict[tuple[str, str], int]) -> None:
     cycle = find_cycle(edges)
     if cycle is None:
         return
-    names = vocabulary.names
     lines = [edges[(a, b)] for a, b in zip(cycle, cycle[1:])]
-    shown = " -> ".join(names[i - 1] for i in cycle)
-    raise InputError(f"{path}: the taxonomy has a cycle {shown} (lines {', '.join(map(str, lines))})")
+    raise InputError(
+        f"{path}:{min(lines)}: the taxonomy has a cycle {' -> '.join(cycle)} (lines {', '.join(map(str, lines))})"
+    )
 
 
 def open_text_out(path: str | Path) -> io.TextIOBase:
@@ -204,12 +272,19 @@ def write_patterns(rows: Iterable[tuple[str, int]], out: str | Path) -> int:
 
 
 def read_patterns(path: str | Path) -> list[tuple[str, int]]:
-    """Read a pattern list as written by write_patterns (or the fixture's reference files)."""
+    """Read a pattern list (`items<TAB>count`: a mined result, a summary, the fixture's reference files).
+
+    The items are separated by single spaces, as in a .seq line; the count is a non-negative integer."""
     path = Path(path)
     rows = []
     for number, line in _lines(path):
-        pattern, tab, support = line.partition("\t")
-        if not tab or not support.isdigit():
-            raise InputError(f"{path}:{number}: expected `items<TAB>support`, got {line[:80]!r}")
-        rows.append((pattern, int(support)))
+        pattern, tab, count = line.partition("\t")
+        if not tab or not pattern:
+            raise InputError(f"{path}:{number}: expected `items<TAB>count`, got {line[:80]!r}")
+        if not (count.isascii() and count.isdigit()):
+            raise InputError(f"{path}:{number}: the count must be a non-negative integer, got {count[:40]!r}")
+        items = pattern.split(" ")
+        if "" in items or any(ch in pattern for ch in _OTHER_SPACE):
+            _check_items(path, number, line, items)
+        rows.append((pattern, int(count)))
     return rows

@@ -12,7 +12,6 @@ database: the taxonomy file becomes a ``taxonomy_closure`` table with the same c
 from __future__ import annotations
 
 import graphlib
-import gzip
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -22,6 +21,7 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .. import db, views
+from ..sequences import formats
 from .select import Candidates
 
 STAGE = "summary"
@@ -57,50 +57,27 @@ def create_summary_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any] 
     return order
 
 
-def _lines(path: str | Path) -> list[str]:
-    path = Path(path)
-    opener = gzip.open if path.suffix == ".gz" else open
-    with opener(path, "rt", encoding="utf-8") as handle:
-        return [" ".join(line.split()) for line in handle if line.strip()]
-
-
 def read_sequences(path: str | Path) -> list[str]:
-    """One sequence per line, items separated by whitespace (normalised to single spaces)."""
-    return _lines(path)
+    """D's lines: one sequence per line, items separated by single spaces (formats.sequence_lines' rules)."""
+    return [" ".join(items) for items in formats.read_sequence_items(path)]
 
 
 def read_taxonomy(path: str | Path) -> list[tuple[str, str]]:
-    """``child parent`` per line."""
-    edges = []
-    for number, line in enumerate(_lines(path), 1):
-        parts = line.split(" ")
-        if len(parts) != 2:
-            raise ValueError(f"{path}:{number}: expected 'child parent', got {line!r}")
-        edges.append((parts[0], parts[1]))
-    return edges
+    """``child parent`` per line, a DAG (formats.taxonomy_edges refuses cycles with their lines)."""
+    return [(child, parent) for child, parent, _ in formats.taxonomy_edges(path)]
 
 
-def read_summary(path: str | Path) -> list[tuple[str, float]]:
-    """``items separated by spaces<TAB>count`` per line."""
-    path = Path(path)
-    opener = gzip.open if path.suffix == ".gz" else open
-    tuples = []
-    with opener(path, "rt", encoding="utf-8") as handle:
-        for number, line in enumerate(handle, 1):
-            if not line.strip():
-                continue
-            parts = line.rstrip("\n").split("\t")
-            if len(parts) != 2:
-                raise ValueError(f"{path}:{number}: expected 'pattern<TAB>count', got {line!r}")
-            tuples.append((" ".join(parts[0].split()), float(parts[1])))
+def read_summary(path: str | Path) -> list[tuple[str, int]]:
+    """``items separated by spaces<TAB>count`` per line, the count a non-negative integer."""
+    tuples = formats.read_patterns(path)
+    if not tuples:
+        raise formats.InputError(f"{path}: the summary has no tuples")
     return tuples
 
 
 def write_summary(path: str | Path, frame: pd.DataFrame) -> None:
-    """One ``pattern<TAB>Freq`` line per tuple, in the order chosen."""
-    with open(path, "w", encoding="utf-8") as handle:
-        for pattern, freq in zip(frame["pattern"], frame["freq"]):
-            handle.write(f"{pattern}\t{int(freq)}\n")
+    """One ``pattern<TAB>Freq`` line per tuple, in the order chosen (.gz to compress)."""
+    formats.write_patterns(zip(frame["pattern"], (int(f) for f in frame["freq"])), path)
 
 
 def windows(sequences: Iterable[str], length: int | None) -> list[str]:

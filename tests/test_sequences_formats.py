@@ -1,0 +1,125 @@
+"""The one reader of .seq, .tax and pattern lists: every command refuses the same malformed files, with file and line.
+
+`a<TAB>b  c` (a tab inside an item, two spaces) and a cyclic taxonomy (`a A` / `A a`) were accepted by the summary
+commands' own lax reader (a cyclic taxonomy gave accuracy 1.0) while `mine` refused them; a count of -3 in a summary
+gave accuracy -1.5. Each case here goes through the command line, as a user meets it.
+"""
+
+from __future__ import annotations
+
+import gzip
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from pylogmine.sequences import formats
+from pylogmine.summary import store
+
+
+def _cli(args: list[str]):
+    from pylogmine.cli import _register_commands
+    from pylogmine.cli.app import app
+
+    _register_commands()
+    return CliRunner().invoke(app, args)
+
+
+@pytest.fixture
+def files(tmp_path: Path) -> dict[str, Path]:
+    good = {
+        "seq": "a b c\nb c a\na b c\n",
+        "tax": "a A\nb A\n",
+        "summary": "A A c\t2\n",
+    }
+    paths = {}
+    for name, text in good.items():
+        paths[name] = tmp_path / f"good.{name}"
+        paths[name].write_text(text)
+    return paths
+
+
+def _commands(seq: Path, tax: Path, summary: Path, out: Path) -> dict[str, list[str]]:
+    return {
+        "mine": ["mine", "--sequences", str(seq), "--taxonomy", str(tax), "--min-support", "1", "--out", str(out)],
+        "summarize": ["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--k", "2", "--length", "3"],
+        "score-summary": ["score-summary", "--summary", str(summary), "--sequences", str(seq), "--taxonomy", str(tax),
+                          "--length", "3"],
+    }
+
+
+def _one_line_error(result, expected: str) -> None:
+    assert result.exit_code == 1, result.output
+    assert result.output.count("\n") == 1 and "Traceback" not in result.output, result.output
+    assert " ".join(expected.split()) in " ".join(result.output.split()), result.output
+
+
+def test_the_good_files_pass_every_command(files: dict[str, Path], tmp_path: Path) -> None:
+    for name, args in _commands(files["seq"], files["tax"], files["summary"], tmp_path / "o.tsv").items():
+        result = _cli(args)
+        assert result.exit_code == 0, (name, result.output)
+
+
+@pytest.mark.parametrize("command", ["mine", "summarize", "score-summary"])
+def test_a_tab_and_two_spaces_in_a_sequence_are_refused(command: str, files: dict[str, Path], tmp_path: Path) -> None:
+    bad = tmp_path / "bad.seq.gz"  # gzipped: the same reader, the same message
+    bad.write_bytes(gzip.compress(b"a b c\na\tb  c\n"))
+    result = _cli(_commands(bad, files["tax"], files["summary"], tmp_path / "o.tsv")[command])
+    _one_line_error(result, f"{bad}:2: empty item")
+
+
+@pytest.mark.parametrize("command", ["mine", "summarize", "score-summary"])
+def test_a_cyclic_taxonomy_is_refused(command: str, files: dict[str, Path], tmp_path: Path) -> None:
+    cyclic = tmp_path / "cyclic.tax"
+    cyclic.write_text("a A\nA a\n")
+    result = _cli(_commands(files["seq"], cyclic, files["summary"], tmp_path / "o.tsv")[command])
+    _one_line_error(result, f"{cyclic}:1: the taxonomy has a cycle")
+    assert not (tmp_path / "o.tsv").exists()
+
+
+@pytest.mark.parametrize(("line", "message"), [
+    ("a b c\t-3", ":1: the count must be a non-negative integer, got '-3'"),
+    ("a b c\t1.5", ":1: the count must be a non-negative integer, got '1.5'"),
+    ("a\tb  c", ":1: the count must be a non-negative integer, got 'b  c'"),
+    ("a  b\t3", ":1: empty item"),
+    ("a b c", ":1: expected `items<TAB>count`"),
+])
+def test_a_summary_line_is_checked(line: str, message: str, files: dict[str, Path], tmp_path: Path) -> None:
+    summary = tmp_path / "s.tsv"
+    summary.write_text(line + "\n")
+    result = _cli(_commands(files["seq"], files["tax"], summary, tmp_path / "o.tsv")["score-summary"])
+    _one_line_error(result, f"{summary}{message}")
+
+
+def test_empty_inputs(files: dict[str, Path], tmp_path: Path) -> None:
+    empty = tmp_path / "empty.seq"
+    empty.write_text("\n\n")
+    for name, args in _commands(empty, files["tax"], files["summary"], tmp_path / "o.tsv").items():
+        _one_line_error(_cli(args), f"{empty}: no sequences")
+    nothing = tmp_path / "nothing.tsv"
+    nothing.write_text("")
+    _one_line_error(_cli(_commands(files["seq"], files["tax"], nothing, tmp_path / "o.tsv")["score-summary"]),
+                    f"{nothing}: the summary has no tuples")
+
+
+def test_deep_and_wide_taxonomies_are_refused_before_any_closure(tmp_path: Path) -> None:
+    chain = tmp_path / "chain.tax"
+    chain.write_text("".join(f"n{i} n{i + 1}\n" for i in range(5000)))
+    with pytest.raises(formats.InputError, match=r"chain.tax: the taxonomy is more than 64 levels deep"):
+        formats.taxonomy_edges(chain)
+    wide = tmp_path / "wide.tax"
+    wide.write_text("".join(f"a P{i}\n" for i in range(3000)))
+    with pytest.raises(formats.InputError, match=r"wide.tax:65: 'a' has 3,000 parents \(at most 64\)"):
+        store.read_taxonomy(wide)
+    # the limits themselves are allowed
+    ok = tmp_path / "ok.tax"
+    ok.write_text("".join(f"n{i} n{i + 1}\n" for i in range(64)) + "".join(f"n0 Q{i}\n" for i in range(63)))
+    assert len(formats.taxonomy_edges(ok)) == 127
+
+
+def test_writer_and_reader_round_trip(tmp_path: Path) -> None:
+    rows = [("kick#75#105 turn#?", 12), ("dash#Low#Fwd", 0)]
+    for name in ("p.tsv", "p.tsv.gz"):
+        assert formats.write_patterns(rows, tmp_path / name) == 2
+        assert formats.read_patterns(tmp_path / name) == rows
+    assert (tmp_path / "p.tsv.gz").read_bytes()[:2] == b"\x1f\x8b"
