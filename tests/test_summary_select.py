@@ -114,24 +114,25 @@ def test_cli_score_and_summarize(tmp_path):
     tax.write_text("".join(f"{c} {c.lower()}'\n" for c in "tThHeE"))
     summary = tmp_path / "s.tsv"
     summary.write_text("T h e\t4059\nt' h e\t7974\n")
-    result = _cli(["score-summary", "--summary", str(summary), "--sequences", str(seq), "--taxonomy", str(tax)])
+    result = _cli(["score-summary", "--summary", str(summary), "--sequences", str(seq), "--taxonomy", str(tax),
+                   "--json"])
     assert result.exit_code == 0, result.output
     scored = json.loads(result.output)
     assert scored["k"] == 2 and scored["n"] == 31668 and round(scored["accuracy"], 4) == 0.2495
     assert round(scored["relative_coverage"], 4) == 0.2518 and scored["compactness"] == 0.25
     out = tmp_path / "out.tsv"
     result = _cli(["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--k", "2", "--method", "exact",
-                   "--out", str(out)])
+                   "--out", str(out), "--json"])
     assert result.exit_code == 0, result.output
     chosen = json.loads(result.output)
     lines = out.read_text().splitlines()
     assert len(lines) == 2 and all("\t" in x for x in lines)
     # what was written scores to what was printed
-    result = _cli(["score-summary", "--summary", str(out), "--sequences", str(seq), "--taxonomy", str(tax)])
+    result = _cli(["score-summary", "--summary", str(out), "--sequences", str(seq), "--taxonomy", str(tax), "--json"])
     assert json.loads(result.output)["accuracy"] == pytest.approx(chosen["accuracy"])
     assert chosen["accuracy"] >= 0.9847  # the best pair is at least as good as t'h'e' alone (Table 8.5)
     result = _cli(["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--min-accuracy", "0.99",
-                   "--gap"])
+                   "--compare-exact", "--json"])
     cover = json.loads(result.output)
     assert cover["accuracy"] >= 0.99 and cover["reached"] and cover["k"] >= cover["optimum_size"]
 
@@ -144,7 +145,7 @@ def test_database_mode(tmp_path):
         ws.ingest(SMALL_LOG)
     out = tmp_path / "s.tsv"
     result = _cli(["summarize", "--db", str(db), "--team", "HELIOS_base", "--length", "2", "--k", "5",
-                   "--out", str(out)])
+                   "--out", str(out), "--json"])
     assert result.exit_code == 0, result.output
     printed = json.loads(result.output)
     assert printed["k"] == 5 and len(out.read_text().splitlines()) == 5

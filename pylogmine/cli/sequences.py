@@ -26,7 +26,8 @@ def mine(
         False, "--closed", help="drop a pattern when a child on one position has the same support"
     ),
     out: Optional[Path] = typer.Option(None, "--out", help="write `items<TAB>support` lines here (.gz to compress)"),
-    threads: Optional[int] = typer.Option(None, "--threads", help="DuckDB threads (default: all cores)"),
+    threads: Optional[int] = typer.Option(None, "--threads", min=1, help="DuckDB threads (default: all cores)"),
+    as_json: bool = typer.Option(False, "--json", help="print the run's sizes as one JSON object on stdout"),
 ) -> None:
     """Count every frequent generalised pattern of length 2..max-len, DESQ-exact, in DuckDB."""
     from ..sequences.counting import MiningParams
@@ -70,6 +71,17 @@ def mine(
         raise fail(str(error))
     except OSError as error:
         raise fail(f"{error.filename or out}: {error.strerror or error}")
+    if as_json:
+        import json
+
+        print(json.dumps({
+            "sequences": stats.n_sequences, "items": stats.n_items, "taxonomy_nodes": stats.n_nodes,
+            "patterns": stats.n_patterns,
+            "patterns_by_length": {str(k): n for k, n in sorted(stats.patterns_by_length.items())},
+            "seconds": round(stats.seconds, 3), "output": where,
+            "run_id": None if file_mode else run.run_id,
+        }, indent=2))
+        return
     lengths = ", ".join(f"length {k}: {n:,}" for k, n in sorted(stats.patterns_by_length.items()))
     err_console.print(
         f"{stats.n_sequences:,} sequences, {stats.n_items:,} items, {stats.n_nodes:,} taxonomy nodes; "

@@ -8,11 +8,21 @@ from typing import Optional
 
 import typer
 
-from .app import app, console, fail
+from .app import app, fail
 
 
-def _print(payload: dict) -> None:
-    console.print_json(json.dumps(payload))
+def _print(payload: dict, as_json: bool) -> None:
+    """The measures as JSON (--json), or one `name value` line each, as plain text (no markup)."""
+    if as_json:
+        print(json.dumps(payload, indent=2))
+        return
+    width = max(len(key) for key in payload)
+    for key, value in payload.items():
+        shown = f"{value:.6g}" if isinstance(value, float) else str(value)
+        print(f"{key:<{width}}  {shown}")
+
+
+JSON_HELP = "print the measures as one JSON object"
 
 
 @app.command("score-summary")
@@ -23,14 +33,16 @@ def score_summary(
     length: Optional[int] = typer.Option(
         None, "--length", min=1, help="elements of D are the windows of this many consecutive items of each line"
     ),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
-    """Print compactness, coverage, relative coverage and accuracy (eq. 8.1-8.9) of a summary as JSON."""
+    """Print compactness, coverage, relative coverage and accuracy (eq. 8.1-8.9) of a summary."""
     from ..summary import api
 
     try:
-        _print(api.score_files(summary, sequences, taxonomy, length))
+        measures = api.score_files(summary, sequences, taxonomy, length)
     except (OSError, ValueError) as error:
         raise fail(str(error))
+    _print(measures, as_json)
 
 
 @app.command("summarize")
@@ -55,8 +67,11 @@ def summarize(
         None, "--candidates", min=1, help="only the N most frequent generalised patterns are candidates"
     ),
     min_freq: int = typer.Option(1, "--min-freq", min=1, help="candidates need Freq(s, D) at least this"),
-    gap: bool = typer.Option(False, "--gap", help="also solve the exact MILP on the same candidates and report the gap"),
+    compare_exact: bool = typer.Option(
+        False, "--compare-exact", help="also solve the exact MILP on the same candidates and report the gap to it"
+    ),
     time_limit: float = typer.Option(60.0, "--time-limit", help="seconds for the MILP"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Choose a summary of D (top-K, knapsack, exact, or minimal for an accuracy), write it and print its measures."""
     from ..summary import api
@@ -65,23 +80,35 @@ def summarize(
         raise fail("--min-accuracy chooses the smallest summary: give it without --k or --budget")
     if min_accuracy is None and k is None and budget is None:
         raise fail("give --k (or --budget) for a top-K summary, or --min-accuracy for the smallest one")
+    try:
+        api.check_options(k=k, budget=budget, min_accuracy=min_accuracy, time_limit=time_limit)
+    except ValueError as error:
+        raise fail(str(error))
     options = dict(k=k, method=method, min_accuracy=min_accuracy, budget=budget, cost=cost,
-                   candidates=candidates, min_freq=min_freq, gap=gap, time_limit=time_limit)
+                   candidates=candidates, min_freq=min_freq, gap=compare_exact, time_limit=time_limit)
+    if db is not None and (length is None or team is None):
+        raise fail("--db needs --team and --length")
+    if db is None and (sequences is None or taxonomy is None):
+        raise fail("give --sequences and --taxonomy, or --db with --team and --length")
     try:
         if db is not None:
-            if length is None or team is None:
-                raise fail("--db needs --team and --length")
             from ..summary import windows
 
+            if not db.exists():
+                raise FileNotFoundError(f"{db}: no such database")
             result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
         else:
-            if sequences is None or taxonomy is None:
-                raise fail("give --sequences and --taxonomy, or --db with --team and --length")
+            assert sequences is not None and taxonomy is not None
             result = api.summarize_files(sequences, taxonomy, length=length, **options)
+    except typer.Exit:
+        raise
     except (OSError, ValueError, RuntimeError) as error:
         raise fail(str(error))
     if out is not None:
         from ..summary import store
 
-        store.write_summary(out, result.summary)
-    _print(result.report())
+        try:
+            store.write_summary(out, result.summary)
+        except OSError as error:
+            raise fail(f"{out}: {error.strerror or error}")
+    _print(result.report(), as_json)

@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 
 import duckdb
 
+from .formats import InputError
+
 #: A row's sequence set is a block of WORDS 64-bit words (columns b0..), i.e. 64 * WORDS consecutive sequences.
 #: Wider blocks mean fewer rows per pattern (the aggregates' cost is per row) but more bytes per row.
 WORDS = 4
@@ -78,6 +80,44 @@ class MiningStats:
         return sum(self.patterns_by_length.values())
 
 
+#: The most ground k-tuples (with their gaps) one level may start from, estimated before any is made: one row each,
+#: and every generalisation step multiplies them; past this DuckDB runs out of memory or for minutes.
+MAX_GROUND_TUPLES = 100_000_000
+#: The most gap vectors of one level (one SQL union branch each).
+MAX_GAP_VECTORS = 4096
+
+
+def ground_tuples(n_items: int, gap: int, length: int) -> int:
+    """An upper bound of the ground patterns of `length` items: every item can start (gap + 1)^(length - 1) of them."""
+    return n_items * (gap + 1) ** (length - 1)
+
+
+def bounded(params: MiningParams, n_items: int, longest: int) -> MiningParams:
+    """The settings with the gap capped where it cannot matter, or an InputError when the work is too large.
+
+    A gap of more items than the longest sequence has between its first and last item allows nothing more than
+    that, so it is capped there (the result is the same); a level whose ground tuples would exceed
+    MAX_GROUND_TUPLES is refused before it starts, with the largest settings that fit.
+    """
+    gap = min(params.gap, max(longest - 2, 0))
+    max_len = min(params.max_len, max(longest, 2))
+
+    def fits(g: int, k: int) -> bool:
+        return ground_tuples(n_items, g, k) <= MAX_GROUND_TUPLES and (g + 1) ** (k - 1) <= MAX_GAP_VECTORS
+
+    if not fits(gap, max_len):
+        best_len = max((k for k in range(2, max_len + 1) if fits(gap, k)), default=None)
+        best_gap = max((g for g in range(0, gap + 1) if fits(g, max_len)), default=None)
+        options = [f"--max-len {best_len}" if best_len else None, f"--gap {best_gap}" if best_gap is not None else None]
+        raise InputError(
+            f"--gap {params.gap} --max-len {params.max_len} would start from up to "
+            f"{ground_tuples(n_items, gap, max_len):,} ground patterns ({n_items:,} items x {gap + 1}^{max_len - 1} "
+            f"gap choices; at most {MAX_GROUND_TUPLES:,}): use "
+            + " or ".join(o for o in options if o)
+        )
+    return MiningParams(params.min_support, gap, params.max_len, params.occurrences, params.closed)
+
+
 class PatternCounter:
     """Counts the patterns of encoded sequences already loaded into a DuckDB connection.
 
@@ -99,9 +139,9 @@ class PatternCounter:
         elif width <= 128:
             self.key_type = "uhugeint"
         else:
-            raise ValueError(
-                f"{n_nodes} taxonomy nodes need {self.bits} bits per item; patterns of length {params.max_len} "
-                "do not fit 128 bits"
+            raise InputError(
+                f"--max-len {params.max_len} is too long for {n_nodes:,} taxonomy nodes: a pattern is packed into "
+                f"128 bits, {self.bits} bits an item, so --max-len can be at most {128 // self.bits}"
             )
         self.item_mask = (1 << self.bits) - 1
         self.stats = MiningStats(n_nodes=n_nodes)
@@ -134,8 +174,11 @@ class PatternCounter:
         started = time.perf_counter()
         con = self.con
         p = self.params
-        n_seq, n_items = con.execute("select count(distinct sid), count(*) from _mine_seq").fetchone()
+        n_seq, n_items, longest = con.execute(
+            "select count(distinct sid), count(*), coalesce(max(pos) + 1, 0) from _mine_seq"
+        ).fetchone()
         self.stats.n_sequences, self.stats.n_items = int(n_seq), int(n_items)
+        p = self.params = bounded(p, int(n_items), int(longest))
         kt = self.key_type
 
         # Longest sequences first, so the patterns they share fall into few bitmap words.

@@ -235,7 +235,7 @@ def find_cycle(pairs: Iterable[tuple[Node, Node]]) -> list[Node] | None:
     if done == len(indegree):
         return None
     remaining = {node for node, d in indegree.items() if d > 0}
-    node = next(iter(remaining))
+    node = min(remaining)  # deterministic, whatever the hash seed
     seen: list[Node] = []
     while node not in seen:
         seen.append(node)
@@ -249,7 +249,7 @@ def _refuse_cycles(path: Path, edges: dict[tuple[str, str], int]) -> None:
         return
     lines = [edges[(a, b)] for a, b in zip(cycle, cycle[1:])]
     raise InputError(
-        f"{path}:{min(lines)}: the taxonomy has a cycle {' -> '.join(cycle)} (lines {', '.join(map(str, lines))})"
+        f"{path}:{min(lines)}: the taxonomy has a cycle {' -> '.join(cycle)} (lines {', '.join(map(str, sorted(lines)))})"
     )
 
 

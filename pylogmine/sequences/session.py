@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import os
+import shutil
 import tempfile
+import weakref
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
@@ -48,16 +49,39 @@ def drop_work_tables(con: duckdb.DuckDBPyConnection) -> None:
         con.execute(f'drop table if exists temp."{name}"')
 
 
+def private_connection(memory_limit: str = MEMORY_LIMIT) -> duckdb.DuckDBPyConnection:
+    """A private in-memory database whose spill files go to a fresh folder of the system's temp directory.
+
+    DuckDB's default for an in-memory database is `.tmp` in the working directory, where a large run left gigabytes
+    behind. The folder is removed when the connection is garbage collected or the interpreter exits (also after
+    Ctrl-C); `close_private` removes it at once.
+    """
+    spill = tempfile.mkdtemp(prefix="pylogmine-spill-")
+    con = duckdb.connect(":memory:", config={"memory_limit": memory_limit, "temp_directory": spill})
+    _SPILL[id(con)] = weakref.finalize(con, shutil.rmtree, spill, True)
+    return con
+
+
+def close_private(con: duckdb.DuckDBPyConnection) -> None:
+    """Close a private_connection and remove its spill folder."""
+    con.close()
+    cleanup = _SPILL.pop(id(con), None)
+    if cleanup is not None:
+        cleanup()
+
+
+_SPILL: dict[int, weakref.finalize] = {}
+
+
 @contextmanager
 def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
-    """A private in-memory database for file mode, spilling to a temporary folder if it must."""
-    spill = Path(tempfile.gettempdir()) / f"pylogmine-mine-{os.getpid()}"
-    con = duckdb.connect(":memory:", config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(spill)})
+    """A private in-memory database for file mode (private_connection), tuned for counting."""
+    con = private_connection()
     try:
         tune(con, threads)
         yield con
     finally:
-        con.close()
+        close_private(con)
 
 
 def render_with(name: str, domain: dict[str, Any], relations: dict[str, str]) -> str:

@@ -6,6 +6,7 @@ Every function returns plain data (dicts, DataFrames); the SQL views do the meas
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -13,6 +14,7 @@ from typing import Any
 import duckdb
 import pandas as pd
 
+from ..errors import InputError
 from . import integrated, select, store
 
 METHODS = ("greedy", "knapsack", "exact")
@@ -51,7 +53,17 @@ def file_run(sequences: str | Path, taxonomy: str | Path, length: int | None = N
              summary_items: tuple[str, ...] = ()) -> tuple[duckdb.DuckDBPyConnection, int]:
     """An in-memory database holding D (the lines of ``sequences``, or their windows of ``length``)."""
     seqs = store.read_sequences(sequences)
+    if length is None:
+        lengths = {s.count(" ") + 1 for s in seqs}
+        if len(lengths) > 1:
+            raise InputError(
+                f"{sequences}: the lines have {min(lengths):,} to {max(lengths):,} items, but a summary stands for "
+                "elements of one length (its measures would count every other element as uncovered): give --length L "
+                "to summarise every window of L consecutive items"
+            )
     elements = store.windows(seqs, length)
+    if not elements:
+        raise InputError(f"{sequences}: no line has {length} or more items, so D has no window of {length}")
     items = {i for s in seqs for i in s.split(" ")} | set(summary_items)
     con = store.file_connection(store.read_taxonomy(taxonomy), items)
     run_id = store.new_run(con, elements, source=str(sequences), length=length)
@@ -63,8 +75,22 @@ def score_files(summary: str | Path, sequences: str | Path, taxonomy: str | Path
     """Compactness, coverage, relative coverage, accuracy, k and n of a summary file over a dataset file."""
     tuples = store.read_summary(summary)
     con, run_id = file_run(sequences, taxonomy, length, tuple(i for p, _ in tuples for i in p.split(" ")))
+    store.check_work(con, run_id, generalisations=False)
     store.put_summary(con, run_id, tuples)
     return store.measures(con, run_id)
+
+
+def check_options(k: int | None = None, budget: float | None = None, min_accuracy: float | None = None,
+                  time_limit: float | None = None) -> None:
+    """Refuse settings that would silently mean something else (a negative budget: an empty summary; NaN: none)."""
+    if k is not None and k < 1:
+        raise InputError(f"--k must be at least 1, got {k}")
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise InputError(f"--budget must be a positive number, got {budget}")
+    if min_accuracy is not None and not (0 < min_accuracy <= 1):
+        raise InputError(f"--min-accuracy must be in (0, 1], got {min_accuracy}")
+    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
+        raise InputError(f"--time-limit must be a positive number of seconds, got {time_limit}")
 
 
 def choose(
@@ -80,6 +106,7 @@ def choose(
     """Run one selection method; with ``gap`` also solve the MILP on the same candidates and attach it."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}: {', '.join(METHODS)}")
+    check_options(k=k, budget=budget, min_accuracy=min_accuracy, time_limit=time_limit)
     if min_accuracy is not None:
         if method == "exact":
             return select.exact_cover(cands, min_accuracy, time_limit=time_limit)
@@ -125,10 +152,13 @@ def summarize_run(
 
     Plain top-K greedy over every pattern (no candidate limit, no gap, unit cost, one element length)
     goes through integrated counting: the same summary, without counting the patterns it cannot choose."""
+    check_options(k=k, budget=budget, min_accuracy=min_accuracy, time_limit=time_limit)
     one_length = con.execute(
         "select count(distinct length) from summary_ground_count where run_id = ?", [run_id]).fetchall()[0][0] == 1
-    if (method == "greedy" and k is not None and min_accuracy is None and budget is None and candidates is None
-            and not gap and cost == "unit" and one_length):
+    integrated_path = (method == "greedy" and k is not None and min_accuracy is None and budget is None
+                       and candidates is None and not gap and cost == "unit" and one_length)
+    store.check_work(con, run_id, generalisations=not integrated_path)
+    if integrated_path:
         sel, patterns, freqs, stats = integrated.integrated_greedy(con, run_id, k, min_freq=min_freq)
         sel.extra["candidates"] = f"all generalised patterns; {stats.patterns_counted} counted"
         frame = pd.DataFrame({"rank": range(1, len(patterns) + 1), "pattern": patterns, "freq": freqs,

@@ -21,13 +21,24 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
 
 import duckdb
 import numpy as np
 
+from ..errors import InputError
 from .select import GREEDY_BOUND, Selection, exact_gain
+
+#: The memory one search may hold, so that it ends with a message instead of growing until the kernel kills it
+#: (windows of 100 items on one match grew past 15 GB): a covered element kept costs PAIR_BYTES (its row and its
+#: weight), a queued pattern about ENTRY_BYTES plus a pointer an item.
+MAX_BYTES = 2_000_000_000
+#: The most most-general patterns a search may start from.
+MAX_ROOTS = 1_000_000
+PAIR_BYTES = 16
+ENTRY_BYTES = 250
 
 
 @dataclass
@@ -116,9 +127,25 @@ class _Lattice:
         return float(out)
 
     def root_patterns(self) -> list[tuple[str, ...]]:
-        per_pos = [sorted(node for (pos, node) in self.posting if pos == p and node in self.roots)
-                   for p in range(1, self.length + 1)]
-        return [tuple(p) for p in itertools.product(*per_pos)]
+        """The most general patterns that cover some element, sorted: per element, the roots above its items.
+
+        (Every combination of roots over the positions would be (number of roots)^length, far too many for long
+        windows, and all but these cover nothing.)"""
+        per_row: list[list[list[str]]] = [[[] for _ in range(self.length)] for _ in range(len(self.freq))]
+        for (pos, node), rows in self.posting.items():
+            if node in self.roots:
+                for row in rows.tolist():
+                    per_row[row][pos - 1].append(node)
+        found: set[tuple[str, ...]] = set()
+        for roots in per_row:
+            if math.prod(len(r) for r in roots) > MAX_ROOTS:
+                raise InputError(f"an element of D lies under more than {MAX_ROOTS:,} most general patterns: "
+                                 "the taxonomy has too many roots above its items")
+            found.update(itertools.product(*roots))
+            if len(found) > MAX_ROOTS:
+                raise InputError(f"D's elements lie under more than {MAX_ROOTS:,} most general patterns: use a "
+                                 "smaller --length")
+        return sorted(found)
 
 
 def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
@@ -146,6 +173,13 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
 
     def evaluate(pattern: tuple[str, ...], rows: np.ndarray) -> bool:
         stats.patterns_counted += 1
+        if stats.pairs * PAIR_BYTES + stats.heap_pushes * (ENTRY_BYTES + 8 * lat.length) > MAX_BYTES:
+            raise InputError(
+                f"the top-{k} search over windows of {lat.length} items stopped at its memory bound "
+                f"({MAX_BYTES / 1e9:.0f} GB) after counting {stats.patterns_counted:,} patterns "
+                f"({stats.pairs:,} covered elements kept, {stats.heap_pushes:,} queued): the pattern lattice of "
+                "such windows is too large; use a smaller --length or --k"
+            )
         if len(rows) == 0:
             stats.zero_probes += 1
             return False

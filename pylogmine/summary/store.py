@@ -22,6 +22,7 @@ import scipy.sparse as sp
 
 from .. import db, views
 from ..sequences import formats
+from ..sequences.session import private_connection
 from .select import Candidates
 
 STAGE = "summary"
@@ -91,9 +92,16 @@ def windows(sequences: Iterable[str], length: int | None) -> list[str]:
     return out
 
 
+def summary_connection() -> duckdb.DuckDBPyConnection:
+    """A private in-memory database with the summary tables: a memory limit, spill files in the system temp dir."""
+    con = private_connection()
+    db.migrate(con)
+    return con
+
+
 def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str] = ()) -> duckdb.DuckDBPyConnection:
     """An in-memory database with the taxonomy closure as a table and the summary views on top."""
-    con = db.connect(None)
+    con = summary_connection()
     con.execute("set enable_progress_bar = false")
     con.execute("create table taxonomy_closure (item varchar, ancestor varchar, distance integer)")
     set_taxonomy(con, edges, extra_items)
@@ -103,7 +111,7 @@ def file_connection(edges: Iterable[tuple[str, str]], extra_items: Iterable[str]
 
 def closure_connection(closure: pd.DataFrame) -> duckdb.DuckDBPyConnection:
     """An in-memory database over a given taxonomy closure (item, ancestor, distance), e.g. a workspace's."""
-    con = db.connect(None)
+    con = summary_connection()
     con.execute("set enable_progress_bar = false")
     con.register("closure_input", closure)
     con.execute("create table taxonomy_closure as select item::varchar as item, ancestor::varchar as ancestor, "
@@ -140,6 +148,50 @@ def set_taxonomy(con: duckdb.DuckDBPyConnection, edges: Iterable[tuple[str, str]
     con.execute("drop table taxonomy_edge")
     con.unregister("edge_input")
     con.unregister("item_input")
+
+
+#: The most (distinct element of D, position, class containing its item) rows a run may need: the posting lists that
+#: measuring and integrated counting read (sql/summary/summary_posting.sql). Windows of 100 on one match need ~10^8.
+MAX_POSTING_ROWS = 30_000_000
+#: The most (element, generalisation) pairs the candidate enumeration may make (summary_generalisation: every
+#: position replaced by itself or an ancestor, so a product over the element's items).
+MAX_GENERALISATIONS = 30_000_000
+
+
+def check_work(con: duckdb.DuckDBPyConnection, run_id: int, generalisations: bool) -> None:
+    """Estimate a run's work from D and the closure (one linear pass) and refuse it, with what to change, when too big.
+
+    The posting lists bound every measure; enumerating candidates (`generalisations`) is a product per element.
+    """
+    posting, general, n_ground, length = con.execute(
+        """
+        with anc as (select item, count(*) as n from taxonomy_closure group by item),
+        ground as (select seq, length from summary_ground_count where run_id = ?),
+        slot as (select seq, length, unnest(string_split(seq, ' ')) as item from ground),
+        per_element as (
+            select seq, any_value(length) as length, sum(coalesce(a.n, 1)) as posting,
+                sum(ln(coalesce(a.n, 1))) as log_general
+            from slot left join anc as a using (item)
+            group by seq
+        )
+        select sum(posting), sum(exp(least(log_general, 700))), count(*), max(length) from per_element
+        """,
+        [run_id],
+    ).fetchone()
+    if not n_ground:
+        return
+    if posting > MAX_POSTING_ROWS:
+        raise formats.InputError(
+            f"D's {n_ground:,} distinct elements of up to {length} items need {posting:,.0f} (element, position, class) "
+            f"rows to be measured (at most {MAX_POSTING_ROWS:,}): use a smaller --length "
+            f"(about {max(1, int(length * MAX_POSTING_ROWS / posting))})"
+        )
+    if generalisations and general > MAX_GENERALISATIONS:
+        raise formats.InputError(
+            f"D's {n_ground:,} distinct elements generalise into about {general:,.3g} candidate patterns (at most "
+            f"{MAX_GENERALISATIONS:,}): use a smaller --length, or plain top-K (--method greedy --k K without "
+            "--candidates, --cost or --compare-exact), which counts only the patterns it can choose"
+        )
 
 
 def new_run(con: duckdb.DuckDBPyConnection, elements: Iterable[str] | None = None, **fields: Any) -> int:

@@ -15,6 +15,7 @@ from typing import Any
 
 from .. import views
 from ..workspace import Workspace
+from ..sequences.session import close_private
 from . import api, store
 
 
@@ -40,16 +41,22 @@ def prepare_run(ws: Workspace, team: str, length: int, log_id: str | None = None
 def summarize_workspace(ws: Workspace, team: str, length: int, log_id: str | None = None,
                         **options: Any) -> api.SummaryResult:
     """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple)."""
+    api.check_options(**{k: options.get(k) for k in ("k", "budget", "min_accuracy", "time_limit")})
     run_id = prepare_run(ws, team, length, log_id)
-    elements = [s for (s,) in ws.con.execute(
-        "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
-    closure = ws.con.execute("select item, ancestor, distance from taxonomy_closure").df()
-    mem = store.closure_connection(closure)
     try:
-        mem_run = store.new_run(mem, elements, length=length)
-        result = api.summarize_run(mem, mem_run, **options)
-    finally:
-        mem.close()
+        elements = [s for (s,) in ws.con.execute(
+            "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
+        closure = ws.con.execute("select item, ancestor, distance from taxonomy_closure").df()
+        mem = store.closure_connection(closure)
+        try:
+            mem_run = store.new_run(mem, elements, length=length)
+            result = api.summarize_run(mem, mem_run, **options)
+        finally:
+            close_private(mem)
+    except BaseException:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
+        for table in ("summary_tuple", "summary_element", "summary_run"):
+            ws.con.execute(f"delete from {table} where run_id = ?", [run_id])
+        raise
     frame = result.summary
     store.put_summary(ws.con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
     sel = result.selection
