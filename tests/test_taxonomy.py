@@ -22,6 +22,7 @@ import pylogmine
 from pylogmine.domain import DomainError, load_domain
 from pylogmine.sequences.from_database import export_connection
 from pylogmine.sequences.formats import find_cycle
+from pylogmine.sequences.scales import parse_scale
 from pylogmine.sequences.session import render_with
 from pylogmine.resources import domains_dir
 
@@ -309,3 +310,34 @@ def test_an_item_supports_exactly_the_classes_its_value_is_in(commands: list[tup
             name, *labels = node.split("#")
             inside = name == action and all(_contains(c, label) for c, label in zip(classes, labels))
             assert (node in ancestors[symbol]) == inside, (symbol, p1, p2, node)
+
+
+def test_the_documented_example_scales_load_and_label_as_written(tmp_path: Path) -> None:
+    """docs/TAXONOMY.md's second scale set (power by 5, angle octants): the SQL labels equal the loader's reference,
+    and the kick the page works through is kick#33#330 under Medium and F4 / FwdL / Fwd."""
+    doc = (Path(pylogmine.__file__).resolve().parents[1] / "docs" / "TAXONOMY.md").read_text()
+    example = doc.split("```toml\n")[1].split("```")[0]
+    text = (domains_dir() / "robocup.toml").read_text()
+    start, end = text.index("[taxonomy.scales.power]"), text.index("[taxonomy.scales.position]")
+    path = tmp_path / "octants.toml"
+    path.write_text(text[:start] + example + "\n" + text[end:])
+    domain = load_domain(path)
+    scales = {name: parse_scale(name, table, name, {"?", "#"})
+              for name, table in domain["taxonomy"]["scales"].items()}
+    values = [-100.5, -30.0, -1.0, 0.0, 32.0, 33.0, 34.0, 47.5, 65.9, 66.0, 99.9, 100.0, 120.0]
+    angles = [-180.0, -90.0, -30.0, -1.0, -1e-12, 0.0, 44.9, 45.0, 90.0, 134.0, 180.0]
+    con = duckdb.connect()
+    con.execute("create table ea (log_id varchar, line_no integer, cmd_index integer, cycle integer, stopped integer, "
+                "team varchar, side varchar, unum integer, action varchar, p1 double, p2 double, executed boolean)")
+    rows = [(p, a) for p in values for a in angles]
+    con.executemany("insert into ea values ('m', ?, 0, ?, 0, 'A', 'l', 7, 'kick', ?, ?, true)",
+                    [[i, i, p, a] for i, (p, a) in enumerate(rows)])
+    con.execute("create table re (log_id varchar, line_no integer, cycle integer)")
+    con.execute("create table te (log_id varchar, cycle integer, kind varchar, line_no integer)")
+    sql = render_with("action_symbol", domain, {"executed_action": "ea", "referee_event": "re", "team_event": "te"})
+    got = con.execute(f"select symbol, p1_levels, p2_levels from ({sql}) order by line_no").fetchall()
+    for (p, a), (symbol, p1_levels, p2_levels) in zip(rows, got):
+        assert p1_levels == scales["power"].labels_of(p) + ["?"], (p, p1_levels)
+        assert p2_levels == scales["angle"].labels_of(a) + ["?"], (a, p2_levels)
+    worked = got[rows.index((34.0, -30.0))]
+    assert worked == ("kick#33#330", ["33", "Medium", "?"], ["330", "F4", "FwdL", "Fwd", "?"])
