@@ -130,3 +130,37 @@ def test_spill_files_go_to_the_system_temp_dir_and_are_removed(tmp_path, monkeyp
     assert spill.parent == Path(os.environ.get("TMPDIR", "/tmp")) and spill.exists()
     close_private(con)
     assert not spill.exists() and not (tmp_path / ".tmp").exists()
+
+
+def test_the_first_ctrl_c_stops_a_long_count_at_once(tmp_path: Path) -> None:
+    import random
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    rng = random.Random(0)
+    seq = tmp_path / "big.seq"
+    seq.write_text("".join(" ".join(f"i{rng.randrange(300)}" for _ in range(150)) + "\n" for _ in range(2000)))
+    tax = tmp_path / "big.tax"
+    tax.write_text("".join(f"i{i} c{i % 30}\nc{i % 30} r{i % 3}\n" for i in range(300)))
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    env = {**os.environ, "TMPDIR": str(temp)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pylogmine", "mine", "--sequences", str(seq), "--taxonomy", str(tax),
+         "--min-support", "1", "--gap", "3", "--max-len", "4", "--out", str(tmp_path / "p.tsv")],
+        stderr=subprocess.PIPE, text=True, env=env,
+    )
+    deadline = time.time() + 120
+    while not any(temp.glob("pylogmine-spill-*")) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)  # the counting has started once its private database exists
+    time.sleep(1.0)
+    assert proc.poll() is None, "the count ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    sent = time.time()
+    _, stderr = proc.communicate(timeout=30)
+    assert time.time() - sent < 5  # within a second on an idle machine; the slack is for a loaded one
+    assert proc.returncode == 130, stderr
+    assert stderr.strip() == "error: interrupted (Ctrl-C); nothing was written"
+    assert not (tmp_path / "p.tsv").exists() and not list(temp.glob("pylogmine-spill-*"))

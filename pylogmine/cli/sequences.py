@@ -41,32 +41,35 @@ def mine(
     file_mode = sequences is not None or taxonomy is not None
     if file_mode == (db is not None):
         raise fail("give either --sequences and --taxonomy (file mode) or --db (database mode)")
+    from .summarize import interruptible
+
     try:
-        if file_mode:
-            if sequences is None or taxonomy is None:
-                raise fail("file mode needs both --sequences and --taxonomy")
-            if out is None:
-                raise fail("file mode needs --out")
-            if team is not None:
-                raise fail("--team selects players of a database; file mode has none")
-            from ..sequences.from_files import mine_files
+        with interruptible():
+            if file_mode:
+                if sequences is None or taxonomy is None:
+                    raise fail("file mode needs both --sequences and --taxonomy")
+                if out is None:
+                    raise fail("file mode needs --out")
+                if team is not None:
+                    raise fail("--team selects players of a database; file mode has none")
+                from ..sequences.from_files import mine_files
 
-            result = mine_files(sequences, taxonomy, params, threads=threads)
-            result.write(out)
-            stats = result.stats
-            where = str(out)
-        else:
-            from ..sequences.from_database import mine_database
+                result = mine_files(sequences, taxonomy, params, threads=threads)
+                result.write(out)
+                stats = result.stats
+                where = str(out)
+            else:
+                from ..sequences.from_database import mine_database
 
-            assert db is not None
-            if not db.exists():
-                raise fail(f"{db}: no such database")
-            run = mine_database(db, params, team=team, threads=threads)
-            stats = run.stats
-            where = f"{db}: table pattern, run_id {run.run_id}"
-            if out is not None:
-                run.write(out)
-                where += f", and {out}"
+                assert db is not None
+                if not db.exists():
+                    raise fail(f"{db}: no such database")
+                run = mine_database(db, params, team=team, threads=threads)
+                stats = run.stats
+                where = f"{db}: table pattern, run_id {run.run_id}"
+                if out is not None:
+                    run.write(out)
+                    where += f", and {out}"
     except InputError as error:
         raise fail(str(error))
     except OSError as error:

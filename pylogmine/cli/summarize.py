@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import typer
 
@@ -25,6 +26,26 @@ def _print(payload: dict, as_json: bool) -> None:
 JSON_HELP = "print the measures as one JSON object"
 
 
+@contextmanager
+def interruptible() -> Iterator[None]:
+    """Ctrl-C ends the command at once with one line and exit 130: DuckDB stops its query within a fraction of a
+    second (raising "Query interrupted"), Python code raises KeyboardInterrupt; the private databases and their
+    spill folders go with the process, and a database command's run is rolled back by its own handler."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        raise _interrupted()
+    except RuntimeError as error:
+        if "interrupted" in str(error).lower():
+            raise _interrupted()
+        raise
+
+
+def _interrupted() -> typer.Exit:
+    fail("interrupted (Ctrl-C); nothing was written")
+    return typer.Exit(code=130)
+
+
 @app.command("score-summary")
 def score_summary(
     summary: Path = typer.Option(..., "--summary", help="summary file: `items separated by spaces<TAB>count` per line"),
@@ -39,7 +60,8 @@ def score_summary(
     from ..summary import api
 
     try:
-        measures = api.score_files(summary, sequences, taxonomy, length)
+        with interruptible():
+            measures = api.score_files(summary, sequences, taxonomy, length)
     except (OSError, ValueError) as error:
         raise fail(str(error))
     _print(measures, as_json)
@@ -91,15 +113,16 @@ def summarize(
     if db is None and (sequences is None or taxonomy is None):
         raise fail("give --sequences and --taxonomy, or --db with --team and --length")
     try:
-        if db is not None:
-            from ..summary import windows
+        with interruptible():
+            if db is not None:
+                from ..summary import windows
 
-            if not db.exists():
-                raise FileNotFoundError(f"{db}: no such database")
-            result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
-        else:
-            assert sequences is not None and taxonomy is not None
-            result = api.summarize_files(sequences, taxonomy, length=length, **options)
+                if not db.exists():
+                    raise FileNotFoundError(f"{db}: no such database")
+                result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
+            else:
+                assert sequences is not None and taxonomy is not None
+                result = api.summarize_files(sequences, taxonomy, length=length, **options)
     except typer.Exit:
         raise
     except (OSError, ValueError, RuntimeError) as error:
