@@ -208,6 +208,21 @@ class PatternCounter:
             """
         )
         self.stats.frequent_items = con.execute("select count(*) from _mine_f1").fetchone()[0]
+        # An item whose frequent ancestors all lie above one of them, m (F(item) = F(m), m in F(item)), matches
+        # exactly the frequent items m matches, so the windows carry m instead: the fine leaves of the taxonomy
+        # (a turn by 37 degrees) become the class they are counted under, and far fewer distinct keys are grouped.
+        con.execute(
+            """
+            create or replace temp table _mine_lift as
+            with n_freq as (select item, count(*) as n from _mine_fanc group by item)
+            select a.item, min(a.ancestor) as lifted
+            from _mine_fanc as a
+            join n_freq as ni on ni.item = a.item
+            join n_freq as nm on nm.item = a.ancestor and nm.n = ni.n
+            group by a.item
+            having count(*) = 1
+            """
+        )
 
         # One row per position with the items 1..D positions later; items without a frequent ancestor are NULL
         # (they still take their place, so the gaps stay right, but no pattern can use them).
@@ -220,8 +235,9 @@ class PatternCounter:
             {leads}
             from (
                 select s.sid, s.pos, case when exists (select 1 from _mine_fanc as a where a.item = s.item)
-                    then s.item::{kt} end as item
+                    then coalesce(l.lifted, s.item::{kt}) end as item
                 from _mine_seq as s
+                left join _mine_lift as l on l.item = s.item::{kt}
             ) as t
             join _mine_rank as r on r.sid = t.sid
             window w as (partition by t.sid order by t.pos)
