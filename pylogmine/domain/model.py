@@ -82,9 +82,11 @@ class GoalRule:
 
 @dataclass(frozen=True)
 class SymbolParam:
-    """One parameter of an action's symbol: its value (with the default applied) and its level labels."""
+    """One parameter of an action's symbol: its value (with the default applied), its finest bin and its level
+    labels, fine to coarse, the wildcard last."""
 
     value: Sql
+    bin: Sql
     levels: tuple[Sql, ...]
 
 

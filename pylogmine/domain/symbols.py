@@ -1,9 +1,8 @@
 """The domain file's [symbols] and [taxonomy] sections, checked and turned into the SQL the sequence views use.
 
-Every [actions.<name>] is a sequence item; its parameters that name a scale make its symbol. The expert writes each
-discretisation level as a SQL expression over the raw value `v`; like every domain expression it is parsed with
-sqlglot and accepted only as a plain scalar expression (pylogmine.domain.expressions), so a domain file cannot
-smuggle a statement into the views. The result is what sql/sequences/*.sql read as `domain.symbols_sql`.
+The expert writes each scale as nested partitions of the value range (numbers and class labels, pylogmine.domain.
+scales checks that they nest); the SQL of every level is generated from them, so no text of the domain file becomes
+SQL. The result is what sql/sequences/*.sql read as `domain.symbols_sql`.
 """
 
 from __future__ import annotations
@@ -14,8 +13,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import DomainError
-from .expressions import NAME, compile_expression
+from .expressions import NAME
 from .model import SymbolAction, SymbolParam, Symbols
+from .scales import bin_sql, level_sql, parse_scale
 from .sql import Sql, literal
 
 #: Raw columns a symbol parameter may read (agent_action's numeric parameters).
@@ -30,8 +30,9 @@ _LABEL = re.compile(r"^[^\s']+$")
 def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> Symbols:
     """Check [symbols] and [taxonomy.scales]; return the SQL fragments the sequence views render.
 
-    Each level is a varchar-valued expression over the column `v`; the separator, the wildcard and the action
-    names are string literals quoted by sqlglot.
+    Each parameter gets its finest bin (a double over the raw value `v`) and one varchar label per level over that
+    bin `b`, fine to coarse, the wildcard last; the separator, the wildcard and the action names are string
+    literals quoted by sqlglot.
     """
     symbols = domain.get("symbols")
     scales = domain.get("taxonomy", {}).get("scales")
@@ -47,18 +48,14 @@ def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> Symbols:
     if not isinstance(min_length, int) or isinstance(min_length, bool) or min_length < 1:
         raise DomainError(f"{where}.min_sequence_length: a positive integer, got {min_length!r}")
 
-    compiled_scales: dict[str, list[str]] = {}
-    for name, levels in scales.items():
+    compiled_scales: dict[str, tuple[Sql, tuple[Sql, ...]]] = {}
+    for name, table in scales.items():
         swhere = f"{path}: taxonomy.scales.{name}"
         if not _NAME.match(name):
             raise DomainError(f"{swhere}: scale names are lower-case identifiers")
-        if not isinstance(levels, list) or not levels:
-            raise DomainError(f"{swhere}: a list of level expressions, fine to coarse")
-        compiled_scales[name] = [
-            Sql(f"cast(({compile_expression(level, ['v'], f'{swhere}[{i}]')}) as varchar)")
-            for i, level in enumerate(levels)
-        ]
-    compiled_scales_with_wildcard = {k: (*v, literal(wildcard)) for k, v in compiled_scales.items()}
+        scale = parse_scale(name, table, swhere, reserved={wildcard, separator})
+        compiled_scales[name] = (Sql(bin_sql(scale, "v")),
+                                 (*(Sql(level) for level in level_sql(scale, "b")), literal(wildcard)))
 
     actions = domain.get("actions")
     if not isinstance(actions, Mapping) or not actions:
@@ -86,7 +83,7 @@ def compile_symbols(domain: Mapping[str, Any], path: str | Path) -> Symbols:
                 if not isinstance(default, (int, float)) or isinstance(default, bool):
                     raise DomainError(f"{pwhere}: default must be a number, got {default!r}")
                 value = Sql(f"coalesce({column}, {float(default)!r})")
-            compiled_params.append(SymbolParam(value, compiled_scales_with_wildcard[scale]))
+            compiled_params.append(SymbolParam(value, *compiled_scales[scale]))
         compiled_actions.append(SymbolAction(action, literal(action), tuple(compiled_params)))
     return Symbols(
         separator=literal(separator),

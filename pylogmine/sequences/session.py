@@ -34,15 +34,27 @@ def drop_work_tables(con: duckdb.DuckDBPyConnection) -> None:
         con.execute(f'drop table if exists temp."{name}"')
 
 
+def private_connection(memory_limit: str | None = None) -> duckdb.DuckDBPyConnection:
+    """A private in-memory database with pylogmine's base settings: its spill files go to the process's own folder
+    in the system temp directory (removed at exit, Ctrl-C included), never to `.tmp` of the working directory."""
+    limit = memory_limit or (db.memory_limit() if db.chosen_memory_limit() else MEMORY_LIMIT)
+    return db.duckdb_connection(memory_limit=limit)
+
+
+def close_private(con: duckdb.DuckDBPyConnection) -> None:
+    """Close a private_connection."""
+    con.close()
+
+
 @contextmanager
 def mining_connection(threads: int | None = None) -> Iterator[duckdb.DuckDBPyConnection]:
-    """A private in-memory database for file mode, spilling to a temporary folder if it must."""
-    con = db.duckdb_connection(memory_limit=db.memory_limit() if db.chosen_memory_limit() else MEMORY_LIMIT)
+    """A private in-memory database for file mode (private_connection), tuned for counting."""
+    con = private_connection()
     try:
         with tuned(con, threads):
             yield con
     finally:
-        con.close()
+        close_private(con)
 
 
 def render_with(name: str, domain: dict[str, Any], relations: dict[str, str]) -> str:

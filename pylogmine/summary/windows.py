@@ -17,6 +17,7 @@ import duckdb
 
 from .. import db, views
 from ..errors import NotFoundError
+from ..sequences.session import close_private
 from . import api, store
 
 
@@ -42,16 +43,22 @@ def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: st
 def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
                          log_id: str | None = None, **options: Any) -> api.SummaryResult:
     """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple)."""
+    api.check_options(**{k: options.get(k) for k in ("k", "budget", "min_accuracy", "time_limit")})
     run_id = prepare_run(con, domain, team, length, log_id)
-    elements = [s for (s,) in con.execute(
-        "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
-    closure = con.execute("select item, ancestor, distance from taxonomy_closure").df()
-    mem = store.closure_connection(closure)
     try:
-        mem_run = store.new_run(mem, elements, length=length)
-        result = api.summarize_run(mem, mem_run, **options)
-    finally:
-        mem.close()
+        elements = [s for (s,) in con.execute(
+            "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
+        closure = con.execute("select item, ancestor, distance from taxonomy_closure").df()
+        mem = store.closure_connection(closure)
+        try:
+            mem_run = store.new_run(mem, elements, length=length)
+            result = api.summarize_run(mem, mem_run, **options)
+        finally:
+            close_private(mem)
+    except BaseException:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
+        for table in ("summary_tuple", "summary_element", "summary_run"):
+            con.execute(f"delete from {table} where run_id = ?", [run_id])
+        raise
     frame = result.summary
     store.put_summary(con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
     sel = result.selection
