@@ -205,13 +205,24 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
         residual = exact_gain(fl[rows], cur[rows]) * (1 + 1e-12)
         if residual <= 0:
             return
-        for pos, node in enumerate(pattern):
+        # one entry for all its children: they share this bound, so they would leave the heap one after another;
+        # counting them together keeps the heap at one entry per counted pattern (a child per entry queued 7
+        # million for windows of 3 over 1-degree leaves). Counting a pattern earlier never changes the choice:
+        # only counted, up-to-date gains are chosen.
+        heapq.heappush(heap, (-residual, -freq, "", next(tick), UNCOUNTED, pattern, None))
+        stats.heap_pushes += 1
+
+    def expand(parent: tuple[str, ...]) -> None:
+        """Count the children of a counted pattern not seen yet, and queue those that cover something."""
+        rows = counted[parent][0]
+        for pos, node in enumerate(parent):
             for child in lat.children.get(node, ()):
-                spec = pattern[:pos] + (child,) + pattern[pos + 1:]
+                spec = parent[:pos] + (child,) + parent[pos + 1:]
                 if spec not in seen:
                     seen.add(spec)
-                    heapq.heappush(heap, (-residual, -freq, "", next(tick), UNCOUNTED, spec, (pattern, pos)))
-                    stats.heap_pushes += 1
+                    if evaluate(spec, lat.restrict(rows, pos + 1, child)):
+                        push_counted(spec, len(chosen))
+                        push_children(spec)
 
     for pattern in lat.root_patterns():
         seen.add(pattern)
@@ -225,10 +236,7 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
         entry = heapq.heappop(heap)
         kind, pattern, info = entry[4], entry[5], entry[6]
         if kind == UNCOUNTED:
-            parent, pos = info
-            if evaluate(pattern, lat.restrict(counted[parent][0], pos + 1, pattern[pos])):
-                push_counted(pattern, len(chosen))
-                push_children(pattern)
+            expand(pattern)
             continue
         if info != len(chosen):
             push_counted(pattern, len(chosen))
