@@ -14,7 +14,9 @@ import duckdb
 
 #: The views `features` materialises by default, in dependency order: the chain the learning flow reads.
 FEATURE_VIEWS: tuple[str, ...] = (
+    "see_event",
     "perception",
+    "world_model",
     "agent_view",
     "belief_context",
     "belief",

@@ -25,14 +25,21 @@ def relation_exists(con: duckdb.DuckDBPyConnection, name: str) -> bool:
     return bool(found)
 
 
+#: The omniscient views the `oracle` feature-set part reads (their columns are prefixed oracle_), joined to a
+#: dataset on its identity columns only when a feature set asks for them.
+ORACLE_VIEWS = ("agent_view_oracle", "belief_oracle")
+
+
 def dataset_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnConfig,
-                teams: list[str] | None = None, columns: list[str] | None = None) -> tuple[str, list[object]]:
+                teams: list[str] | None = None, columns: list[str] | None = None,
+                oracle: bool = False) -> tuple[str, list[object]]:
     """The query behind one action's learning rows, with its parameters.
 
     - the fast-forward label joins as `ff_label` when the action has a goal view in the database;
     - `same_cycle_as` keeps the rows whose player executed that other action at the same (cycle, stopped);
     - `sample` keeps up to N rows per (team, goalie flag), chosen by a seeded hash of the row's key, so the sample
-      is the same on every run and on every machine, and independent of row order.
+      is the same on every run and on every machine, and independent of row order;
+    - `oracle` joins the omniscient views' oracle_ columns (ORACLE_VIEWS) for the `oracle` comparison.
     """
     select = "d.*" if columns is None else ", ".join(f"d.{c}" for c in dict.fromkeys(KEYS + ["team", "is_goalie"]
                                                                                       + columns))
@@ -49,6 +56,10 @@ def dataset_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnC
     if teams:
         filters.append(f"d.team in ({', '.join('?' for _ in teams)})")
         params += list(teams)
+    if oracle and columns is None:
+        for i, view in enumerate(ORACLE_VIEWS):
+            joins += f" inner join {view} as o{i} using (log_id, cycle, stopped, side, unum)"
+            select += f", columns(o{i}.* exclude (log_id, cycle, stopped, side, unum))"
     where = f" where {' and '.join(filters)}" if filters else ""
     qualify = ""
     if spec.sample:
@@ -61,11 +72,12 @@ def dataset_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnC
 
 
 def load_dataset(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnConfig,
-                 teams: list[str] | None = None) -> pd.DataFrame:
-    """All learning rows of an action (optionally some teams), in a fixed order."""
+                 teams: list[str] | None = None, oracle: bool = False) -> pd.DataFrame:
+    """All learning rows of an action (optionally some teams), in a fixed order; with `oracle` the omniscient
+    columns too."""
     if not relation_exists(con, spec.dataset):
         raise LookupError(f"the database has no view {spec.dataset}: run `pylogmine features` (issue 3) first")
-    sql, params = dataset_sql(con, spec, config, teams)
+    sql, params = dataset_sql(con, spec, config, teams, oracle=oracle)
     con.execute("set enable_progress_bar = false")  # the flow draws its own progress bar
     frame = con.execute(sql, params).df()
     if "ff_label" in frame.columns:

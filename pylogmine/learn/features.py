@@ -1,23 +1,27 @@
 """Feature sets (`S+order+B+FF-AUTO`, ...) and their turning into a numeric design matrix.
 
-The dataset views name their columns by role: `s_` the egocentric state S_t (own state, then the perceived agents
-by unum), `ord_` the same perceived-agent slots ordered by distance (thesis 4.2), `b_` the belief predicates B_t
-(thesis 4.1). A feature set picks columns by those prefixes, so a new belief in the domain file joins `B` without
-code. The goal parts (FF-*, Cluster-*) are not columns of the view; `pylogmine.learn.goals` adds them.
+The dataset views name their columns by role: `s_` the egocentric state S_t as the agent has it (own state, then
+the believed agents most recently seen first, the thesis' initial order), `ord_` the same slots ordered by believed
+distance (thesis 4.2), `unum_` slots by uniform number for the agents whose number the agent knew, `b_` the belief
+predicates B_t (thesis 4.1) on the agent's world model. `oracle_` prefixes the omniscient versions of the same
+columns (true positions, true numbers, a fresh view at every show), kept only for comparison. A feature set picks
+columns by those prefixes, so a new belief in the domain file joins `B` without code. The goal parts (FF-*,
+Cluster-*) are not columns of the view; `pylogmine.learn.goals` adds them.
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Iterable
 
 import numpy as np
 import pandas as pd
 
-STATE_PREFIX, ORDER_PREFIX, BELIEF_PREFIX = "s_", "ord_", "b_"
+STATE_PREFIX, ORDER_PREFIX, UNUM_PREFIX, BELIEF_PREFIX = "s_", "ord_", "unum_", "b_"
+ORACLE_PREFIX = "oracle_"
 GOAL_PARTS = ("FF-Perfect", "FF-AUTO", "Cluster-Perfect", "Cluster-AUTO")
-PARTS = ("S", "order", "B", "mirror", "prior", *GOAL_PARTS)
+PARTS = ("S", "order", "unum", "B", "oracle", "mirror", "prior", *GOAL_PARTS)
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,8 @@ class FeatureSet:
     prior: bool
     ff: str | None  # None, "perfect" or "auto"
     cluster: str | None
+    unum: bool = False
+    oracle: bool = False  # S, order and B read the omniscient oracle_ columns instead
 
     @classmethod
     def parse(cls, name: str) -> "FeatureSet":
@@ -43,12 +49,12 @@ class FeatureSet:
             raise ValueError(f"feature set {name!r} repeats a part")
         if "FF-Perfect" in parts and "FF-AUTO" in parts or "Cluster-Perfect" in parts and "Cluster-AUTO" in parts:
             raise ValueError(f"feature set {name!r}: a goal feature is either Perfect or AUTO")
-        if not {"S", "order", "B"} & set(parts):
-            raise ValueError(f"feature set {name!r} has no state features (S, order or B)")
+        if not {"S", "order", "unum", "B"} & set(parts):
+            raise ValueError(f"feature set {name!r} has no state features (S, order, unum or B)")
         ff = "perfect" if "FF-Perfect" in parts else "auto" if "FF-AUTO" in parts else None
         cluster = "perfect" if "Cluster-Perfect" in parts else "auto" if "Cluster-AUTO" in parts else None
         return cls("+".join(parts), "S" in parts, "order" in parts, "B" in parts, "mirror" in parts,
-                   "prior" in parts, ff, cluster)
+                   "prior" in parts, ff, cluster, "unum" in parts, "oracle" in parts)
 
     @property
     def base(self) -> "FeatureSet":
@@ -62,32 +68,47 @@ def _family(suffix: str) -> str:
 
 
 def perceived_slot_columns(columns: Iterable[str]) -> set[str]:
-    """The s_ columns that describe perceived agents: those of a slot family the ord_ columns also have.
+    """The s_ columns that describe perceived agents: those of a slot family the ord_ or unum_ columns also have.
 
     A family is a name with its slot numbers blanked (`s_tm3_dist` and `ord_tm1_dist` are both `tm#_dist`), so the
-    unum-ordered slots (`s_tm11_dist`) match the distance-ordered ones even when the two number their slots
-    differently. `order` swaps exactly these for the ord_ columns; the own-state s_ columns (position, stamina,
-    view, the ball and goals) have no ord_ family and stay. Deriving the rule from the names keeps it right when the
-    perception views add slots or fields.
+    recency-ordered slots match the distance- and number-ordered ones even when they number their slots
+    differently. `order` and `unum` swap exactly these for their own slots; the own-state s_ columns (position,
+    stamina, view, the ball and goals) have no such family and stay. Deriving the rule from the names keeps it right
+    when the perception views add slots or fields.
     """
     columns = list(columns)
-    families = {_family(c[len(ORDER_PREFIX):]) for c in columns if c.startswith(ORDER_PREFIX)}
+    families = {_family(c[len(prefix):]) for c in columns for prefix in (ORDER_PREFIX, UNUM_PREFIX)
+                if c.startswith(prefix)}
     return {c for c in columns if c.startswith(STATE_PREFIX) and _family(c[len(STATE_PREFIX):]) in families}
 
 
 def select_columns(columns: Iterable[str], fs: FeatureSet) -> list[str]:
-    """The view columns a feature set uses, in the view's order (so runs are reproducible)."""
+    """The view columns a feature set uses, in the view's order (so runs are reproducible).
+
+    Own state comes with any of S, order and unum; the recency slots (s_) with S unless order or unum replaces
+    them; ord_ with order, unum_ with unum, b_ with B. With `oracle` the same rule picks among the oracle_ columns
+    (the omniscient views) and none of the agent's own.
+    """
     columns = list(columns)
+    if fs.oracle:
+        names = [c[len(ORACLE_PREFIX):] for c in columns if c.startswith(ORACLE_PREFIX)]
+        return [ORACLE_PREFIX + c for c in select_columns(names, replace(fs, oracle=False))]
+    columns = [c for c in columns if not c.startswith(ORACLE_PREFIX)]
     slots = perceived_slot_columns(columns)
+    swapped = fs.order or fs.unum
     chosen: list[str] = []
     for column in columns:
         if column.startswith(STATE_PREFIX):
-            if fs.state and not (fs.order and column in slots):
-                chosen.append(column)
-            elif fs.order and not fs.state and column not in slots:
-                chosen.append(column)  # `order` alone still carries the own state
+            if column in slots:
+                if fs.state and not swapped:
+                    chosen.append(column)
+            elif fs.state or swapped:
+                chosen.append(column)  # `order` or `unum` alone still carries the own state
         elif column.startswith(ORDER_PREFIX):
             if fs.order:
+                chosen.append(column)
+        elif column.startswith(UNUM_PREFIX):
+            if fs.unum:
                 chosen.append(column)
         elif column.startswith(BELIEF_PREFIX) and fs.beliefs:
             chosen.append(column)

@@ -457,7 +457,8 @@ def _load_groups(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], config
     wants_prior = any(FeatureSet.parse(f).prior for f in feature_sets)
     result.meta["priors"] = []
     for spec in specs:
-        frame = load_dataset(con, spec, config, teams)
+        frame = load_dataset(con, spec, config, teams,
+                             oracle=any(FeatureSet.parse(f).oracle for f in feature_sets))
         action_groups = groups(frame, roles)
         if wants_prior:
             with_prior = []

@@ -213,7 +213,28 @@ class ActionPolicy(BaseEstimator):
         self.targets_ = targets
         return self
 
+    @property
+    def input_columns_(self) -> list[str]:
+        """The columns `predict` reads: the fitted feature set's state columns (agent_view's s_ / ord_ / unum_ and
+        belief's b_ columns, all from the agent's own sense_body and world model), and nothing else."""
+        return list(self.pipeline_.columns_)
+
     def predict(self, frame: pd.DataFrame) -> pd.DataFrame:
+        """The action's parameters for each row of `frame`, from `input_columns_` only.
+
+        Every input is something an agent has when it decides: its own state and what the server sent it. A
+        policy whose inputs an agent cannot have is refused: one fitted with `oracle` (the omniscient oracle_
+        columns) or with a Perfect goal feature (the true fast-forward or cluster label, known only afterwards).
+        Missing input columns are named in the error; extra columns (targets, labels) are ignored.
+        """
+        fs = self.pipeline_.fs
+        if fs.oracle or fs.ff == "perfect" or fs.cluster == "perfect":
+            raise ValueError(f"feature set {fs.name!r} reads columns no agent has at run time "
+                             "(oracle_ columns or a Perfect goal label); it is a comparison, not a policy")
+        missing = [c for c in self.input_columns_ if c not in frame.columns]
+        if missing:
+            raise ValueError(f"predict needs the input columns {', '.join(missing[:8])}"
+                             f"{' and more' if len(missing) > 8 else ''} ({len(missing)} missing)")
         with limited_threads(self.pipeline_.config.threads):
             X = self.pipeline_.transform(frame)
             predicted = np.asarray(self.estimator_.predict(X)).reshape(len(frame), -1)

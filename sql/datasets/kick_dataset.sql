@@ -6,10 +6,13 @@
 -- targets    p1, p2: the parameters as the server used them (a flag such as tackle's foul is 1.0 / 0.0, an omitted
 --            parameter takes its domain default); for each angle parameter <p>: <p>_mirror (|angle| in [0, 180],
 --            thesis 4.3), <p>_sign (-1 / 1, so angle = sign * mirror), <p>_sin, <p>_cos (thesis 3.2.2)
--- features   s_*   own state and perceived ball, goals and agents in unum order (s_x, s_body_sin, s_ball_dist,
---                  s_tm3_dist, s_op5_dir_sin: slot = uniform number), NULL when not perceived
---            ord_* the same perceived agents ordered by distance (ord_tm1_dist is the nearest perceived teammate)
---            b_*   beliefs (domain [[beliefs]]), angles with _sin / _cos
+-- features   s_*   the agent's own S_t (agent_view, from its world model): own state, believed ball and goals, and
+--                  the believed agents most recently seen first (s_tm1_dist, s_op5_dir_sin), NULL for an empty slot
+--            ord_* the same believed agents ordered by distance (ord_tm1_dist is the nearest believed teammate)
+--            unum_* the believed agents whose uniform number the agent knew, slot = that number
+--            b_*   beliefs (domain [[beliefs]]) on the world model, angles with _sin / _cos
+--            (the omniscient oracle_s_*, oracle_ord_*, oracle_b_* of agent_view_oracle and belief_oracle are not
+--            here: the learning flow joins them on the identity columns for the `oracle` comparison only)
 -- Parameters, slots and beliefs come from the domain file; a new entry there becomes a new column here.
 with
 

@@ -1,107 +1,99 @@
--- agent_view: one row per connected player per show: S_t of thesis Table 3.2, own state in its own frame and the perceived ball, goals, teammates and opponents flattened into fixed columns.
-{#- Slots come in two orders (domain agent_view.orders): "unum" (s_tm<n>_*, s_op<n>_*: slot n is uniform number n)
-    and "distance" (ord_tm<k>_*, ord_op<k>_*: the k-th nearest perceived agent, the thesis' reordering of 4.2).
-    A slot whose agent is not perceived (domain agent_view.perceived) is NULL. Every angle also comes as _sin/_cos
-    (thesis 3.2.2). Column names are a contract with the datasets and the learning flow. #}
+-- agent_view: one row per connected player per show: S_t of thesis Table 3.2 as the agent itself has it: own state (sense_body), and the ball, goals, teammates and opponents of its world model, flattened into fixed columns.
+{#- Every object column comes from world_model (what the server sent, last seen), never from the true state.
+    Slots (teammates and opponents whose team the agent knew at its last sighting of them):
+    - s_tm<k>_* / s_op<k>_*: the thesis' initial order, most recently seen first (ties: nearer first);
+    - ord_tm<k>_* / ord_op<k>_*: by believed distance, nearest first (the thesis' reordering of 4.2);
+    - unum_tm<n>_* / unum_op<n>_*: slot n is uniform number n, filled only when the agent knew that number.
+    Per slot: the domain's slot features (agent_view.slot_features, read from the world_model columns of the same
+    names), `age` (cycles since seen) and, in the s_ and ord_ slots, `unum` where the agent knew it. The goals are
+    landmarks: their distance and direction come from the agent's own position (it knows where they stand);
+    _visible says a visual showed them at this show. Every angle also comes as _sin/_cos (thesis 3.2.2). Column names
+    are a contract with the datasets and the learning flow. #}
 {%- set av = domain.agent_view %}
 {%- set feats = av.slot_features %}
+{%- set lm = domain.landmarks %}
 {%- set kinds = [('teammate', 'tm'), ('opponent', 'op')] %}
+{%- set slot_fields = feats | map(attribute='name') | list + ['age'] %}
 with
 
 own_frame as (select * from {{ ref('own_frame') }}),
+world_model as (select * from {{ ref('world_model') }}),
 perception as (select * from {{ ref('perception') }}),
+see_event as (select * from {{ ref('see_event') }}),
 
 own_state as (
     select
-        log_id,
-        cycle,
-        stopped,
-        side,
-        unum,
-        x as s_x,
-        y as s_y,
-        vx as s_vx,
-        vy as s_vy,
-        speed as s_speed,
-        body as s_body,
-        neck as s_neck,
-        face as s_face,
-        player_type as s_player_type,
-        view_quality as s_view_quality,
-        view_width as s_view_width,
-        stamina as s_stamina,
-        effort as s_effort,
-        recovery as s_recovery,
-        case when attention_side = side then 'T' when attention_side is not null then 'O' end as s_focus_side,
-        attention_unum as s_focus_unum,
-        is_goalie as s_is_goalie,
-        playmode as s_playmode,
+        o.log_id,
+        o.cycle,
+        o.stopped,
+        o.side,
+        o.unum,
+        o.x as s_x,
+        o.y as s_y,
+        o.vx as s_vx,
+        o.vy as s_vy,
+        o.speed as s_speed,
+        o.body as s_body,
+        o.neck as s_neck,
+        o.face as s_face,
+        o.player_type as s_player_type,
+        o.view_quality as s_view_quality,
+        o.view_width as s_view_width,
+        o.stamina as s_stamina,
+        o.effort as s_effort,
+        o.recovery as s_recovery,
+        case when o.attention_side = o.side then 'T' when o.attention_side is not null then 'O' end as s_focus_side,
+        o.attention_unum as s_focus_unum,
+        o.is_goalie as s_is_goalie,
+        o.playmode as s_playmode,
         -- the play mode from the agent's side: kick_in_l is kick_in_own for the left team, kick_in_opp for the right
         case
-            when right(playmode, 2) in ('_l', '_r')
-                then left(playmode, length(playmode) - 2)
-                || case when right(playmode, 1) = side then '_own' else '_opp' end
-            else playmode
+            when right(o.playmode, 2) in ('_l', '_r')
+                then left(o.playmode, length(o.playmode) - 2)
+                || case when right(o.playmode, 1) = o.side then '_own' else '_opp' end
+            else o.playmode
         end as s_playmode_rel,
-    from own_frame
+        v.log_id is not null as s_seen,
+    from own_frame as o
+    left join see_event as v
+        on v.log_id = o.log_id
+        and v.cycle = o.cycle
+        and v.stopped = o.stopped
+        and v.side = o.side
+        and v.unum = o.unum
 ),
 
--- ball and goals, and the perceived players: two narrow reads of perception (each is scanned, not materialised)
-sensed_objects as (
-    select
-        log_id,
-        cycle,
-        stopped,
-        observer_side,
-        observer_unum,
-        object_kind,
-        object_id,
-        {%- for f in feats %}
-        {{ f.column }} as f_{{ f.name }},
-        {%- endfor %}
-        visible,
-    from perception
-    where object_kind in ('ball', 'goal')
-),
-
-sensed_agents as (
-    select
-        log_id,
-        cycle,
-        stopped,
-        observer_side,
-        observer_unum,
-        object_kind,
-        object_unum,
-        {%- for f in feats %}
-        {{ f.column }} as f_{{ f.name }},
-        {%- endfor %}
-    from perception
-    where object_kind in ('teammate', 'opponent') and ({{ domain.compiled.perceived }})
-),
-
--- the ball and the goals: one row each per observer and show; features NULL when not visible
-objects_seen as (
+believed_ball as (
     select
         log_id,
         cycle,
         stopped,
         observer_side as side,
         observer_unum as unum,
-        bool_or(visible) filter (where object_kind = 'ball') as s_ball_visible,
+        seen as s_ball_visible,
+        age as s_ball_age,
         {%- for f in feats %}
-        first(case when visible then f_{{ f.name }} end) filter (where object_kind = 'ball') as s_ball_{{ f.name }},
+        {{ f.column }} as s_ball_{{ f.name }},
         {%- endfor %}
-        {%- for goal, id in [('own_goal', 'own_goal'), ('opp_goal', 'opponent_goal')] %}
-        bool_or(visible) filter (where object_id = '{{ id }}') as s_{{ goal }}_visible,
-        first(case when visible then f_dist end) filter (where object_id = '{{ id }}') as s_{{ goal }}_dist,
-        first(case when visible then f_dir end) filter (where object_id = '{{ id }}') as s_{{ goal }}_dir,
-        {%- endfor %}
-    from sensed_objects
+    from world_model
+    where object_kind = 'ball'
+),
+
+goals_seen as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        observer_side as side,
+        observer_unum as unum,
+        bool_or(seen) filter (where object_id = 'own_goal') as s_own_goal_visible,
+        bool_or(seen) filter (where object_id = 'opponent_goal') as s_opp_goal_visible,
+    from perception
+    where object_kind = 'goal'
     group by log_id, cycle, stopped, observer_side, observer_unum
 ),
 
--- perceived agents of each kind as one list, sorted on the first struct field (the distance)
+-- the players the agent believes in, by team, as lists; `recency` sorts the most recently seen first
 slots as (
     select
         log_id,
@@ -110,41 +102,59 @@ slots as (
         observer_side as side,
         observer_unum as unum,
         {%- for kind, tag in kinds %}
-        list_sort(list(struct_pack(
-            sort_key := f_dist,
-            unum := object_unum,
+        list(struct_pack(
+            recency := age * 1000.0 + coalesce(distance, 999.0),
+            near := coalesce(distance, 1.0e9),
+            unum := case when unum_known then object_unum end,
             {%- for f in feats %}
-            {{ f.name }} := f_{{ f.name }}{{ ',' if not loop.last }}
+            {{ f.name }} := {{ f.column }},
             {%- endfor %}
-        )) filter (where object_kind = '{{ kind }}')) as {{ tag }}_list,
+            age := age
+        )) filter (where object_kind = '{{ kind }}') as {{ tag }}_all,
         {%- endfor %}
-    from sensed_agents
+    from world_model
+    where object_kind in ('teammate', 'opponent') and team_known
     group by log_id, cycle, stopped, observer_side, observer_unum
 ),
 
--- one list per slot feature (scalar lists index cheaply), and where each uniform number sits in them
+orders as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        side,
+        unum,
+        {%- for kind, tag in kinds %}
+        len({{ tag }}_all) as {{ tag }}_count,
+        list_sort(list_transform({{ tag }}_all, lambda e: struct_pack(k := e.recency, v := e))) as {{ tag }}_by_recency,
+        list_sort(list_transform({{ tag }}_all, lambda e: struct_pack(k := e.near, v := e))) as {{ tag }}_by_distance,
+        {%- endfor %}
+    from slots
+),
+
+-- one list per slot field and order (scalar lists index cheaply), and where each known uniform number sits
 fields as (
     select
         *,
         {%- for kind, tag in kinds %}
-        list_transform({{ tag }}_list, lambda e: e.unum) as {{ tag }}_unum,
-        {%- for f in feats %}
-        list_transform({{ tag }}_list, lambda e: e.{{ f.name }}) as {{ tag }}_{{ f.name }},
+        {%- for order in ['recency', 'distance'] %}
+        list_transform({{ tag }}_by_{{ order }}, lambda e: e.v.unum) as {{ tag }}_{{ order }}_unum,
+        {%- for f in slot_fields %}
+        list_transform({{ tag }}_by_{{ order }}, lambda e: e.v.{{ f }}) as {{ tag }}_{{ order }}_{{ f }},
         {%- endfor %}
         {%- endfor %}
-    from slots
+        {%- endfor %}
+    from orders
 ),
 
 picked as (
     select
         *,
-        {%- if 'unum' in av.orders %}
         {%- for kind, tag in kinds %}
         {%- for n in range(1, av.max_unum + 1) %}
-        list_position({{ tag }}_unum, {{ n }}) as pos_{{ tag }}{{ n }},
+        list_position({{ tag }}_recency_unum, {{ n }}) as pos_{{ tag }}{{ n }},
         {%- endfor %}
         {%- endfor %}
-        {%- endif %}
     from fields
 ),
 
@@ -180,9 +190,11 @@ final as (
         o.s_is_goalie,
         o.s_playmode,
         o.s_playmode_rel,
-        coalesce(len(s.tm_list), 0) as s_tm_count,
-        coalesce(len(s.op_list), 0) as s_op_count,
-        b.s_ball_visible,
+        o.s_seen,
+        coalesce(s.tm_count, 0) as s_tm_count,
+        coalesce(s.op_count, 0) as s_op_count,
+        coalesce(b.s_ball_visible, false) as s_ball_visible,
+        b.s_ball_age,
         {%- for f in feats %}
         b.s_ball_{{ f.name }},
         {%- if f.angle %}
@@ -190,42 +202,44 @@ final as (
         cos(radians(b.s_ball_{{ f.name }})) as s_ball_{{ f.name }}_cos,
         {%- endif %}
         {%- endfor %}
-        {%- for goal in ['own_goal', 'opp_goal'] %}
-        b.s_{{ goal }}_visible,
-        b.s_{{ goal }}_dist,
-        b.s_{{ goal }}_dir,
-        sin(radians(b.s_{{ goal }}_dir)) as s_{{ goal }}_dir_sin,
-        cos(radians(b.s_{{ goal }}_dir)) as s_{{ goal }}_dir_cos,
+        {%- for goal, gx in [('own_goal', -lm.pitch_half_length), ('opp_goal', lm.pitch_half_length)] %}
+        coalesce(g.s_{{ goal }}_visible, false) as s_{{ goal }}_visible,
+        sqrt(power({{ gx }} - o.s_x, 2) + power(o.s_y, 2)) as s_{{ goal }}_dist,
+        degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face
+            - 360 * floor((degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face + 180) / 360) as s_{{ goal }}_dir,
+        sin(radians(degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face)) as s_{{ goal }}_dir_sin,
+        cos(radians(degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face)) as s_{{ goal }}_dir_cos,
         {%- endfor %}
-        {%- if 'unum' in av.orders %}
-        {%- for kind, tag in kinds %}
-        {%- for n in range(1, av.max_unum + 1) %}
-        {%- for f in feats %}
-        s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}] as s_{{ tag }}{{ n }}_{{ f.name }},
-        {%- if f.angle %}
-        sin(radians(s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as s_{{ tag }}{{ n }}_{{ f.name }}_sin,
-        cos(radians(s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as s_{{ tag }}{{ n }}_{{ f.name }}_cos,
-        {%- endif %}
-        {%- endfor %}
-        {%- endfor %}
-        {%- endfor %}
-        {%- endif %}
-        {%- if 'distance' in av.orders %}
+        {%- for prefix, order in [('s', 'recency'), ('ord', 'distance')] %}
         {%- for kind, tag in kinds %}
         {%- for k in range(1, av.max_unum + (0 if tag == 'tm' else 1)) %}
-        s.{{ tag }}_unum[{{ k }}] as ord_{{ tag }}{{ k }}_unum,
+        s.{{ tag }}_{{ order }}_unum[{{ k }}] as {{ prefix }}_{{ tag }}{{ k }}_unum,
+        s.{{ tag }}_{{ order }}_age[{{ k }}] as {{ prefix }}_{{ tag }}{{ k }}_age,
         {%- for f in feats %}
-        s.{{ tag }}_{{ f.name }}[{{ k }}] as ord_{{ tag }}{{ k }}_{{ f.name }},
+        s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}] as {{ prefix }}_{{ tag }}{{ k }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.{{ tag }}_{{ f.name }}[{{ k }}])) as ord_{{ tag }}{{ k }}_{{ f.name }}_sin,
-        cos(radians(s.{{ tag }}_{{ f.name }}[{{ k }}])) as ord_{{ tag }}{{ k }}_{{ f.name }}_cos,
+        sin(radians(s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}])) as {{ prefix }}_{{ tag }}{{ k }}_{{ f.name }}_sin,
+        cos(radians(s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}])) as {{ prefix }}_{{ tag }}{{ k }}_{{ f.name }}_cos,
         {%- endif %}
         {%- endfor %}
         {%- endfor %}
         {%- endfor %}
+        {%- endfor %}
+        {%- for kind, tag in kinds %}
+        {%- for n in range(1, av.max_unum + 1) %}
+        s.{{ tag }}_recency_age[s.pos_{{ tag }}{{ n }}] as unum_{{ tag }}{{ n }}_age,
+        {%- for f in feats %}
+        s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}] as unum_{{ tag }}{{ n }}_{{ f.name }},
+        {%- if f.angle %}
+        sin(radians(s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as unum_{{ tag }}{{ n }}_{{ f.name }}_sin,
+        cos(radians(s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as unum_{{ tag }}{{ n }}_{{ f.name }}_cos,
         {%- endif %}
+        {%- endfor %}
+        {%- endfor %}
+        {%- endfor %}
     from own_state as o
-    left join objects_seen as b using (log_id, cycle, stopped, side, unum)
+    left join believed_ball as b using (log_id, cycle, stopped, side, unum)
+    left join goals_seen as g using (log_id, cycle, stopped, side, unum)
     left join picked as s using (log_id, cycle, stopped, side, unum)
 )
 

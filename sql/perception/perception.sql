@@ -1,14 +1,41 @@
 -- perception: one row per observer (a connected player: side, unum) per show (cycle, stopped) per other object (the ball, every other player, both goals): what the observer could sense, in its own frame.
 {#- Frame: the observer's team attacks +x. For a right-side observer every position and velocity is negated (a
     rotation by 180 degrees), so distances and directions relative to the face are the same as in the global frame.
-    Rules from ROBOCUP.md "The visual sensor"; limits from [perception] of the domain file. #}
+    Rules from ROBOCUP.md "The visual sensor"; limits from [perception] of the domain file.
+    `visible` is the geometry alone; `seen` adds that a visual reached the observer at this show (see_event).
+    Identity is the server's draw (rcssserver VisualSenderPlayerV1 / V18 calcNoTeamProb, calcNoUnumProb) on the
+    reported (quantised) distance d': P(no team) = (d' - team_far) / (team_too_far - team_far), P(no unum) likewise,
+    clamped to [0, 1]; from protocol perception.player_type_lengths_from on the lengths are the observer's player
+    type's (player_type lines), before that the identity_fade constants. Between the far and too-far lengths the
+    outcome is a deterministic draw: u = hash(see.seed, log, show, observer, object, 'team' or 'unum') / 2^64, and
+    the identity is known when u >= P (so the share of known identities is the server's probability, and every run
+    gives the same rows). The unum is drawn only when the team is known, as the server does. Velocity is reported
+    for a player whose unum is known and for the ball with P(no velocity) on ball_vel_far/too_far, in high quality.
+    From protocol 18 the distance is quantised around the focus point (fp DIST DIR, relative to the face) when the
+    rcg carries a non-zero one: d' = Q(d - ((f - Q'(f)) + (d - Q'(d))) / 2, 0.1), f the object's distance to it. #}
 {%- set p = domain.perception %}
 {%- set fades = domain.perception.identity_fade | sort(attribute='min_protocol', reverse=true) %}
+{%- set see = domain.perception.see %}
+{%- macro draw(what) -%}
+(cast(hash({{ see.seed }}, log_id, cycle, stopped, observer_side, observer_unum, object_id, '{{ what }}') as double)
+    / 18446744073709551616.0)
+{%- endmacro %}
+{%- macro fade_p(d, far, too_far) -%}
+(case
+    when {{ too_far }} <= {{ far }} then cast({{ d }} > {{ far }} as double)
+    else least(greatest(({{ d }} - {{ far }}) / ({{ too_far }} - {{ far }}), 0.0), 1.0)
+end)
+{%- endmacro %}
+{%- macro length(name) -%}
+try_cast(t.params ->> '{{ name }}' as double)
+{%- endmacro %}
 with
 
 agent_state as (select * from {{ ref('agent_state') }}),
 env_state as (select * from {{ ref('env_state') }}),
 log as (select * from {{ ref('log') }}),
+player_type as (select * from {{ ref('player_type') }}),
+see_event as (select * from {{ ref('see_event') }}),
 
 observers as (
     select
@@ -19,6 +46,11 @@ observers as (
         a.unum as observer_unum,
         a.x as observer_x,
         a.y as observer_y,
+        a.vx as observer_vx,
+        a.vy as observer_vy,
+        a.player_type as observer_type,
+        coalesce(a.focus_dist, 0.0) as focus_dist,
+        coalesce(a.focus_dir, 0.0) as focus_dir,
         a.body + a.neck as face_global,
         a.view_width,
         a.view_quality,
@@ -31,32 +63,62 @@ observers as (
 fade as (
     select
         o.*,
+        o.protocol >= {{ p.player_type_lengths_from }} and t.id is not null as type_lengths,
+        v.log_id is not null as visual,
+        coalesce({{ length('player_max_observation_length') }}, 1.0e9) as player_max_observation,
+        coalesce({{ length('ball_max_observation_length') }}, 1.0e9) as ball_max_observation,
         case
             {%- for f in fades %}
             when o.protocol >= {{ f.min_protocol }} then {{ f.unum_far }}
             {%- endfor %}
-        end as unum_far,
+        end as unum_far_default,
         case
             {%- for f in fades %}
             when o.protocol >= {{ f.min_protocol }} then {{ f.unum_too_far }}
             {%- endfor %}
-        end as unum_too_far,
+        end as unum_too_far_default,
         case
             {%- for f in fades %}
             when o.protocol >= {{ f.min_protocol }} then {{ f.team_far }}
             {%- endfor %}
-        end as team_far,
+        end as team_far_default,
         case
             {%- for f in fades %}
             when o.protocol >= {{ f.min_protocol }} then {{ f.team_too_far }}
             {%- endfor %}
-        end as team_too_far,
+        end as team_too_far_default,
         case
             {%- for f in fades %}
             when o.protocol >= {{ f.min_protocol }} then {{ 'true' if f.team_always_known else 'false' }}
             {%- endfor %}
         end as team_always_known,
     from observers as o
+    left join player_type as t
+        on t.log_id = o.log_id
+        and t.id = o.observer_type
+    left join see_event as v
+        on v.log_id = o.log_id
+        and v.cycle = o.cycle
+        and v.stopped = o.stopped
+        and v.side = o.observer_side
+        and v.unum = o.observer_unum
+),
+
+-- the identity-fade lengths in force: the observer's player type's where the protocol reads them
+lengths as (
+    select
+        f.*,
+        case when type_lengths then coalesce({{ length('unum_far_length') }}, unum_far_default) else unum_far_default end as unum_far,
+        case when type_lengths then coalesce({{ length('unum_too_far_length') }}, unum_too_far_default) else unum_too_far_default end as unum_too_far,
+        case when type_lengths then coalesce({{ length('team_far_length') }}, team_far_default) else team_far_default end as team_far,
+        case when type_lengths then coalesce({{ length('team_too_far_length') }}, team_too_far_default) else team_too_far_default end as team_too_far,
+        case when type_lengths then coalesce({{ length('ball_vel_far_length') }}, unum_far_default) else unum_far_default end as ball_vel_far,
+        case when type_lengths then coalesce({{ length('ball_vel_too_far_length') }}, unum_too_far_default) else unum_too_far_default end as ball_vel_too_far,
+        not type_lengths and team_always_known as team_always_known_now,
+    from fade as f
+    left join player_type as t
+        on t.log_id = f.log_id
+        and t.id = f.observer_type
 ),
 
 ball as (
@@ -151,6 +213,19 @@ pairs as (
         b.gx - o.observer_x as dx,
         b.gy - o.observer_y as dy,
         o.face_global,
+        o.observer_x,
+        o.observer_y,
+        o.observer_vx,
+        o.observer_vy,
+        -- the focus point (protocol 18+, when the rcg gives a non-zero one), else the observer itself
+        o.protocol >= {{ p.player_type_lengths_from }} and o.focus_dist > 0 as focused,
+        o.observer_x + o.focus_dist * cos(radians(o.face_global + o.focus_dir)) as focus_x,
+        o.observer_y + o.focus_dist * sin(radians(o.face_global + o.focus_dir)) as focus_y,
+        o.visual,
+        case when b.object_class = 'ball' then o.ball_max_observation else o.player_max_observation end
+            as max_observation,
+        o.ball_vel_far,
+        o.ball_vel_too_far,
         o.view_width,
         o.view_quality,
         o.protocol,
@@ -158,9 +233,9 @@ pairs as (
         o.unum_too_far,
         o.team_far,
         o.team_too_far,
-        o.team_always_known,
+        o.team_always_known_now as team_always_known,
         b.quantize_step,
-    from fade as o
+    from lengths as o
     inner join objects as b
         on b.log_id = o.log_id
         and b.cycle = o.cycle
@@ -174,6 +249,7 @@ geometry as (
         sqrt(dx * dx + dy * dy) as distance,
         degrees(atan2(dy, dx)) - face_global as raw_direction,
         sqrt(gvx * gvx + gvy * gvy) as speed,
+        sqrt(power(gx - focus_x, 2) + power(gy - focus_y, 2)) as focus_distance,
     from pairs
 ),
 
@@ -182,7 +258,50 @@ sensed as (
         *,
         raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0) as direction,
         abs(raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0)) <= view_width / 2.0 as in_cone,
+        exp(round_even(ln(distance + {{ p.eps }}) / quantize_step, 0) * quantize_step) as log_quantised,
+        exp(round_even(ln(focus_distance + {{ p.eps }}) / quantize_step, 0) * quantize_step) as focus_log_quantised,
     from geometry
+),
+
+-- the distance the server computes (and reports in high quality) and the identity it draws on it
+drawn as (
+    select
+        *,
+        round_even(
+            case
+                when focused then greatest(0.0, distance - ((focus_distance - focus_log_quantised) + (distance - log_quantised)) / 2.0)
+                else log_quantised
+            end / {{ p.distance_resolution }},
+            0
+        ) / (1.0 / {{ p.distance_resolution }}) as quantised_distance,
+        visual and (in_cone and distance < max_observation or distance <= {{ p.visible_distance }}) as seen,
+    from sensed
+),
+
+identified as (
+    select
+        *,
+        case
+            when not seen then false
+            when object_kind in ('ball', 'goal') then true
+            when not in_cone then false
+            when team_always_known then true
+            else {{ draw('team') }} >= {{ fade_p('quantised_distance', 'team_far', 'team_too_far') }}
+        end as team_known,
+        case
+            when not seen or not in_cone or object_kind not in ('teammate', 'opponent') then false
+            when not (team_always_known
+                or {{ draw('team') }} >= {{ fade_p('quantised_distance', 'team_far', 'team_too_far') }}) then false
+            else {{ draw('unum') }} >= {{ fade_p('quantised_distance', 'unum_far', 'unum_too_far') }}
+        end as unum_known,
+        case
+            when object_kind = 'ball' then seen and in_cone and view_quality = 'h'
+                and {{ draw('velocity') }} >= {{ fade_p('quantised_distance', 'ball_vel_far', 'ball_vel_too_far') }}
+        end as ball_velocity_sent,
+        -- the object's velocity relative to the observer along and across the line of sight (server calcVel)
+        ((gvx - observer_vx) * dx + (gvy - observer_vy) * dy) / nullif(distance, 0) as radial_speed,
+        ((gvy - observer_vy) * dx - (gvx - observer_vx) * dy) / nullif(distance, 0) as cross_speed,
+    from drawn
 ),
 
 final as (
@@ -212,23 +331,19 @@ final as (
         case
             when not in_cone then 0.0
             when object_kind in ('ball', 'goal') then 1.0
-            else 1.0 - least(greatest((distance - unum_far) / (unum_too_far - unum_far), 0.0), 1.0)
+            else 1.0 - {{ fade_p('distance', 'unum_far', 'unum_too_far') }}
         end as p_identity_known,
         case
             when not in_cone then 0.0
             when object_kind in ('ball', 'goal') or team_always_known then 1.0
-            else 1.0 - least(greatest((distance - team_far) / (team_too_far - team_far), 0.0), 1.0)
+            else 1.0 - {{ fade_p('distance', 'team_far', 'team_too_far') }}
         end as p_team_known,
         case
             when not (in_cone or distance <= {{ p.visible_distance }}) then null
             {%- if p.low_quality_hides_distance %}
             when view_quality = 'l' then null
             {%- endif %}
-            else round_even(
-                exp(round_even(ln(distance + {{ p.eps }}) / quantize_step, 0) * quantize_step)
-                / {{ p.distance_resolution }},
-                0
-            ) / (1.0 / {{ p.distance_resolution }})
+            else quantised_distance
         end as reported_distance,
         case
             when in_cone or distance <= {{ p.visible_distance }}
@@ -250,7 +365,40 @@ final as (
         end as view_mode,
         view_quality,
         protocol,
-    from sensed
+        visual,
+        seen,
+        team_known,
+        unum_known,
+        -- what the server reports of the motion (dist_chg, dir_chg), when it reports it
+        case when unum_known and view_quality = 'h' or ball_velocity_sent then
+            quantised_distance * round_even(radial_speed / nullif(distance, 0) / {{ p.dist_change_step }}, 0)
+            * {{ p.dist_change_step }}
+        end as reported_dist_change,
+        case when unum_known and view_quality = 'h' or ball_velocity_sent then
+            round_even(degrees(cross_speed / nullif(distance, 0)) / {{ p.dir_change_step }}, 0) * {{ p.dir_change_step }}
+        end as reported_dir_change,
+        -- where the observer believes the object is, from what it was told, in its own frame
+        case when seen and not (view_quality = 'l' and {{ 'true' if p.low_quality_hides_distance else 'false' }}) then
+            flip * (observer_x + quantised_distance * cos(radians(face_global + (round_even(direction / {{ p.direction_resolution }}, 0) * {{ p.direction_resolution }}))))
+        end as seen_x,
+        case when seen and not (view_quality = 'l' and {{ 'true' if p.low_quality_hides_distance else 'false' }}) then
+            flip * (observer_y + quantised_distance * sin(radians(face_global + (round_even(direction / {{ p.direction_resolution }}, 0) * {{ p.direction_resolution }}))))
+        end as seen_y,
+        case when seen and (unum_known and view_quality = 'h' or ball_velocity_sent) then
+            flip * (observer_vx
+                + quantised_distance * round_even(radial_speed / nullif(distance, 0) / {{ p.dist_change_step }}, 0)
+                    * {{ p.dist_change_step }} * cos(radians(face_global + (round_even(direction / {{ p.direction_resolution }}, 0) * {{ p.direction_resolution }})))
+                - radians(round_even(degrees(cross_speed / nullif(distance, 0)) / {{ p.dir_change_step }}, 0)
+                    * {{ p.dir_change_step }}) * quantised_distance * sin(radians(face_global + (round_even(direction / {{ p.direction_resolution }}, 0) * {{ p.direction_resolution }}))))
+        end as seen_vx,
+        case when seen and (unum_known and view_quality = 'h' or ball_velocity_sent) then
+            flip * (observer_vy
+                + quantised_distance * round_even(radial_speed / nullif(distance, 0) / {{ p.dist_change_step }}, 0)
+                    * {{ p.dist_change_step }} * sin(radians(face_global + (round_even(direction / {{ p.direction_resolution }}, 0) * {{ p.direction_resolution }})))
+                + radians(round_even(degrees(cross_speed / nullif(distance, 0)) / {{ p.dir_change_step }}, 0)
+                    * {{ p.dir_change_step }}) * quantised_distance * cos(radians(face_global + (round_even(direction / {{ p.direction_resolution }}, 0) * {{ p.direction_resolution }}))))
+        end as seen_vy,
+    from identified
 )
 
 select * from final
