@@ -1,0 +1,293 @@
+"""world_model, agent_view and belief read only what the server sent each agent.
+
+- Unseen invariance: moving an object the observer does not see (in a copy of a real match) leaves the observer's
+  world_model, agent_view and belief rows unchanged until it sees the object again; moving a seen one changes them.
+- Identity: no uniform number where the reported distance reached the too-far length, no team beyond the team
+  too-far length, and the share of known identities in the fade band is the server's probability.
+- Three random (observer, show) rows recomputed from the raw agent_state / env_state rows.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import shutil
+from pathlib import Path
+
+import duckdb
+import pytest
+
+import pylogmine
+from pylogmine.build import drop_materialised, materialize
+
+CHAIN = ("see_event", "perception", "world_model", "agent_view", "belief_context", "belief")
+LAST_CYCLE = 400  # the copies keep the first 700 cycles: the chain is computed twice per copy
+
+
+def _wrap(angle: float) -> float:
+    return angle - 360.0 * math.floor((angle + 180.0) / 360.0)
+
+
+@pytest.fixture
+def short_match(full_match_db: Path, tmp_path: Path):
+    """A copy of the match's first cycles with the chain saved as it was (schema `before`), for one change."""
+    shutil.copy(full_match_db, tmp_path / "short.duckdb")
+    con = duckdb.connect(str(tmp_path / "short.duckdb"))
+    for table in ("env_state", "agent_state", "agent_action"):
+        con.execute(f"delete from {table} where cycle > {LAST_CYCLE}")
+    con.execute("create schema before")
+    materialize(con, CHAIN, into_schema="before")
+    yield con
+    con.close()
+
+
+def _rematerialise(con: duckdb.DuckDBPyConnection) -> None:
+    drop_materialised(con, CHAIN)
+    materialize(con, CHAIN)
+
+
+def _unseen_gap(con: duckdb.DuckDBPyConnection, kind: str, min_gap: int) -> tuple[str, int, str, int, int]:
+    """The first (observer, object) of that kind and cycles t0 < t1 such that the observer sees the object at t0
+    and at t1 and at no show in between, t1 - t0 >= min_gap."""
+    row = con.execute(
+        f"""
+        with seen as (
+            select observer_side, observer_unum, object_id, cycle,
+                   lead(cycle) over (partition by observer_side, observer_unum, object_id order by cycle) as next
+            from (select distinct observer_side, observer_unum, object_id, cycle from before.perception
+                  where seen and object_kind = '{kind}' and cycle between 100 and {LAST_CYCLE - 50})
+        )
+        select observer_side, observer_unum, object_id, cycle, next from seen
+        where next - cycle >= {min_gap}
+        order by observer_side, observer_unum, object_id, cycle limit 1
+        """
+    ).fetchone()
+    assert row is not None
+    return row
+
+
+def _changed_rows(con: duckdb.DuckDBPyConnection, side: str, unum: int, t0: int, t1: int) -> dict[str, int]:
+    """How many of the observer's rows at cycles t0 < c < t1 differ from the saved ones, per view."""
+    out = {}
+    for view, who in (("world_model", "observer_side = '{s}' and observer_unum = {u}"),
+                      ("agent_view", "side = '{s}' and unum = {u}"), ("belief", "side = '{s}' and unum = {u}")):
+        where = who.format(s=side, u=unum) + f" and cycle > {t0} and cycle < {t1}"
+        out[view] = con.execute(
+            f"select count(*) from ((select * from temp.{view} where {where}) "
+            f"except all (select * from before.{view} where {where}))"
+        ).fetchone()[0]
+    return out
+
+
+def _behind(con: duckdb.DuckDBPyConnection, side: str, unum: int) -> str:
+    """SQL for a global point 10 m behind the observer's face at each show: never in its cone nor within 3 m."""
+    return (f"(select o.cycle, o.stopped, o.x - 10 * cos(radians(o.body + o.neck)) as bx, "
+            f"o.y - 10 * sin(radians(o.body + o.neck)) as by from agent_state as o "
+            f"where o.side = '{side}' and o.unum = {unum})")
+
+
+def test_moving_an_unseen_opponent_changes_nothing_the_observer_has(short_match) -> None:
+    con = short_match
+    side, unum, object_id, t0, t1 = _unseen_gap(con, "opponent", 10)
+    other_side, other_unum = object_id[0], int(object_id[1:])
+    con.execute(
+        f"""
+        update agent_state as a set x = b.bx, y = b.by from {_behind(con, side, unum)} as b
+        where a.side = '{other_side}' and a.unum = {other_unum} and a.cycle = b.cycle and a.stopped = b.stopped
+            and a.cycle > {t0} and a.cycle < {t1}
+        """
+    )
+    _rematerialise(con)
+    moved = con.execute(
+        f"select count(*) from temp.perception where observer_side <> '{side}' and object_id = '{object_id}' "
+        f"and cycle > {t0} and cycle < {t1} and seen"
+    ).fetchone()[0]
+    changed = _changed_rows(con, side, unum, t0, t1)
+    # the move is real: others saw the opponent elsewhere
+    others = con.execute(
+        f"select count(*) from ((select * from temp.world_model where object_id = '{object_id}' and cycle > {t0} "
+        f"and cycle < {t1}) except all (select * from before.world_model where object_id = '{object_id}' "
+        f"and cycle > {t0} and cycle < {t1}))"
+    ).fetchone()[0]
+    assert moved > 0 and others > 0
+    assert changed == {"world_model": 0, "agent_view": 0, "belief": 0}, (side, unum, object_id, t0, t1)
+
+
+def test_moving_the_unseen_ball_changes_nothing_the_observer_has(short_match) -> None:
+    con = short_match
+    side, unum, _, t0, t1 = _unseen_gap(con, "ball", 4)
+    con.execute(
+        f"""
+        update env_state as e set ball_x = b.bx, ball_y = b.by from {_behind(con, side, unum)} as b
+        where e.cycle = b.cycle and e.stopped = b.stopped and e.cycle > {t0} and e.cycle < {t1}
+        """
+    )
+    _rematerialise(con)
+    changed = _changed_rows(con, side, unum, t0, t1)
+    others = con.execute(
+        f"select count(*) from ((select * from temp.world_model where object_id = 'ball' and cycle > {t0} "
+        f"and cycle < {t1}) except all (select * from before.world_model where object_id = 'ball' "
+        f"and cycle > {t0} and cycle < {t1}))"
+    ).fetchone()[0]
+    assert others > 0
+    assert changed == {"world_model": 0, "agent_view": 0, "belief": 0}, (side, unum, t0, t1)
+
+
+def test_moving_a_seen_opponent_changes_the_observer_rows(short_match) -> None:
+    """The converse: an opponent seen well inside the cone at show c, moved 2 m sideways at that show only."""
+    con = short_match
+    side, unum, object_id, cycle = con.execute(
+        """
+        select observer_side, observer_unum, object_id, cycle from before.perception
+        where seen and object_kind = 'opponent' and stopped = 0 and cycle between 200 and 350
+            and abs(direction) < view_width / 2 - 20 and distance between 5 and 15
+        order by cycle, observer_side, observer_unum, object_id limit 1
+        """
+    ).fetchone()
+    con.execute(
+        f"update agent_state set y = y + 2 where side = '{object_id[0]}' and unum = {int(object_id[1:])} "
+        f"and cycle = {cycle} and stopped = 0"
+    )
+    _rematerialise(con)
+    changed = _changed_rows(con, side, unum, cycle - 1, cycle + 1)
+    assert changed["world_model"] >= 1 and changed["agent_view"] >= 1
+
+
+def test_no_number_beyond_the_too_far_length(features_con: duckdb.DuckDBPyConnection) -> None:
+    """unum_too_far_length is 40 for every player type of this match: no world_model row keeps a number given at a
+    reported distance of 40 m or more, and every filled unum_ slot is a player whose number the agent knew."""
+    assert features_con.execute(
+        "select count(*) from player_type where try_cast(params ->> 'unum_too_far_length' as double) <> 40"
+    ).fetchone()[0] == 0
+    bad, known, far = features_con.execute(
+        "select count(*) filter (where unum_known and seen_distance >= 40), count(*) filter (where unum_known), "
+        "count(*) filter (where seen_distance >= 40 and object_kind <> 'ball') from world_model"
+    ).fetchone()
+    assert bad == 0 and known > 100_000 and far > 10_000
+    slots = []
+    for tag, kind in (("tm", "teammate"), ("op", "opponent")):
+        for n in range(1, 12):
+            slots.append(
+                f"select count(*) from agent_view as a where a.unum_{tag}{n}_dist is not null and not exists ("
+                f"select 1 from world_model as w where w.log_id = a.log_id and w.cycle = a.cycle "
+                f"and w.stopped = a.stopped and w.observer_side = a.side and w.observer_unum = a.unum "
+                f"and w.object_kind = '{kind}' and w.object_unum = {n} and w.unum_known and w.seen_distance < 40)"
+            )
+    assert features_con.execute("select " + " + ".join(f"({s})" for s in slots)).fetchone()[0] == 0
+    # and the distance-ordered slots show a number only where it was known
+    assert features_con.execute(
+        "select count(*) from agent_view where ord_op1_unum is not null and ord_op1_age is null"
+    ).fetchone()[0] == 0
+
+
+def test_the_identity_draw_has_the_servers_probability(features_con: duckdb.DuckDBPyConnection) -> None:
+    """Between 20 and 40 m the unum is unknown with P = (d' - 20) / 20 on the reported distance: the share of
+    numbers known in the band is the mean of 1 - P (the draw is a seeded hash; 100k+ trials, 1 % tolerance)."""
+    share, expected, trials = features_con.execute(
+        """
+        select avg(cast(unum_known as double)), avg(1 - (reported_distance - 20) / 20), count(*)
+        from perception
+        where seen and in_cone and object_kind in ('teammate', 'opponent') and reported_distance between 20 and 40
+        """
+    ).fetchone()
+    assert trials > 100_000
+    assert share == pytest.approx(expected, abs=0.01)
+    near = features_con.execute(
+        "select bool_and(unum_known) from perception where seen and in_cone and object_kind = 'opponent' "
+        "and reported_distance < 20"
+    ).fetchone()[0]
+    assert near is True
+
+
+def test_no_team_beyond_the_team_too_far_length_in_an_old_protocol(shared_data: Path, tmp_path: Path) -> None:
+    """Protocol 14 (HIT-SZ log): the team fades between 40 and 60 m on the reported distance, the number
+    between 20 and 40; nothing is identified beyond the too-far lengths, and the band shares follow P."""
+    stem = shared_data / "robocup" / "real" / "20200428141309-HELIOS_base_2-vs-null"
+    with pylogmine.open(tmp_path / "null.duckdb") as ws:
+        ws.ingest([stem.with_suffix(".rcg.gz"), stem.with_suffix(".rcl.gz")])
+        ws.build_views(["perception", "world_model", "agent_view"])
+        row = ws.con.execute(
+            """
+            select count(*) filter (where team_known and reported_distance >= 60),
+                   count(*) filter (where unum_known and reported_distance >= 40),
+                   avg(cast(team_known as double)) filter (where reported_distance between 40 and 60),
+                   avg(1 - (reported_distance - 40) / 20) filter (where reported_distance between 40 and 60),
+                   count(*) filter (where reported_distance between 40 and 60)
+            from perception where seen and in_cone and object_kind = 'teammate'
+            """
+        ).fetchone()
+        assert row[0] == row[1] == 0
+        assert row[4] > 500 and row[2] == pytest.approx(row[3], abs=0.05)
+        assert ws.con.execute(
+            "select count(*) from world_model where team_known and object_kind = 'teammate' and seen_distance >= 60"
+        ).fetchone()[0] == 0
+
+
+def _raw(con, side, unum, cycle, stopped):
+    return con.execute(
+        "select x, y, vx, vy, body, neck, view_width from agent_state where side = ? and unum = ? "
+        "and cycle = ? and stopped = ?", [side, unum, cycle, stopped]).fetchone()
+
+
+def _reported(d: float) -> float:
+    """Q(exp(Q(ln(d + eps), 0.1)), 0.1) with Q rounding half to even, as rint does."""
+    return round(math.exp(round(math.log(d + 1e-10) / 0.1) * 0.1) / 0.1) * 0.1
+
+
+def test_three_random_rows_against_the_raw_rows(features_con: duckdb.DuckDBPyConnection) -> None:
+    """For three seeded-random (observer, show) pairs with a visual: every object in the cone is in world_model
+    with age 0 at the position the reported distance and rounded direction give from the raw show line; and one
+    object not seen at that show keeps the position of its last sighting, with its age."""
+    candidates = features_con.execute(
+        "select side, unum, cycle from see_event where stopped = 0 and cycle between 500 and 5500 order by all"
+    ).fetchall()
+    rng = random.Random(16)
+    for side, unum, cycle in rng.sample(candidates, 3):
+        ox, oy, _, _, body, neck, width = _raw(features_con, side, unum, cycle, 0)
+        flip = 1.0 if side == "l" else -1.0
+        face = body + neck
+        others = features_con.execute(
+            "select side, unum, x, y from agent_state where cycle = ? and stopped = 0 and is_alive "
+            "and not (side = ? and unum = ?)", [cycle, side, unum]).fetchall()
+        ball = features_con.execute("select ball_x, ball_y from env_state where cycle = ? and stopped = 0",
+                                    [cycle]).fetchone()
+        objects = [(f"{s}{u}", x, y) for s, u, x, y in others] + [("ball", *ball)]
+        checked = 0
+        for object_id, gx, gy in objects:
+            d = math.hypot(gx - ox, gy - oy)
+            direction = _wrap(math.degrees(math.atan2(gy - oy, gx - ox)) - face)
+            if abs(direction) > width / 2 or d < 3.0:
+                continue
+            dq, dirq = _reported(d), float(round(direction))
+            bx = flip * (ox + dq * math.cos(math.radians(face + dirq)))
+            by = flip * (oy + dq * math.sin(math.radians(face + dirq)))
+            row = features_con.execute(
+                "select age, seen_distance, x, y, seen from world_model where observer_side = ? and "
+                "observer_unum = ? and cycle = ? and stopped = 0 and object_id = ?",
+                [side, unum, cycle, object_id]).fetchone()
+            assert row is not None, (side, unum, cycle, object_id)
+            assert row[0] == 0 and row[4] is True
+            assert row[1] == pytest.approx(dq, abs=1e-9)
+            assert (row[2], row[3]) == pytest.approx((bx, by), abs=1e-9)
+            checked += 1
+        assert checked >= 1
+        # an object not seen now: the row carries its last sighting
+        stale = features_con.execute(
+            "select object_id, seen_cycle, age, x, y from world_model where observer_side = ? and observer_unum = ? "
+            "and cycle = ? and stopped = 0 and not seen and seen_stopped = 0 order by object_id limit 1",
+            [side, unum, cycle]).fetchone()
+        if stale is None:
+            continue
+        object_id, seen_cycle, age, x, y = stale
+        assert age == cycle - seen_cycle > 0
+        sx, sy, _, _, sbody, sneck, _ = _raw(features_con, side, unum, seen_cycle, 0)
+        if object_id == "ball":
+            gx, gy = features_con.execute("select ball_x, ball_y from env_state where cycle = ? and stopped = 0",
+                                          [seen_cycle]).fetchone()
+        else:
+            gx, gy = _raw(features_con, object_id[0], int(object_id[1:]), seen_cycle, 0)[:2]
+        d = math.hypot(gx - sx, gy - sy)
+        direction = _wrap(math.degrees(math.atan2(gy - sy, gx - sx)) - (sbody + sneck))
+        dq, dirq = _reported(d), float(round(direction))
+        assert (x, y) == pytest.approx((flip * (sx + dq * math.cos(math.radians(sbody + sneck + dirq))),
+                                        flip * (sy + dq * math.sin(math.radians(sbody + sneck + dirq)))), abs=1e-9)
