@@ -2,7 +2,8 @@
 
     python benchmarks/learn.py fast    # kick, fast models, Fig. 6-1's feature sets, the two full matches (3 teams)
     python benchmarks/learn.py sweep   # kick, the >= 30-estimator sweep on S, the two full matches, timed per model
-    python benchmarks/learn.py check   # kick, full + league matches, per team best fast model: S, S+B, S+B+FF-*
+    python benchmarks/learn.py check   # kick, full + league matches, per team best fast model: S, S+order, S+B,
+                                       # S+order+B, S+B+FF-Perfect, S+B+oracle (the agent's S_t / B_t vs omniscient)
 
 Databases are built once (ingest + views) under --cache (default: the system temp folder) and reused. Loading the
 dataset views (perception and beliefs computed on the fly) is also timed on its own: the flow loads them again, and
@@ -113,29 +114,33 @@ def sweep(cache: Path, budget: float | None, matches: int) -> None:
 
 
 def check(cache: Path) -> None:
-    """The issue's check: per team, best fast model, S+B+FF-Perfect clearly above S+B, S+B not below S."""
+    """Per team, best fast model, on the agent's own S_t / B_t (world model): does distance order help (thesis:
+    ~0.4 -> just under 0.6), do beliefs and the Perfect goal feature help, and how far the omniscient S+B+oracle
+    (the true state, as the views gave before the world model) is above the honest S+B."""
     db = database("full_league", FULL + LEAGUE, cache)
     domain = load_domain()
     config = load_config(domain)
     spec = config.action("kick")
-    sets = ["S", "S+B", "S+B+FF-Perfect", "S+B+FF-AUTO"]
+    sets = ["S", "S+order", "S+B", "S+order+B", "S+B+FF-Perfect", "S+B+oracle"]
     with duckdb.connect(str(db), read_only=True) as con:
         started = time.perf_counter()
-        frame = load_dataset(con, spec, config)
+        frame = load_dataset(con, spec, config, oracle=True)
         print(f"kick dataset, {len(FULL + LEAGUE)} matches: {len(frame)} kicks in {time.perf_counter() - started:.1f} s")
     started = time.perf_counter()
     result = evaluate_groups(groups(frame), spec, config, sets, "fast")
     print(f"  {len(result.records)} fits of {len(groups(frame))} teams in {time.perf_counter() - started:.0f} s")
     best = best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")[sets]
     best["n"] = [len(g.frame) for g in groups(frame)]
+    best["order gain"] = best["S+order"] - best["S"]
     best["B gain"] = best["S+B"] - best["S"]
     best["FF-Perfect gain"] = best["S+B+FF-Perfect"] - best["S+B"]
-    best["FF-AUTO gain"] = best["S+B+FF-AUTO"] - best["S+B"]
+    best["oracle gain"] = best["S+B+oracle"] - best["S+B"]
     print("kick R^2 on the 25 % test split, best of HistGradientBoosting / ExtraTrees / RandomForest per team:")
     with pd.option_context("display.width", 200):
         print(best.round(3).to_string())
-    print(f"FF-Perfect clearly above S+B (>= +0.03) for {(best['FF-Perfect gain'] >= 0.03).sum()} of {len(best)} "
-          f"teams; S+B not below S beyond noise (>= -0.03) for {(best['B gain'] >= -0.03).sum()} of {len(best)}")
+    print(f"distance order above recency order (>= +0.03) for {(best['order gain'] >= 0.03).sum()} of {len(best)} "
+          f"teams; FF-Perfect clearly above S+B (>= +0.03) for {(best['FF-Perfect gain'] >= 0.03).sum()}; "
+          f"omniscience above S+B (>= +0.03) for {(best['oracle gain'] >= 0.03).sum()}")
     out = cache / "check_results.json"
     out.write_text(json.dumps(result.to_json(), indent=1, sort_keys=True))
     print(f"records: {out}")

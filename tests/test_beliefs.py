@@ -11,15 +11,17 @@ from pylogmine.domain import load_domain
 
 
 def test_hand_checked_beliefs_of_a_right_player(features_con: duckdb.DuckDBPyConnection) -> None:
-    """Show 300: ((b) -49.4433 -5.7882 ...), ((r 9) 9 0x1 -41.3455 11.9541 -0.2292 -0.1568 -145.817 89 ...).
+    """The omniscient predicates (belief_oracle, on the true state). Show 300: ((b) -49.4433 -5.7882 ...), ((r 9) 9 0x1 -41.3455 11.9541 -0.2292 -0.1568 -145.817 89 ...).
     In the right team's frame: self (41.3455, -11.9541), body 34.183, ball (49.4433, 5.7882). By hand:
     opponent goal (52.5, 0) at hypot(11.1545, 11.9541) = 16.3500 m, atan2(11.9541, 11.1545) - 34.183 = 12.7987
     degrees; own goal bottom post (-52.5, 7.01) 95.7424 m away; the ball is 28.2118 m from the bottom line
     (y = 34), inside the opponent's box and goal area; the nearest left player, (l 4), is 2.906 m away; the
     second-last left player stands at own-frame x 43.9333, so the offside line is the ball's x 49.4433."""
     r = features_con.execute(
-        "select * from belief where cycle = 300 and stopped = 0 and side = 'r' and unum = 9"
+        "select columns('oracle_b_(.*)') as '\\1' from belief_oracle "
+        "where cycle = 300 and stopped = 0 and side = 'r' and unum = 9"
     ).df().iloc[0]
+    r = r.rename(lambda c: f"b_{c}")
     assert r.b_opp_goal_mid_dist == pytest.approx(16.350026821384727)
     assert r.b_opp_goal_mid_angle == pytest.approx(12.798748542513437)
     assert r.b_opp_goal_mid_angle_sin == pytest.approx(math.sin(math.radians(12.798748542513437)))
@@ -35,11 +37,14 @@ def test_hand_checked_beliefs_of_a_right_player(features_con: duckdb.DuckDBPyCon
 
 
 def test_the_teams_see_each_other_mirrored(features_con: duckdb.DuckDBPyConnection) -> None:
-    """At one show the ball is in the left team's own box exactly when it is in the right team's opponent box."""
+    """At one show the true ball is in the left team's own box exactly when it is in the right team's opponent box
+    (the omniscient predicates: each agent's own belief is of the ball it saw)."""
     bad = features_con.execute(
         """
-        with l as (select * from belief where side = 'l' and unum = 2),
-             r as (select * from belief where side = 'r' and unum = 2)
+        with l as (select columns('oracle_(b_.*)') as '\\1', cycle, stopped, log_id from belief_oracle
+                   where side = 'l' and unum = 2),
+             r as (select columns('oracle_(b_.*)') as '\\1', cycle, stopped, log_id from belief_oracle
+                   where side = 'r' and unum = 2)
         select
             count(*) filter (where l.b_ball_in_own_box <> r.b_ball_in_opp_box),
             count(*) filter (where l.b_ball_in_opp_goal_area <> r.b_ball_in_own_goal_area),

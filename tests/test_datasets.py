@@ -18,7 +18,7 @@ def _columns(con: duckdb.DuckDBPyConnection, name: str) -> list[str]:
 
 @pytest.mark.parametrize("action", DATASETS)
 def test_column_contract(features_con: duckdb.DuckDBPyConnection, action: str) -> None:
-    """Identity first, then targets, then only s_*, ord_* and b_* features (the learning flow relies on it)."""
+    """Identity first, then targets, then only s_*, ord_*, unum_* and b_* features (the learning flow relies on it)."""
     columns = _columns(features_con, f"{action}_dataset")
     params = load_domain()["actions"][action]["params"]
     targets = []
@@ -29,8 +29,10 @@ def test_column_contract(features_con: duckdb.DuckDBPyConnection, action: str) -
     head = list(DATASET_IDENTITY_COLUMNS) + targets
     assert columns[: len(head)] == head
     rest = columns[len(head):]
-    assert rest and all(c.startswith(("s_", "ord_", "b_")) for c in rest), [c for c in rest if c[:2] not in "s_or"]
+    assert rest and all(c.startswith(("s_", "ord_", "unum_", "b_")) for c in rest), \
+        [c for c in rest if not c.startswith(("s_", "ord_", "unum_", "b_"))]
     for needed in ("s_x", "s_body_sin", "s_tm3_dist", "s_op5_dir_sin", "ord_tm1_dist", "ord_op1_dir_cos",
+                   "unum_op5_dist", "s_tm1_age", "s_ball_age",
                    "b_opp_goal_mid_dist", "b_opponent_near", "b_own_goal_top_angle_sin"):
         assert needed in rest
     assert len(set(columns)) == len(columns)
@@ -135,3 +137,21 @@ def test_features_are_those_of_the_decision_show(features_con: duckdb.DuckDBPyCo
         """
     ).fetchone()
     assert bad[:3] == (0, 0, 0) and bad[3] > 1000
+
+
+def test_feature_set_parts_pick_the_agents_columns(features_con: duckdb.DuckDBPyConnection) -> None:
+    """S: own state + recency slots; order / unum swap those slots for the distance / known-number ones; B the
+    beliefs; oracle the same rules on the omniscient oracle_ columns only (joined by the learning flow)."""
+    from pylogmine.learn.features import FeatureSet, select_columns
+
+    columns = _columns(features_con, "kick_dataset") + ["oracle_s_x", "oracle_s_tm3_dist", "oracle_ord_tm1_dist",
+                                                         "oracle_b_ball_dist"]
+    pick = {name: select_columns(columns, FeatureSet.parse(name))
+            for name in ("S", "S+order", "S+unum", "S+B", "S+B+oracle", "S+order+B")}
+    assert "s_x" in pick["S"] and "s_tm1_dist" in pick["S"] and "ord_tm1_dist" not in pick["S"]
+    assert "s_x" in pick["S+order"] and "s_tm1_dist" not in pick["S+order"] and "ord_tm1_dist" in pick["S+order"]
+    assert "unum_op5_dist" in pick["S+unum"] and "s_op5_dist" not in pick["S+unum"] and "s_ball_age" in pick["S+unum"]
+    assert not any(c.startswith(("b_", "oracle_")) for c in pick["S"] + pick["S+order"] + pick["S+unum"])
+    assert set(pick["S+B"]) - set(pick["S"]) == {c for c in columns if c.startswith("b_")}
+    assert pick["S+B+oracle"] == ["oracle_s_x", "oracle_s_tm3_dist", "oracle_b_ball_dist"]
+    assert set(pick["S+order+B"]) == set(pick["S+order"]) | set(pick["S+B"]) - set(pick["S"])

@@ -18,7 +18,8 @@ from pylogmine.dialects import to_dialect
 from pylogmine.domain import load_domain
 
 MINE = [
-    "perception", "agent_view", "belief_context", "belief", "action_target", "decision_state",
+    "see_event", "perception", "world_model", "agent_view", "belief_context", "belief", "agent_view_oracle",
+    "belief_context_oracle", "belief_oracle", "action_target", "decision_state",
     "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset",
 ]
 
@@ -110,8 +111,9 @@ def test_distance_order_is_increasing_and_complete(features_con: duckdb.DuckDBPy
     assert bad[5] == 10 and bad[6] == 11
 
 
-def test_slots_match_perception(features_con: duckdb.DuckDBPyConnection) -> None:
-    """s_op<n>_* is perceived opponent n, NULL when not perceived; ord_tm1_* is the nearest perceived teammate."""
+def test_oracle_slots_match_perception(features_con: duckdb.DuckDBPyConnection) -> None:
+    """In the omniscient agent_view_oracle, oracle_s_op<n>_* is visible opponent n, NULL when not visible;
+    oracle_ord_tm1_* is the nearest visible teammate."""
     mismatches = features_con.execute(
         """
         with p as (
@@ -125,13 +127,13 @@ def test_slots_match_perception(features_con: duckdb.DuckDBPyConnection) -> None
             group by all
         )
         select
-            count(*) filter (where p.visible and abs(a.s_op5_dist - p.distance) > 1e-12),
-            count(*) filter (where p.visible and abs(a.s_op5_dir_sin - sin(radians(p.direction))) > 1e-12),
-            count(*) filter (where not p.visible and a.s_op5_dist is not null),
+            count(*) filter (where p.visible and abs(a.oracle_s_op5_dist - p.distance) > 1e-12),
+            count(*) filter (where p.visible and abs(a.oracle_s_op5_dir_sin - sin(radians(p.direction))) > 1e-12),
+            count(*) filter (where not p.visible and a.oracle_s_op5_dist is not null),
             count(*) filter (where p.visible),
-            count(*) filter (where n.d is not null and (a.ord_tm1_dist <> n.d or a.ord_tm1_unum <> n.u)),
-            count(*) filter (where n.d is null and a.ord_tm1_dist is not null)
-        from agent_view as a
+            count(*) filter (where n.d is not null and (a.oracle_ord_tm1_dist <> n.d or a.oracle_ord_tm1_unum <> n.u)),
+            count(*) filter (where n.d is null and a.oracle_ord_tm1_dist is not null)
+        from agent_view_oracle as a
         inner join p on p.log_id = a.log_id and p.cycle = a.cycle and p.stopped = a.stopped
             and p.observer_side = a.side and p.observer_unum = a.unum
         left join near as n on n.log_id = a.log_id and n.cycle = a.cycle and n.stopped = a.stopped
@@ -147,15 +149,16 @@ def test_own_slot_is_always_empty_and_angles_are_cyclic(features_con: duckdb.Duc
     bad = features_con.execute(
         """
         select
-            count(*) filter (where unum = 3 and s_tm3_dist is not null),
+            count(*) filter (where unum = 3 and unum_tm3_dist is not null),
             count(*) filter (where abs(s_body_sin * s_body_sin + s_body_cos * s_body_cos - 1) > 1e-9),
             count(*) filter (where s_body < -180 or s_body >= 180 or s_face < -180 or s_face >= 180),
             count(*) filter (where s_ball_visible and abs(sin(radians(s_ball_dir)) - s_ball_dir_sin) > 1e-12),
-            count(*) filter (where not s_ball_visible and s_ball_dist is not null)
+            count(*) filter (where s_ball_age is null and s_ball_dist is not null),
+            count(*) filter (where s_ball_visible and not (s_ball_age = 0 and s_seen))
         from agent_view
         """
     ).fetchone()
-    assert bad == (0, 0, 0, 0, 0)
+    assert bad == (0, 0, 0, 0, 0, 0)
 
 
 def test_feature_chain_names_are_views() -> None:
@@ -175,7 +178,7 @@ def test_features_command_stores_the_chain_in_a_schema(full_match_db: Path, tmp_
         tables = dict(con.execute(
             "select table_name, estimated_size from duckdb_tables() where schema_name = 'features'"
         ).fetchall())
-        assert set(tables) == {"perception", "belief_context", "belief"}
+        assert set(tables) == {"see_event", "perception", "world_model", "belief_context", "belief"}
         assert con.execute("select count(*) from features.features.belief").fetchone()[0] == 6569 * 22
         same = con.execute(
             "select count(*) from (select * from features.features.belief where cycle = 300 except "

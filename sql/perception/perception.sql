@@ -27,7 +27,7 @@
 end)
 {%- endmacro %}
 {%- macro length(name) -%}
-try_cast(t.params ->> '{{ name }}' as double)
+try_cast(json_extract_string(t.params, '$.{{ name }}') as double)
 {%- endmacro %}
 with
 
