@@ -1,7 +1,8 @@
 """The learning flow on a real full match (conftest's full_match_db): the issue's checks, single-match version.
 
-Per team, with the random forest (the best of the three fast models on these logs): the perfect fast-forward
-label lifts kick R^2 clearly above S+B, and the beliefs do not lower it beyond noise. benchmarks/learn.py runs the
+Per team, with the random forest (the best of the three fast models on these logs): on the agent's own S_t and B_t
+the beliefs do not lower kick R^2 beyond noise; on the omniscient views (`oracle`, the inputs this check was first
+made on) the perfect fast-forward label lifts it clearly above S+B. benchmarks/learn.py runs the
 same check on all the full and league matches with all three fast models.
 """
 
@@ -21,7 +22,7 @@ MODEL = "RandomForestRegressor"
 def kick_groups(full_match_db):
     config = load_config(load_domain())
     with duckdb.connect(str(full_match_db), read_only=True) as con:
-        frame = load_dataset(con, config.action("kick"), config)
+        frame = load_dataset(con, config.action("kick"), config, oracle=True)
     return config, groups(frame)
 
 
@@ -38,9 +39,10 @@ def test_fast_forward_labels_lift_kick_and_beliefs_do_not_hurt(kick_groups):
     config, found = kick_groups
     spec = config.action("kick")
     for group in found:
-        result = evaluate_group(group, spec, config, ["S", "S+B", "S+B+FF-Perfect"], [MODEL])
+        sets = ["S", "S+B", "S+B+oracle", "S+B+FF-Perfect+oracle"]
+        result = evaluate_group(group, spec, config, sets, [MODEL])
         r2 = {r["feature_set"]: r["r2"] for r in result.records if r["status"] == "ok"}
-        assert len(r2) == 3, result.records
+        assert len(r2) == 4, result.records
         assert 0.05 < r2["S"] < 0.6, (group.team, r2)
         assert r2["S+B"] >= r2["S"] - 0.03, (group.team, r2)
-        assert r2["S+B+FF-Perfect"] >= r2["S+B"] + 0.04, (group.team, r2)
+        assert r2["S+B+FF-Perfect+oracle"] >= r2["S+B+oracle"] + 0.04, (group.team, r2)
