@@ -32,7 +32,9 @@ from .views import MAIN, RenderedView, _statement, check, render_all
 
 #: The chain the learning flow reads, in dependency order (`pylogmine features` and benchmarks/features.py).
 FEATURE_VIEWS: tuple[str, ...] = (
+    "see_event",
     "perception",
+    "world_model",
     "agent_view",
     "belief_context",
     "belief",
