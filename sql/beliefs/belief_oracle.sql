@@ -11,7 +11,7 @@ predicates as (
         side,
         unum,
         {%- for b in domain.compiled.beliefs %}
-        -- {{ b.description }}
+        -- {{ b.description | comment }}
         {%- if b.type == 'bool' %}
         cast({{ b.sql }} as boolean) as b_{{ b.name }},
         {%- else %}

@@ -219,7 +219,7 @@ intervals as (
         end as send_interval,
         case
             when synch then 1
-            else {{ see.async_ticks }}[(step_no - 1) % 3 + 1]
+            else [{{ see.async_ticks | join(", ") }}][(step_no - 1) % 3 + 1]
         end as calls,
     from viewed
 ),
@@ -234,7 +234,7 @@ maps_0 as (
                 when 1 then {{ ticks(c, 1) }}
                 when 2 then {{ ticks(c, 2) }}
                 else {{ ticks(c, 3) }}
-            end as bigint) << {{ 3 * c }}){{ ' +' if not loop.last }}
+            end as bigint) << {{ 3 * c }}){% if not loop.last %} +{% endif %}
             {%- endfor %}
         ) as m,
     from intervals
@@ -252,7 +252,7 @@ maps_{{ j + 1 }} as (
         * exclude (earlier) replace (
             case when earlier is null then m else
                 {%- for s in range(8) %}
-                ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){{ ' +' if not loop.last }}
+                ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
                 {%- endfor %}
             end as m
         ),
