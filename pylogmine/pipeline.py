@@ -10,6 +10,7 @@ from __future__ import annotations
 import collections
 import json
 import shutil
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,14 @@ from .synth.league import MatchFiles, generate_league
 Progress = Callable[[str, int, "int | None"], None]
 
 STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
+
+#: DuckDB's memory for the demo's connection. The dataset views of a whole league computed in one query held
+#: 2.2 GB; one match at a time under this limit stays near it, and the demo (with its two fitting workers) under 1 GB.
+DEMO_MEMORY_LIMIT = "400MB"
+
+#: What the learning stage reads, computed once per match after the views are created (temp tables of the same
+#: name shadow the views for the demo's connection only; the database file keeps the views).
+DEMO_MATERIALISED = ("kick_outcome", "kick_dataset")
 
 
 @dataclass
@@ -42,8 +51,21 @@ class DemoResult:
     macro_rank: dict[str, int | None] = field(default_factory=dict)  # team -> 1-based rank in its summary
     learning: list[dict[str, Any]] = field(default_factory=list)  # team, feature_set, model, r2_p1, n_train, n_test
     policies: dict[str, dict[str, Any]] = field(default_factory=dict)  # team -> truth's policy description
+    kicks: Any = None  # DataFrame: team, label, ax, ay, goal_width of every labelled kick (the attacking frame)
+    landmarks: dict[str, Any] = field(default_factory=dict)  # the domain's pitch geometry, for the drawn pitch
+    team_summary: Any = None  # DataFrame: the team_summary view
+    taxonomy: Any = None  # DataFrame: taxonomy_edge (child, parent), for the report's legend
+    symbols: dict[str, Any] = field(default_factory=dict)  # the domain's [symbols]: separator, wildcard, actions
+    commands: dict[str, str] = field(default_factory=dict)  # stage -> the command line that does the same
+    learned: Any = None  # the LearnResult, for the report's pictures
+    window: int = 3  # actions per summarised window
+    k: int = 10  # patterns per team summary
     seconds: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)  # stages that ran but could not finish everything
+
+    @property
+    def total_seconds(self) -> float:
+        return sum(self.seconds.values())
 
     @property
     def agreement_rate(self) -> float:
@@ -75,10 +97,12 @@ def _macro_pattern(symbols: list[str]) -> str:
 def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 6000, n_teams: int = 2,
              window: int = 3, k: int = 10,
              progress: Progress | None = None, learn_models: tuple[str, ...] = ("HistGradientBoostingRegressor",),
-             feature_sets: tuple[str, ...] = ("S", "S+B")) -> DemoResult:
+             feature_sets: tuple[str, ...] = ("S", "S+B"), memory_limit: str = DEMO_MEMORY_LIMIT) -> DemoResult:
     """Generate a league into OUT/logs, load it into OUT/demo.duckdb, run every stage, write OUT/report.html.
 
-    The database is rebuilt from scratch each time (the demo is meant to be rerun); nothing outside OUT is touched.
+    The database is rebuilt from scratch each time (the demo is meant to be rerun); outside OUT only DuckDB's
+    spill folder is written, in the system temp directory, and removed at the end. The connection runs under
+    `memory_limit` so the demo's memory does not grow with the league.
     """
     import pylogmine
 
@@ -95,7 +119,7 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         if stale.exists():
             stale.unlink()
     out.mkdir(parents=True, exist_ok=True)
-    result = DemoResult(out=out, db=db, report=out / "report.html", matches=[])
+    result = DemoResult(out=out, db=db, report=out / "report.html", matches=[], window=window, k=k)
     clock = time.perf_counter()
 
     def lap(stage: str) -> None:
@@ -116,7 +140,9 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
             for macro in team["macros"]:
                 result.macros[team["name"]] = [_macro_pattern(macro["symbols"])]
 
-    with pylogmine.open(db) as ws:
+    with pylogmine.open(db) as ws, tempfile.TemporaryDirectory(prefix="pylogmine-demo-") as scratch:
+        ws.con.execute("set memory_limit = ?", [memory_limit])
+        ws.con.execute("set temp_directory = ?", [scratch])
         # 2. strict ingest (no lenient mode): the generated logs must load like real ones
         report("ingest", 0, matches)
         for i, m in enumerate(result.matches):
@@ -125,15 +151,23 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
                     result.rows[table] = result.rows.get(table, 0) + n
             report("ingest", i + 1, matches)
         lap("ingest")
-        # 3. every view of the domain
-        report("views", 0, None)
+        # 3. every view of the domain, and what the learning stage reads computed one match at a time
+        log_ids = [r[0] for r in ws.con.execute("select log_id from log order by log_id").fetchall()]
+        report("views", 0, len(log_ids) + 1)
         result.views = len(ws.build_views())
-        report("views", 1, 1)
+        report("views", 1, len(log_ids) + 1)
+        for i, log_id in enumerate(log_ids):
+            _materialise_match(ws.con, DEMO_MATERIALISED, log_id, first=i == 0)
+            report("views", i + 2, len(log_ids) + 1)
         lap("views")
         # 4. fast-forward labels against the planted intents
         report("goals", 0, 1)
-        frame = ws.sql("select l.stem, o.cycle, o.side, o.unum, o.team, o.label "
+        frame = ws.sql("select l.stem, o.cycle, o.side, o.unum, o.team, o.label, o.ax, o.ay, o.goal_width "
                        "from kick_outcome as o join log as l using (log_id)")
+        result.kicks = frame[["team", "label", "ax", "ay", "goal_width"]].copy()
+        result.landmarks = dict(ws.domain.get("landmarks", {}))
+        result.team_summary = ws.sql("select l.stem as match, s.* exclude (log_id) from team_summary as s "
+                                     "join log as l using (log_id) order by l.stem, s.side")
         labels = {(r.stem, int(r.cycle), r.side, int(r.unum)): r.label for r in frame.itertuples()}
         counts: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
         for r in frame.itertuples():
@@ -153,11 +187,14 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         lap("goals")
         # 5. generalised sequence counts over every player's action symbols
         report("mine", 0, None)
-        result.patterns = len(ws.mine(min_support=max(20, 25 * matches), gap=1, max_len=window))
+        min_support = max(20, 25 * matches)
+        result.patterns = len(ws.mine(min_support=min_support, gap=1, max_len=window))
         report("mine", 1, 1)
         lap("mine")
         # 6. top-K summaries of each team's action windows
         teams = sorted({m.team_l for m in result.matches} | {m.team_r for m in result.matches})
+        result.taxonomy = ws.sql("select child, parent from taxonomy_edge")
+        result.symbols = dict(ws.domain.get("symbols", {}))
         report("summarize", 0, len(teams))
         for i, team in enumerate(teams):
             summary = ws.summarize(team, window, k=k)
@@ -179,26 +216,70 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
             steps["done"] += n
             report("learn", steps["done"], steps["total"])
 
+        report("learn", 0, None)  # the bar runs while the rows load and the workers start
         learned = ws.learn(("kick",), feature_sets=list(feature_sets), models=list(learn_models),
-                           clustering=False, states=False, progress=learn_step, total=learn_total)
+                           clustering=False, states=False, progress=learn_step, total=learn_total, explain=True)
         for rec in learned.records:
             if rec.get("r2_per_target"):
                 result.learning.append({"team": rec["team"], "feature_set": rec["feature_set"],
                                         "model": rec["model"], "r2_p1": float(rec["r2_per_target"][0]),
                                         "n_train": rec.get("n_train"), "n_test": rec.get("n_test")})
         learned.write(out / "learn")
+        result.learned = learned
         lap("learn")
-    # 8. the report
-    report("report", 0, 1)
+    result.commands = _commands(out, matches=matches, seed=seed, cycles=cycles, n_teams=n_teams, window=window,
+                                k=k, min_support=min_support, teams=teams, feature_sets=feature_sets,
+                                models=learn_models)
+    # 8. the reports
+    report("report", 0, 2)
     try:
         from .report import write_report
 
-        write_report(learned, out / "learn")
+        write_report(learned, out / "learn", command=result.commands["learn"])
     except Exception as error:  # the learning report is extra; the demo's own report says what failed
         result.notes.append(f"the learning report could not be written: {error!r}")
+    report("report", 1, 2)
+    lap("report")
     from .report.demo import render_demo_report
 
     result.report.write_text(render_demo_report(result), encoding="utf-8")
-    report("report", 1, 1)
+    report("report", 2, 2)
     lap("report")
     return result
+
+
+def _materialise_match(con: Any, names: tuple[str, ...], log_id: str, first: bool) -> None:
+    """Append one match's rows of each view to a temp table of the same name, which then shadows the view.
+
+    One match at a time bounds the memory of the chain behind a dataset view by a match, not by the league; the
+    temp tables go with the connection and the database file keeps its views.
+    """
+    catalog = con.execute("select current_database()").fetchone()[0]
+    for name in names:
+        source = f'"{catalog}".main."{name}"'
+        if first:
+            con.execute(f'create or replace temp table "{name}" as select * from {source} where log_id = ?', [log_id])
+        else:
+            con.execute(f'insert into temp."{name}" select * from {source} where log_id = ?', [log_id])
+
+
+def _commands(out: Path, *, matches: int, seed: int, cycles: int, n_teams: int, window: int, k: int,
+              min_support: int, teams: list[str], feature_sets: tuple[str, ...],
+              models: tuple[str, ...]) -> dict[str, str]:
+    """The command lines that make each part of the report from a shell (the demo runs them through Python)."""
+    import shlex
+
+    db, logs = shlex.quote(str(out / "demo.duckdb")), shlex.quote(str(out / "logs"))
+    summaries = "\n".join(f"pylogmine summarize --db {db} --team {shlex.quote(t)} --length {window} --k {k}"
+                           for t in teams)
+    return {
+        "demo": f"pylogmine demo --out {shlex.quote(str(out))} --matches {matches} --seed {seed} "
+                f"--cycles {cycles} --teams {n_teams}",
+        "ingest": f"pylogmine ingest {logs}/*.rcg {logs}/*.rcl --db {db}",
+        "goals": f'duckdb {db} -c "select team, label, count(*) as kicks from kick_outcome group by all order by all"',
+        "team_summary": f'duckdb {db} -c "select * from team_summary order by log_id, side"',
+        "mine": f"pylogmine mine --db {db} --min-support {min_support} --gap 1 --max-len {window}",
+        "summarize": summaries,
+        "learn": f"pylogmine learn --db {db} --action kick --feature-sets {','.join(feature_sets)} "
+                 f"--models {','.join(models)} --no-states --out {shlex.quote(str(out / 'learn'))}",
+    }

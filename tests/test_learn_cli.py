@@ -63,6 +63,9 @@ def test_learn_command_writes_results_report_and_labels(synthetic_db, tmp_path):
     html = (tmp_path / "a" / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 8 and "Final comparison" in html
     assert "GaussianMixture" in html and "Execution states" in html
+    assert f"pylogmine learn --db {synthetic_db} --out {tmp_path / 'a'} --feature-sets {FEATURE_SETS} " \
+           "--models ExtraTreesRegressor,DummyRegressor" in html  # the command line, as given
+    assert html.count('alt="predicted vs actual"') == 2 and html.count('alt="feature importances"') == 2
     with duckdb.connect(str(synthetic_db), read_only=True) as con:
         joined = con.execute("""
             select k.team, count(*) as n, count(distinct c.label) as clusters

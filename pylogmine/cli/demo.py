@@ -33,6 +33,7 @@ def demo(
         BarColumn,
         MofNCompleteColumn,
         Progress,
+        SpinnerColumn,
         TextColumn,
         TimeElapsedColumn,
     )
@@ -41,8 +42,15 @@ def demo(
 
     if cycles % 2:
         cycles += 1
-    with Progress(TextColumn("{task.description:<40}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err_console, transient=False) as progress:
+    class StageSpinner(SpinnerColumn):
+        """Turns while a stage runs (between two counts a step can take seconds: a match's dataset views), so
+        the display shows the demo is working; blank before the stage starts, a tick once it is done."""
+
+        def render(self, task):  # type: ignore[no-untyped-def]
+            return "" if not task.started else super().render(task)
+
+    with Progress(StageSpinner(finished_text="[green]✓"), TextColumn("{task.description:<40}"), BarColumn(),
+                  MofNCompleteColumn(), TimeElapsedColumn(), console=err_console, transient=False) as progress:
         bars = {s: progress.add_task(STAGE_TITLES[s], total=None, start=False) for s in STAGES}
 
         def on_progress(stage: str, done: int, total: int | None) -> None:

@@ -12,6 +12,7 @@ from .app import app, console, err_console, fail, open_workspace
 
 @app.command()
 def learn(
+    ctx: typer.Context,
     db: Path = typer.Option(..., "--db", help="a pylogmine database with the dataset views (pylogmine ingest)"),
     action: str = typer.Option("kick", "--action", help="action(s), comma-separated: kick, tackle, dash, turn, "
                                                         "turn_neck, or all"),
@@ -63,13 +64,14 @@ def learn(
                     actions=actions, teams=team or None, feature_sets=sets, models=chosen_models, seed=seed,
                     roles=("outfield", "goalie") if goalie else ("outfield",), states=not no_states,
                     write_clusters=not no_write, time_budget=time_budget, prior_run=prior_run, workers=workers,
+                    explain=True,  # the report's predicted-vs-actual plot and importances of each team's best model
                     progress=lambda n, text: progress.update(bar, advance=n, description=text[:60]),
                     total=lambda n: progress.update(bar, total=n, description="fitting"),
                 )
             except (KeyError, LookupError, ValueError) as error:
                 raise fail(str(error).strip("'\""))
         result.write(out)
-        report = write_report(result, out)
+        report = write_report(result, out, command=_command_line(ctx))
     best = best_by_team(result.records)
     if not best.empty:
         key = best.pivot_table(index=["action", "task", "feature_set"], columns="team", values="r2")
@@ -77,3 +79,20 @@ def learn(
     failed = sum(1 for r in result.records if r.get("status") != "ok")
     err_console.print(f"{len(result.records)} records ({failed} failed, timed out or skipped) -> "
                       f"{out / 'results.json'}, {report}", highlight=False, soft_wrap=True)
+
+
+def _command_line(ctx: typer.Context) -> str:
+    """This invocation as a shell line (the options given, defaults left out), for the top of the report."""
+    import shlex
+
+    words = ["pylogmine", ctx.info_name or "learn"]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name)
+        if value is None or value == param.default or value == [] or not param.opts[0].startswith("--"):
+            continue
+        if getattr(param, "is_flag", False):
+            words.append(param.opts[0])
+        else:
+            for item in value if isinstance(value, (list, tuple)) else [value]:
+                words += [param.opts[0], str(item)]
+    return shlex.join(words)

@@ -37,6 +37,7 @@ from .clustering import (
 )
 from .config import ActionSpec, LearnConfig, Task, load_config
 from .data import Group, groups, load_dataset, split_indices
+from .explain import explain_fit
 from .features import FeatureSet
 from .goals import GoalFeature, fit_goal, label_scores
 from .models import CLASSIFIERS, limited_threads, model_kind, sweep_models
@@ -102,6 +103,9 @@ class LearnResult:
     states: list[dict[str, Any]] = field(default_factory=list)
     timings: list[dict[str, Any]] = field(default_factory=list)
     cluster_runs: list[ClusteringRun] = field(default_factory=list)
+    #: per (team, role, action, task): the best fit's test predictions and feature importances (pylogmine.learn.
+    #: explain), for the report's plots; arrays, so not in results.json
+    explained: list[dict[str, Any]] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         return _clean({"meta": self.meta, "records": self.records, "clustering": self.clustering,
@@ -262,6 +266,53 @@ class _GroupScoring:
                 return True
         return False
 
+    def best(self) -> list[tuple[_Entry, str, float] | None]:
+        """Per task: the fitted (feature set, model) with the highest R^2 (regression) or F1 (classification),
+        None when the task has no successful fit."""
+        out: list[tuple[_Entry, str, float] | None] = []
+        for task in self.spec.tasks:
+            scored = []
+            for entry in self.entries:
+                if entry.task is not task or entry.reason is not None:
+                    continue
+                for name, outcome in entry.outcomes.items():
+                    if outcome.status == "ok":
+                        score = (label_scores(entry.y_test, outcome.predicted)["f1"] if task.kind == "classification"
+                                 else regression_scores(entry.y_test, outcome.predicted)["r2"])
+                        scored.append((score, entry, name))
+            best = max(scored, key=lambda s: s[0]) if scored else None
+            out.append((best[1], best[2], best[0]) if best else None)
+        return out
+
+    def explain(self, pool: WorkerPool, into: list[dict[str, Any]]) -> None:
+        """Refit each task's best model in the pool for its predictions and permutation importances (one
+        progress step per task, also for a task with nothing to explain)."""
+        for best in self.best():
+            if best is None:
+                self._step(f"{self.spec.name} {self.group.team}: nothing to explain")
+                continue
+            entry, name, score = best
+            pipeline, cfg = entry.pipeline, self.config
+            X_train = pipeline.fit_transform(self.train, self.shared)  # the shared fits: same matrices as before
+            X_test, y_train = pipeline.transform(self.test), pipeline.target_values(self.train)
+            n_targets = 1 if y_train.ndim == 1 else y_train.shape[1]
+            record = {"team": self.group.team, "role": self.group.role, "action": self.spec.name,
+                      "task": entry.task.name, "kind": entry.task.kind, "feature_set": entry.fs.name, "model": name,
+                      "targets": entry.targets, "metric": "f1" if entry.task.kind == "classification" else "r2",
+                      "best_score": score, "y_test": entry.y_test}
+            into.append(record)
+
+            def done(outcome: dict[str, Any], record: dict[str, Any] = record) -> None:
+                record.update(outcome)
+                self._step(f"{self.spec.name} {self.group.team}: explained {record['model']}")
+
+            pool.submit(explain_fit, name, n_targets, cfg.seed, cfg.n_jobs, X_train, y_train, X_test, entry.y_test,
+                        pipeline.feature_names_, done=done, priority=_fit_priority(X_train))
+
+    def _step(self, text: str) -> None:
+        if self.progress:
+            self.progress(1, text)
+
     def collect(self, result: LearnResult) -> None:
         group, spec = self.group, self.spec
         for entry in self.entries:
@@ -381,14 +432,16 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                  roles: tuple[str, ...] = ("outfield",), clustering: bool = True, write_clusters: bool = True,
                  states: bool = True, time_budget: float | None = None, prior_run: int | None = None,
                  workers: int | None = None, progress: Progress | None = None,
-                 total: Callable[[int], None] | None = None) -> LearnResult:
+                 total: Callable[[int], None] | None = None, explain: bool = False) -> LearnResult:
     """Run the whole flow on the database's dataset views and return the result (write it with `.write`).
 
     `models="all"` runs the sweep under the domain's per-fit time budget (`sweep_time_budget`) unless
     `time_budget` is given; `fast` fits with no budget. Feature sets with `prior` take the next-action prior of
     summary run `prior_run` (default: each team's latest run; pylogmine.learn.prior). Every fit, goal classifier
     and clustering algorithm of every team is a job of one worker pool (`workers` processes, default one per
-    core; 0 fits in this process), so the cores stay busy across teams and steps.
+    core; 0 fits in this process), so the cores stay busy across teams and steps. With `explain`, each team's
+    best model is fitted once more for the report's predicted-vs-actual plot and feature importances
+    (`result.explained`; one fit per team and task, after the others).
     """
     config = load_config(domain, seed=seed, workers=workers)
     feature_sets = [FeatureSet.parse(f).name for f in (feature_sets or config.feature_sets)]
@@ -408,7 +461,8 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
         pool.start()  # the workers import scikit-learn while DuckDB computes the dataset views
         loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
         if total:
-            total(sum(count_steps(s, config, len(g), feature_sets, models) for s, g in loaded))
+            total(sum(count_steps(s, config, len(g), feature_sets, models) + (len(g) * len(s.tasks) if explain else 0)
+                      for s, g in loaded))
         config = _for_pool(config, pool)
         policies: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
         planned: list[tuple[_GroupScoring, _GroupClustering | None]] = []
@@ -425,6 +479,10 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                     grouping.submit(pool, partial(_clustered, pool, scoring, config, states, policies))
                 planned.append((scoring, grouping))
         pool.run()
+        if explain:
+            for scoring, _grouping in planned:
+                scoring.explain(pool, result.explained)
+            pool.run()
     labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]] = {}
     for scoring, grouping in planned:
         group, spec = scoring.group, scoring.spec

@@ -14,14 +14,34 @@ from typing import Any
 import jinja2
 import pandas as pd
 
-from .figures import box_over_teams, cluster_grid, transition_heatmap
+from .figures import (
+    all_noise,
+    box_over_teams,
+    cluster_grid,
+    importance_bars,
+    predicted_vs_actual,
+    transition_heatmap,
+)
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 REGRESSION_METRICS = ("r2", "rmse", "mae", "mse", "explained_variance")
 CLASSIFICATION_METRICS = ("f1", "precision", "recall")
 
 
-def _task_sections(records: pd.DataFrame, meta: dict[str, Any]) -> list[dict[str, Any]]:
+def _explained(explained: list[dict[str, Any]], action: str, task: str) -> list[dict[str, Any]]:
+    """The best model of each team for one (action, task): its predicted-vs-actual plot and importances."""
+    out = []
+    for e in sorted((e for e in explained if e["action"] == action and e["task"] == task),
+                    key=lambda e: (str(e["team"]), str(e["role"]))):
+        out.append({"team": e["team"], "role": e["role"], "model": e["model"], "feature_set": e["feature_set"],
+                    "metric": e["metric"], "score": e["best_score"], "error": e.get("error"),
+                    "scatter": predicted_vs_actual(e) if "predicted" in e else None,
+                    "importance": importance_bars(e)})
+    return out
+
+
+def _task_sections(records: pd.DataFrame, meta: dict[str, Any],
+                   explained: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:
     sections = []
     ok = records[records["status"] == "ok"] if "status" in records else records.iloc[0:0]
     for (action, task), part in ok.groupby(["action", "task"], sort=False):
@@ -53,6 +73,7 @@ def _task_sections(records: pd.DataFrame, meta: dict[str, Any]) -> list[dict[str
             "models": models.to_html(classes="scores", na_rep="-"),
             "sizes": part.groupby("team")[["n_train", "n_test"]].first().to_html(classes="scores"),
             "ordering_notes": _ordering_notes(table),
+            "explained": _explained(explained or [], action, task),
         })
     return sections
 
@@ -80,8 +101,33 @@ def _ordering_notes(table: pd.DataFrame) -> list[str]:
     return notes
 
 
-def render_report(result: Any, title: str = "pylogmine: learning action parameters") -> str:
-    """The report's HTML for a LearnResult (pylogmine.learn.flow)."""
+def _command(meta: dict[str, Any]) -> str:
+    """The `pylogmine learn` line that repeats a run whose caller did not say how it was started."""
+    parts = ["pylogmine learn --db DB", f"--action {','.join(meta.get('actions') or ['kick'])}"]
+    if meta.get("feature_sets"):
+        parts.append(f"--feature-sets {','.join(meta['feature_sets'])}")
+    models = meta.get("models")
+    if models:
+        parts.append(f"--models {models if isinstance(models, str) else ','.join(models)}")
+    for team in meta.get("teams") or []:
+        parts.append(f"--team {team}")
+    if "goalie" in (meta.get("roles") or []):
+        parts.append("--goalie")
+    if meta.get("seed") is not None:
+        parts.append(f"--seed {meta['seed']}")
+    return " ".join(parts + ["--out OUT"])
+
+
+def _noise_notes(runs: list[Any]) -> list[str]:
+    """Algorithms that put every row in noise: said in words, since an all-grey plot reads like a failure."""
+    return [f"{r.action}: {r.team} ({r.role}): {algorithm} put all {len(r.values)} rows in noise (no cluster)"
+            for r in runs for algorithm in r.labels if all_noise(r, algorithm)]
+
+
+def render_report(result: Any, title: str = "pylogmine: learning action parameters",
+                  command: str | None = None) -> str:
+    """The report's HTML for a LearnResult (pylogmine.learn.flow); `command` is the line that produced it
+    (default: the equivalent `pylogmine learn` line, from the run's settings)."""
     records = pd.DataFrame(result.records)
     if records.empty:
         records = pd.DataFrame(columns=["status", "action", "task", "kind", "feature_set", "team", "model"])
@@ -91,6 +137,11 @@ def render_report(result: Any, title: str = "pylogmine: learning action paramete
     goal = pd.DataFrame([{**{k: g[k] for k in ("team", "action", "task", "feature_set", "goal", "classifier")},
                           **g["cross_fitted"], "labels": ", ".join(g["labels"])} for g in result.goal_classifiers])
     clusters = pd.DataFrame(result.clustering)
+    if len(clusters) and {"status", "noise", "n_rows"} <= set(clusters.columns):
+        every = (clusters["status"] == "ok") & (clusters["noise"] == clusters["n_rows"])
+        clusters["note"] = every.map({True: "every point is noise", False: ""})
+        for column in ("n_clusters", "noise"):
+            clusters[column] = clusters[column].astype("Int64")
     states = []
     for state in result.states:
         policies = pd.DataFrame([{
@@ -106,7 +157,9 @@ def render_report(result: Any, title: str = "pylogmine: learning action paramete
     return template.render(
         title=title,
         meta=result.meta,
-        sections=_task_sections(records, result.meta),
+        command=command or result.meta.get("command") or _command(result.meta),
+        sections=_task_sections(records, result.meta, getattr(result, "explained", [])),
+        noise_notes=_noise_notes(result.cluster_runs),
         problems=problems[problem_columns].to_html(classes="scores", index=False) if len(problems) else "",
         n_problems=len(problems),
         goal=goal.round(3).to_html(classes="scores", index=False) if len(goal) else "",
@@ -117,9 +170,10 @@ def render_report(result: Any, title: str = "pylogmine: learning action paramete
     )
 
 
-def write_report(result: Any, out: str | Path) -> Path:
+def write_report(result: Any, out: str | Path, command: str | None = None) -> Path:
+    """OUT/report.html; `command` is the command line that produced the run, shown at the top of the page."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "report.html"
-    path.write_text(render_report(result))
+    path.write_text(render_report(result, command=command), encoding="utf-8")
     return path
