@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 
 
-def tree_rss(pid: int) -> int:
-    """Resident bytes of a process and all its descendants, from /proc (Linux)."""
+def tree_rss(pid: int) -> tuple[int, int]:
+    """Resident bytes of a process and of all its descendants together, from /proc (Linux)."""
     children: dict[int, list[int]] = {}
     for entry in os.listdir("/proc"):
         if entry.isdigit():
@@ -29,16 +29,17 @@ def tree_rss(pid: int) -> int:
             except OSError:
                 continue
             children.setdefault(parent, []).append(int(entry))
-    total, todo = 0, [pid]
+    own, others, todo = 0, 0, [pid]
     while todo:
         p = todo.pop()
         try:
             with open(f"/proc/{p}/status") as f:
-                total += next((int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS")), 0)
+                rss = next((int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS")), 0)
         except OSError:
-            pass
+            rss = 0
+        own, others = (rss, others) if p == pid else (own, others + rss)
         todo += children.get(p, [])
-    return total
+    return own, others
 
 
 def main() -> None:
@@ -50,11 +51,14 @@ def main() -> None:
     parser.add_argument("--cycles", type=int, default=6000)
     args = parser.parse_args()
 
-    peak, stop = [0], threading.Event()
+    peak, stop = [(0, 0)], threading.Event()  # (process, children) at the tree's peak
+    current, peak_stage = ["start"], ["start"]
 
     def sample() -> None:
         while not stop.is_set():
-            peak[0] = max(peak[0], tree_rss(os.getpid()))
+            now = tree_rss(os.getpid())
+            if sum(now) > sum(peak[0]):
+                peak[0], peak_stage[0] = now, current[0]
             stop.wait(0.2)
 
     started = last = time.perf_counter()
@@ -68,6 +72,7 @@ def main() -> None:
         print(f"{now - started:7.1f} s (+{now - last:5.1f} s wall, +{cpu - last_cpu:5.1f} s CPU here)  "
               f"{stage} {done}/{total}", flush=True)
         last, last_cpu = now, cpu
+        current[0] = f"{stage} {done}/{total}"
 
     threading.Thread(target=sample, daemon=True).start()
     load = os.getloadavg()[0]
@@ -82,7 +87,8 @@ def main() -> None:
     print("stages (s): " + ", ".join(f"{k} {v:.1f}" for k, v in result.seconds.items()))
     print(f"demo, {args.matches} matches of {args.cycles} cycles: {wall:.1f} s wall, {cpu_self:.1f} s CPU in the "
           f"process + {cpu_children:.1f} s in its finished children; peak RSS of the process tree "
-          f"{peak[0] / 2**20:.0f} MB; longest wait between two updates {longest[0]:.1f} s wall "
+          f"{sum(peak[0]) / 2**20:.0f} MB ({peak[0][0] / 2**20:.0f} MB the process, {peak[0][1] / 2**20:.0f} MB its "
+          f"workers; after `{peak_stage[0]}`); longest wait between two updates {longest[0]:.1f} s wall "
           f"({longest[1]:.1f} s CPU of this process) before `{longest[2]}`; load average {load:.2f} before, "
           f"{os.getloadavg()[0]:.2f} after; process CPU {time.process_time() - cpu_started:.1f} s")
 

@@ -57,7 +57,6 @@ class DemoResult:
     taxonomy: Any = None  # DataFrame: taxonomy_edge (child, parent), for the report's legend
     symbols: dict[str, Any] = field(default_factory=dict)  # the domain's [symbols]: separator, wildcard, actions
     commands: dict[str, str] = field(default_factory=dict)  # stage -> the command line that does the same
-    learned: Any = None  # the LearnResult, for the report's pictures
     window: int = 3  # actions per summarised window
     k: int = 10  # patterns per team summary
     seconds: dict[str, float] = field(default_factory=dict)
@@ -225,7 +224,6 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
                                         "model": rec["model"], "r2_p1": float(rec["r2_per_target"][0]),
                                         "n_train": rec.get("n_train"), "n_test": rec.get("n_test")})
         learned.write(out / "learn")
-        result.learned = learned
         lap("learn")
     result.commands = _commands(out, matches=matches, seed=seed, cycles=cycles, n_teams=n_teams, window=window,
                                 k=k, min_support=min_support, teams=teams, feature_sets=feature_sets,

@@ -3,22 +3,41 @@
 - fast-forward labels realise the planted intent for >= 95% of kicks;
 - the power team's kick power (P1) is learned with R^2 >= 0.9 from state + beliefs, clearly above state alone;
 - the dribbling team's planted macro is in the top-10 summary of its action windows;
-- the command itself runs, writes demo.duckdb and report.html, and prints the three commands to try next.
+- the command itself runs, writes demo.duckdb and report.html, and prints the three commands to try next;
+- the report a person opens first has its pictures on the page, the commands behind each part, a symbol legend
+  read from the database's taxonomy, and no text cut off (checked in headless Chromium when it is installed);
+- the progress display advances per match while the dataset views are computed, and starts the learning bar
+  before the rows load.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import re
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
+
+PROGRESS: list[tuple[str, int, int | None]] = []
 
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory: pytest.TempPathFactory):
     from pylogmine.pipeline import run_demo
 
-    return run_demo(tmp_path_factory.mktemp("demo"), matches=2, seed=0)
+    PROGRESS.clear()
+    return run_demo(tmp_path_factory.mktemp("demo"), matches=2, seed=0,
+                    progress=lambda stage, done, total: PROGRESS.append((stage, done, total)))
+
+
+def _screenshots():
+    """benchmarks/report_screenshots.py, the script that drives headless Chromium."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "report_screenshots.py"
+    spec = importlib.util.spec_from_file_location("report_screenshots", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_labels_realise_the_planted_intents(demo) -> None:
@@ -53,6 +72,65 @@ def test_outputs(demo) -> None:
     with pylogmine.open(demo.db) as ws:
         n = ws.sql("select count(*) as n from log")["n"][0]
     assert n == len(demo.matches)
+
+
+def test_report_has_pictures_commands_and_a_legend_from_the_taxonomy(demo) -> None:
+    import pylogmine
+
+    html = demo.report.read_text()
+    assert html.count("data:image/png;base64,") == 2  # kicks on the pitch, the learning comparison
+    assert 'alt="kick positions per team on a pitch' in html and "team_summary" in html
+    shown = re.search(r"Total time <b>([0-9.]+) s</b>", html)  # the stages up to writing the page itself
+    assert shown and demo.total_seconds - demo.seconds["report"] <= float(shown.group(1)) <= demo.total_seconds + 0.05
+    for command in ("pylogmine demo --out", "pylogmine ingest", "pylogmine mine --db", "pylogmine summarize --db",
+                    "pylogmine learn --db", "from team_summary"):
+        assert command in html, command
+    for team, rows in demo.summaries.items():
+        assert all(f"<span class=\"sym\">{s}</span>" in html for p, _f in rows for s in p.split(" ")), team
+    # every level the legend names is a level of the database's taxonomy, and each team_summary row is a column
+    legend = re.findall(r"<b>([^<]+)</b> = ", html)
+    with pylogmine.open(demo.db) as ws:
+        parents = {part for (p,) in ws.con.execute("select parent from taxonomy_edge").fetchall()
+                   for part in p.split("#")[1:]}
+        sides = ws.sql("select count(*) as n from team_summary")["n"][0]
+    assert legend and set(legend) <= parents, set(legend) - parents
+    assert len(demo.team_summary) == sides == 2 * len(demo.matches)
+    assert "issue" not in html.lower()
+
+
+def test_learning_report_explains_each_team_s_best_model(demo) -> None:
+    html = (demo.out / "learn" / "report.html").read_text()
+    teams = {x["team"] for x in demo.learning}
+    assert html.count('alt="predicted vs actual"') == len(teams) == html.count('alt="feature importances"')
+    assert demo.commands["learn"] in html
+
+
+def test_progress_advances_per_match_and_starts_learning_before_the_load(demo) -> None:
+    from pylogmine.pipeline import STAGES
+
+    assert [s for s in dict.fromkeys(stage for stage, _d, _t in PROGRESS)] == list(STAGES)
+    views = [(d, t) for stage, d, t in PROGRESS if stage == "views"]
+    assert views == [(i, len(demo.matches) + 1) for i in range(len(demo.matches) + 2)]
+    learn = [(d, t) for stage, d, t in PROGRESS if stage == "learn"]
+    assert learn[0] == (0, None) and learn[-1][0] == learn[-1][1] == len(learn) - 2
+    for stage in STAGES:
+        done, total = [(d, t) for s, d, t in PROGRESS if s == stage][-1]
+        assert total is not None and done == total, stage
+
+
+def test_reports_in_headless_chromium(demo, tmp_path: Path) -> None:
+    shots = _screenshots()
+    if shots.chromium() is None:
+        pytest.skip("chromium is not installed (apt-get install -y chromium)")
+    from PIL import Image
+
+    for page in (demo.report, demo.out / "learn" / "report.html"):
+        png = shots.screenshot(page, tmp_path / f"{page.parent.name}.png")
+        with Image.open(png) as image:
+            assert image.size == (shots.WIDTH, shots.HEIGHT)
+            colours = image.convert("RGB").getcolors(maxcolors=1 << 20)
+        assert colours is None or len(colours) > 200  # pictures drew, not a blank or error page
+        assert shots.overflow(page) == 0, f"{page}: text wider than a {shots.WIDTH} px window"
 
 
 def test_cli_demo_runs(tmp_path: Path) -> None:
