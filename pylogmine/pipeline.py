@@ -25,7 +25,7 @@ STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", 
 
 #: DuckDB's memory for the demo's connection. The learning flow's load of kick_dataset over the whole league in one
 #: query took the demo to 2.47 GB; one match at a time under this limit, the process peaks near 560 MB and the
-#: process with its two fitting workers near 850 MB (benchmarks/demo.py), for ~4 s more CPU than without the limit.
+#: process with its two fitting workers near 850 MB (benchmarks/demo.py), for a few seconds more CPU than without it.
 DEMO_MEMORY_LIMIT = "400MB"
 
 #: What the learning stage reads, computed once per match after the views are created (temp tables of the same
