@@ -29,7 +29,6 @@ from typing import Any, Callable
 
 import duckdb
 import jinja2
-import sqlglot
 from markupsafe import Markup
 
 from .domain import Domain, load_domain
