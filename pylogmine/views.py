@@ -139,7 +139,3 @@ def create_views(
         raise
     return [v.name for v in views]
 
-
-def transpile(view: RenderedView, dialect: str) -> str:
-    """The view's SQL in another engine's dialect (spark, trino, ...)."""
-    return ";\n".join(sqlglot.transpile(view.sql, read="duckdb", write=dialect, pretty=True))

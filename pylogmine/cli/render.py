@@ -15,7 +15,7 @@ import typer
 from rich.table import Table
 
 from ..build import FEATURE_VIEWS, materialize
-from ..dialects import DIALECTS, to_dialect
+from ..dialects import DIALECTS
 from .app import app, console, fail, open_workspace
 
 # sqlglot, the renderer and the domain checker are imported by the commands that use them: every other
@@ -37,9 +37,10 @@ def render(
     try:
         rendered = views.render(view, load_domain(domain))
         views.check(rendered)
+        # a construct the engine cannot compute as DuckDB does is refused here, never printed changed
+        print(DIALECTS[dialect].translate(rendered.sql, rendered.name))
     except (KeyError, DomainError, ValueError) as error:
         raise fail(str(error.args[0] if isinstance(error, KeyError) else error))
-    print(to_dialect(rendered.sql, dialect))
 
 
 @app.command()

@@ -2,6 +2,7 @@
 -- Recursive over taxonomy_edge, so it serves the domain's own taxonomy and any edge list loaded as taxonomy_edge (a LASH/DESQ .tax file).
 -- The walk stops at as many steps as there are nodes, so a cycle (which a taxonomy must not have) cannot make it run forever;
 -- such a cycle shows as a row with item = ancestor and distance > 0 before the min() below.
+-- The walk keeps every path (union all: Spark and Trino recurse with nothing else); min() below makes them one row.
 with recursive
 
 taxonomy_edge as (select * from {{ ref('taxonomy_edge') }}),
@@ -22,7 +23,7 @@ walk(item, ancestor, distance) as (
         item,
         0,
     from node
-    union
+    union all
     select
         w.item,
         e.parent,
