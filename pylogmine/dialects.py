@@ -131,6 +131,8 @@ class _PortableDialect(Dialect):
 
     #: the function that reads a list element by a 1-based index, NULL when out of range
     element_at: ClassVar[str] = "ELEMENT_AT"
+    #: a join on the integers __s__ .. __e__ - 1 as a one-column table {alias}, DuckDB's `, range(s, e) as u(i)`
+    lateral_template: ClassVar[str] = ""
 
     def rewrite(self, node: exp.Expression, view: str) -> Optional[exp.Expression]:
         renamed = super().rewrite(node, view)
@@ -236,7 +238,9 @@ class _PortableDialect(Dialect):
         return self.lateral_series(start, end, alias)
 
     def lateral_series(self, start: exp.Expression, end: exp.Expression, alias: exp.TableAlias) -> exp.Expression:
-        raise NotImplementedError
+        # sequence(a, b) is inclusive and counts down when b < a: guard the empty range
+        sql = self.lateral_template.format(alias=alias.sql(self.sqlglot_name))
+        return _template(sql, self.sqlglot_name, s=start, e=end).args["joins"][0]
 
 
 def _references(tree: exp.Expression, name: str) -> bool:
@@ -379,6 +383,9 @@ class SparkDialect(_PortableDialect):
     sqlglot_name = "spark"
     renames: ClassVar[dict[str, str]] = {"round_even": "bround"}
     element_at = "TRY_ELEMENT_AT"
+    lateral_template = (
+        "select * from t, lateral explode(if(__e__ - 1 < __s__, array(), sequence(__s__, __e__ - 1))) as {alias}"
+    )
 
     def statement(self, statement: exp.Expression, view: str) -> Optional[str]:
         if isinstance(statement, exp.Create) and str(statement.args.get("kind") or "").upper() == "MACRO":
@@ -469,14 +476,6 @@ class SparkDialect(_PortableDialect):
             "spark", x=node.expressions[0],
         ).selects[0]
 
-    def lateral_series(self, start: exp.Expression, end: exp.Expression, alias: exp.TableAlias) -> exp.Expression:
-        # sequence(a, b) is inclusive and counts down when b < a: guard the empty range
-        return _template(
-            f"select * from t, lateral explode(if(__e__ - 1 < __s__, array(), sequence(__s__, __e__ - 1))) "
-            f"as {alias.sql('spark')}",
-            "spark", s=start, e=end,
-        ).args["joins"][0]
-
 
 class TrinoDialect(_PortableDialect):
     """Trino (rewrites after its documentation; not run against an engine here)."""
@@ -486,6 +485,9 @@ class TrinoDialect(_PortableDialect):
     #: round_even is half-to-even like the server's rint; Trino has no such rounding, so there exact ties round
     #: away from zero
     renames: ClassVar[dict[str, str]] = {"round_even": "round"}
+    lateral_template = (
+        "select * from t cross join unnest(if(__e__ - 1 < __s__, array[], sequence(__s__, __e__ - 1))) as {alias}"
+    )
 
     def statement(self, statement: exp.Expression, view: str) -> Optional[str]:
         if isinstance(statement, exp.Create) and str(statement.args.get("kind") or "").upper() == "MACRO":
@@ -499,13 +501,6 @@ class TrinoDialect(_PortableDialect):
         if isinstance(node, exp.Anonymous) and str(node.name).lower() == "product":
             raise self.refuse(view, "the product() aggregate")
         return None
-
-    def lateral_series(self, start: exp.Expression, end: exp.Expression, alias: exp.TableAlias) -> exp.Expression:
-        return _template(
-            f"select * from t cross join unnest(if(__e__ - 1 < __s__, array[], sequence(__s__, __e__ - 1))) "
-            f"as {alias.sql('trino')}",
-            "trino", s=start, e=end,
-        ).args["joins"][0]
 
 
 DIALECTS: dict[str, Dialect] = {d.name: d for d in (DuckDBDialect(), SparkDialect(), TrinoDialect())}

@@ -31,8 +31,7 @@ def test_view_parses_in_every_dialect_and_follows_the_conventions(name: str) -> 
     assert first.startswith(f"-- {name}: one row per ")
     assert "select * from final" in rendered.sql and "->" not in rendered.sql.replace("-->", "")
     assert sqlglot.parse_one(rendered.sql, read="duckdb") is not None
-    for dialect in ("spark", "trino"):
-        assert to_dialect(rendered.sql, dialect).strip()
+    assert to_dialect(rendered.sql, "spark").strip()  # Trino's refusals: tests/test_dialects.py
     assert "ROUND_EVEN" not in to_dialect(rendered.sql, "spark").upper()
 
 
