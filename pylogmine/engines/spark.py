@@ -97,16 +97,23 @@ class SparkRunner:
         rendered = views.render(name, self.domain)
         return views._is_statement(rendered.sql), self.dialect.translate(rendered.sql, name)
 
-    def build(self, names: Optional[Iterable[str]] = None, out: Optional[Path] = None) -> list[SparkBuilt]:
+    def build(
+        self, names: Optional[Iterable[str]] = None, out: Optional[Path] = None, with_needed: bool = True
+    ) -> list[SparkBuilt]:
         """Create the named views (default: all) and what they need, in dependency order.
 
         With `out`, each view is written to `<out>/<view>/` as Parquet and read back as the relation later views
-        use; without it they stay lazy temporary views (fine for a few, slow for the chain).
+        use; without it they stay lazy temporary views (fine for a few, slow for the chain). `with_needed=False`
+        creates only the named views, in the order given, on what is registered already.
         """
         from .. import views
 
+        if with_needed:
+            chain = views.render_all(self.domain, names)
+        else:
+            chain = [views.render(name, self.domain) for name in names or ()]
         done = []
-        for view in views.render_all(self.domain, names):
+        for view in chain:
             started = time.perf_counter()
             statement, text = self.sql(view.name)
             if statement:
