@@ -15,7 +15,6 @@ import typer
 from rich.table import Table
 
 from ..build import FEATURE_VIEWS, materialize
-from ..dialects import DIALECTS
 from .app import app, console, fail, open_workspace
 
 # sqlglot, the renderer and the domain checker are imported by the commands that use them: every other
@@ -30,6 +29,7 @@ def render(
 ) -> None:
     """Print the SQL of one view, rendered from the domain file."""
     from .. import views
+    from ..dialects import DIALECTS
     from ..domain import DomainError, load_domain
 
     if dialect not in DIALECTS:
