@@ -315,9 +315,3 @@ def create_views(
 
     return build(con, domain, names).names
 
-
-def transpile(view: RenderedView, dialect: str) -> str:
-    """The view's SQL in another engine's dialect (spark, trino, ...)."""
-    import sqlglot
-
-    return ";\n".join(sqlglot.transpile(view.sql, read="duckdb", write=dialect, pretty=True))

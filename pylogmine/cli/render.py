@@ -16,10 +16,10 @@ from rich.table import Table
 from rich.text import Text
 
 from ..build import FEATURE_VIEWS, materialize
-from ..dialects import DIALECTS, to_dialect
+from ..dialects import DIALECTS
 from .app import app, choices, console, fail, open_workspace
 
-Dialect = choices("Dialect", DIALECTS)
+Dialect = choices("Dialect", tuple(DIALECTS))
 
 # sqlglot, the renderer and the domain checker are imported by the commands that use them: every other
 # command (ingest above all) would pay ~0.1 s of start-up for them
@@ -37,7 +37,8 @@ def render(
 
     rendered = views.render(view, load_domain(domain))
     views.check(rendered)
-    print(to_dialect(rendered.sql, dialect.value))
+    # a construct the engine cannot compute as DuckDB does is refused here, never printed changed
+    print(DIALECTS[dialect.value].translate(rendered.sql, rendered.name))
 
 
 @app.command()
