@@ -1,4 +1,4 @@
-"""Learning-flow figures (issue 7): speed of the fast flow and of the full sweep, and the real-data check.
+"""Learning-flow figures: speed of the fast flow and of the full sweep, and the real-data check.
 
     python benchmarks/learn.py fast    # kick, fast models, Fig. 6-1's feature sets, the two full matches (3 teams)
     python benchmarks/learn.py sweep   # kick, the >= 30-estimator sweep on S, the two full matches, timed per model

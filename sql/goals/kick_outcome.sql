@@ -2,7 +2,7 @@
 -- build: table, incremental by log_id
 -- The "FastForward Perfect" label of thesis 5.2 for the learning flow. Keyed like the command that caused it:
 -- (log_id, cycle, stopped, side, unum) is the show the kicker decided on, which is the rcl kick command's
--- (cycle, stopped); exec_cycle / exec_stopped is the show where the kick took effect (ROBOCUP.md alignment). The
+-- (cycle, stopped); exec_cycle / exec_stopped is the show where the kick took effect (docs/ROBOCUP.md, alignment). The
 -- kick-off kick, carried by the rcg's first show, keeps the command's key (0, n) although no show has it; its
 -- decision-show facts are read on the show where it took effect (touch_attempt).
 -- `label` is the first rule of domain.goals.kick whose SQL condition holds, in the order of the domain file, else

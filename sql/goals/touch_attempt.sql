@@ -1,6 +1,6 @@
 -- touch_attempt: one row per attempt of a player to touch the ball (kick, tackle, goalie catch), executed or missed.
 -- build: table, incremental by log_id
--- Read from consecutive shows of the game record (ROBOCUP.md, rcssserver player.cpp): the command was decided on show
+-- Read from consecutive shows of the game record (docs/ROBOCUP.md, rcssserver player.cpp): the command was decided on show
 -- (cycle, stopped) and took effect in the step into the next show (exec_cycle, exec_stopped), where
 --   kick:   the kick counter rises only when the server ran kickTaken; a kick that could not reach the ball (or came
 --           in a mode where kicking is refused) sets KICK_FAULT and leaves the counter alone;

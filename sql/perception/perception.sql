@@ -1,7 +1,7 @@
 -- perception: one row per observer (a connected player: side, unum) per show (cycle, stopped) per other object (the ball, every other player, both goals): what the observer could sense, in its own frame.
 {#- Frame: the observer's team attacks +x. For a right-side observer every position and velocity is negated (a
     rotation by 180 degrees), so distances and directions relative to the face are the same as in the global frame.
-    Rules from ROBOCUP.md "The visual sensor"; limits from [perception] of the domain file.
+    Rules from docs/ROBOCUP.md "The visual sensor"; limits from [perception] of the domain file.
     `visible` is the geometry alone; `seen` adds that a visual reached the observer at this show (see_event).
     Identity is the server's draw (rcssserver VisualSenderPlayerV1 / V18 calcNoTeamProb, calcNoUnumProb) on the
     reported (quantised) distance d': P(no team) = (d' - team_far) / (team_too_far - team_far), P(no unum) likewise,
