@@ -303,8 +303,8 @@ def _compile(domain: dict[str, Any], path: Path) -> Compiled:
         if feature.get("column") not in PERCEPTION_COLUMNS:
             raise DomainError(f"{where}: column {feature.get('column')!r} is not a perception column")
     for order in agent_view.get("orders", []):
-        if order not in ("unum", "distance"):
-            raise DomainError(f"{path}: agent_view.orders: {order!r} is neither 'unum' nor 'distance'")
+        if order not in ("recency", "unum", "distance"):
+            raise DomainError(f"{path}: agent_view.orders: {order!r} is not 'recency', 'unum' or 'distance'")
 
     for action, spec in domain.get("actions", {}).items():
         where = f"{path}: actions.{action}"

@@ -117,7 +117,7 @@ def test_editing_the_domain_file_changes_the_views(full_match_db: Path, tmp_path
     """A wider visible_distance senses more, a new belief entry becomes a column, a dropped order drops its slots."""
     text = domain_path().read_text()
     edited = text.replace("visible_distance = 3.0", "visible_distance = 10.0", 1)
-    edited = edited.replace('orders = ["unum", "distance"]', 'orders = ["distance"]', 1)
+    edited = edited.replace('orders = ["recency", "distance", "unum"]', 'orders = ["distance"]', 1)
     edited += (
         '\n[[beliefs]]\nname = "ball_far_ahead"\ntype = "bool"\n'
         'description = "ball more than 20 m ahead of the agent"\nexpr = "ball_x - x > 20"\n'

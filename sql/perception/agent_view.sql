@@ -1,6 +1,7 @@
 -- agent_view: one row per connected player per show: S_t of thesis Table 3.2 as the agent itself has it: own state (sense_body), and the ball, goals, teammates and opponents of its world model, flattened into fixed columns.
 {#- Every object column comes from world_model (what the server sent, last seen), never from the true state.
-    Slots (teammates and opponents whose team the agent knew at its last sighting of them):
+    Slots (teammates and opponents whose team the agent knew at its last sighting of them), each order present when
+    the domain's agent_view.orders names it:
     - s_tm<k>_* / s_op<k>_*: the thesis' initial order, most recently seen first (ties: nearer first);
     - ord_tm<k>_* / ord_op<k>_*: by believed distance, nearest first (the thesis' reordering of 4.2);
     - unum_tm<n>_* / unum_op<n>_*: slot n is uniform number n, filled only when the agent knew that number.
@@ -210,7 +211,7 @@ final as (
         sin(radians(degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face)) as s_{{ goal }}_dir_sin,
         cos(radians(degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face)) as s_{{ goal }}_dir_cos,
         {%- endfor %}
-        {%- for prefix, order in [('s', 'recency'), ('ord', 'distance')] %}
+        {%- for prefix, order in [('s', 'recency'), ('ord', 'distance')] if order in av.orders %}
         {%- for kind, tag in kinds %}
         {%- for k in range(1, av.max_unum + (0 if tag == 'tm' else 1)) %}
         s.{{ tag }}_{{ order }}_unum[{{ k }}] as {{ prefix }}_{{ tag }}{{ k }}_unum,
@@ -225,7 +226,7 @@ final as (
         {%- endfor %}
         {%- endfor %}
         {%- endfor %}
-        {%- for kind, tag in kinds %}
+        {%- for kind, tag in kinds if 'unum' in av.orders %}
         {%- for n in range(1, av.max_unum + 1) %}
         s.{{ tag }}_recency_age[s.pos_{{ tag }}{{ n }}] as unum_{{ tag }}{{ n }}_age,
         {%- for f in feats %}
