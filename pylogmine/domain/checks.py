@@ -145,8 +145,8 @@ def compile_world(domain: Mapping[str, Any], path: Path) -> Compiled:
         if not isinstance(feature.get("angle", False), bool):
             raise DomainError(f"{where}: angle must be true or false")
     for order in agent_view.get("orders", []):
-        if order not in ("unum", "distance"):
-            raise DomainError(f"{path}: agent_view.orders: {order!r} is neither 'unum' nor 'distance'")
+        if order not in ("recency", "unum", "distance"):
+            raise DomainError(f"{path}: agent_view.orders: {order!r} is not 'recency', 'unum' or 'distance'")
     if not isinstance(agent_view.get("max_unum", 11), int) or isinstance(agent_view.get("max_unum", 11), bool):
         raise DomainError(f"{path}: agent_view.max_unum must be an integer")
 
