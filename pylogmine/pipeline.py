@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import collections
 import json
+import math
 import shutil
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
+from .domain.scales import Scale, parse_scale
 from .synth.league import MatchFiles, generate_league
 
 #: (stage, done, total) -> None; total is None while a stage cannot say how long it is
@@ -74,19 +76,91 @@ class DemoResult:
         return max(vals) if vals else None
 
 
-def _macro_pattern(symbols: list[str]) -> str:
-    """The macro as the sequence views write symbols: angles in [0, 360) (turn#-30 is turn#330)."""
+def _scale_values(scale: Scale, low: float, high: float) -> list[float]:
+    """Values standing for every finest bin that [low, high] touches: its ends, every step of the resolution and
+    every class boundary between them (a class is an interval, so these reach every class the range meets)."""
+    step = scale.resolution
+    values = {low, high}
+    v = math.floor(low / step) * step
+    while v < high:
+        if v > low:
+            values.add(v)
+        v += step
+    for edge in scale.edges:  # the scale's boundaries, shifted by whole periods on a wrapped scale
+        for shift in ((-scale.wrap, 0.0, scale.wrap) if scale.wrap else (0.0,)):
+            if low <= edge + shift <= high:
+                values.add(edge + shift)
+    return sorted(values)
+
+
+def _extension(scale: Scale, level: int, label: str) -> frozenset[str]:
+    """The finest labels of a class: the leaves under `label` at `level` (0 = the finest level)."""
+    leaves = _scale_values(scale, scale.low, scale.high - (scale.resolution if scale.wrap else 0.0))
+    return frozenset(ls[0] for ls in (scale.labels_of(v) for v in leaves) if ls[level] == label)
+
+
+def _macro_scales(domain: Mapping[str, Any]) -> tuple[dict[str, list[Scale]], str, str]:
+    """Each action's symbol scales in parameter order, the separator and the wildcard (the domain's [symbols])."""
+    symbols = domain.get("symbols", {})
+    sep, wildcard = symbols.get("separator", "#"), symbols.get("wildcard", "?")
+    tables = domain.get("taxonomy", {}).get("scales", {})
+    scales = {name: parse_scale(name, table, f"taxonomy.scales.{name}", reserved={sep, wildcard})
+              for name, table in tables.items()}
+    actions = {a: [scales[p["scale"]] for p in spec.get("params", []) if "scale" in p]
+               for a, spec in domain.get("actions", {}).items()}
+    return actions, sep, wildcard
+
+
+def macro_classes(domain: Mapping[str, Any], ranges: list[dict[str, Any]]) -> str:
+    """The planted macro as the classes that contain every value the generator can draw (thesis 7.1, Fig. 7-1).
+
+    `ranges`: one step per action, each parameter's [low, high] as the server receives it (policies.macros()).
+    Per parameter, the finest level at which every drawn value has one label; among the levels with that same set
+    of leaves, the named class (MAX rather than the leaf 100); the wildcard when no level but the top holds them all.
+    """
+    actions, sep, wildcard = _macro_scales(domain)
     out = []
-    for sym in symbols:
-        name, *params = sym.split("#")
-        fixed = [name]
-        for i, v in enumerate(params):
-            if name in ("kick", "dash") and i == 1 or name == "turn":
-                fixed.append(str(int(v) % 360))
-            else:
-                fixed.append(v)
-        out.append("#".join(fixed))
+    for step in ranges:
+        scales = actions[step["action"]]
+        if len(step["params"]) != len(scales):
+            raise ValueError(f"{step['action']}: {len(step['params'])} ranges for {len(scales)} symbol parameters")
+        parts = [step["action"]]
+        for scale, (low, high) in zip(scales, step["params"]):
+            labels = [scale.labels_of(v) for v in _scale_values(scale, float(low), float(high))]
+            shared = [i for i in range(len(labels[0])) if len({ls[i] for ls in labels}) == 1]
+            if not shared:
+                parts.append(wildcard)
+                continue
+            level = shared[0]
+            leaves = _extension(scale, level, labels[0][level])
+            while level + 1 < len(labels[0]) and _extension(scale, level + 1, labels[0][level + 1]) == leaves:
+                level += 1
+            parts.append(labels[0][level])
+        out.append(sep.join(parts))
     return " ".join(out)
+
+
+def same_classes(domain: Mapping[str, Any], a: str, b: str) -> bool:
+    """Whether two patterns name the same classes symbol by symbol (the same leaves per parameter: `dash#100#Fwd`
+    and `dash#MAX#Fwd` are one class on the power scale, whose MAX holds the value 100 alone)."""
+    actions, sep, wildcard = _macro_scales(domain)
+    xs, ys = a.split(" "), b.split(" ")
+    if len(xs) != len(ys):
+        return False
+    for x, y in zip(xs, ys):
+        (ax, *px), (ay, *py) = x.split(sep), y.split(sep)
+        if ax != ay or len(px) != len(py) or ax not in actions:
+            return False
+        for scale, u, v in zip(actions[ax], px, py):
+            if u == v:
+                continue
+            if wildcard in (u, v):
+                return False
+            ext = [next((e for e in (_extension(scale, i, lab) for i in range(len(scale.levels) + 1)) if e), None)
+                   for lab in (u, v)]
+            if ext[0] is None or ext[0] != ext[1]:
+                return False
+    return True
 
 
 def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 6000, n_teams: int = 2,
@@ -129,14 +203,17 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
                                      on_match=lambda i, _m: report("generate", i + 1, matches))
     lap("generate")
     truths = [json.loads(m.truth.read_text()) for m in result.matches]
+    planted: dict[str, list[dict[str, Any]]] = {}  # team -> its macro's steps, the ranges the generator draws from
     for t in truths:
         for team in t["teams"].values():
             result.policies.setdefault(team["name"], team["policy"])
             for macro in team["macros"]:
-                result.macros[team["name"]] = [_macro_pattern(macro["symbols"])]
+                planted[team["name"]] = macro["ranges"]
 
     with pylogmine.open(db) as ws, tempfile.TemporaryDirectory(prefix="pylogmine-demo-") as scratch:
         ws.con.execute("set memory_limit = ?", [memory_limit])
+        for team, ranges in planted.items():  # the classes that hold every value the generator draws
+            result.macros[team] = [macro_classes(ws.domain, ranges)]
         ws.con.execute("set temp_directory = ?", [scratch])
         # 2. strict ingest (no lenient mode): the generated logs must load like real ones
         report("ingest", 0, matches)
@@ -197,7 +274,7 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
             rows = [(str(p), int(f)) for p, f in zip(summary["pattern"], summary["freq"])]
             result.summaries[team] = rows
             for macro in result.macros.get(team, []):
-                ranks = [j + 1 for j, (p, _f) in enumerate(rows) if p == macro]
+                ranks = [j + 1 for j, (p, _f) in enumerate(rows) if same_classes(ws.domain, p, macro)]
                 result.macro_rank[team] = ranks[0] if ranks else None
             report("summarize", i + 1, len(teams))
         lap("summarize")

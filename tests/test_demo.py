@@ -2,7 +2,8 @@
 
 - fast-forward labels realise the planted intent for >= 95% of kicks;
 - the power team's kick power (P1) is learned with R^2 >= 0.9 from state + beliefs, clearly above state alone;
-- the dribbling team's planted macro is in the top-10 summary of its action windows;
+- the dribbling team's planted macro, stated as the classes that hold every value the generator draws
+  (kick#Low#Fwd turn#FwdR dash#MAX#Fwd), is in the top-10 summary of its action windows;
 - the command itself runs, writes demo.duckdb and report.html, and prints the three commands to try next;
 - the report a person opens first has its pictures on the page, the commands behind each part, a symbol legend
   read from the database's taxonomy, and no text cut off (checked in headless Chromium when it is installed);
@@ -57,11 +58,30 @@ def test_kick_power_is_learned_from_beliefs(demo) -> None:
         assert sb - s >= 0.05, (team, s, sb)
 
 
+def test_planted_macro_is_stated_as_the_classes_of_every_drawn_value() -> None:
+    """The dribble macro's kick power 10 +- 4.4, kick direction within +-14, turn 20 +- 4, dash 100 within +-14
+    (synth/policies.py) fall in one class per parameter only at Low, Fwd, FwdR, MAX and Fwd (thesis Fig. 7-1)."""
+    import pylogmine
+    from pylogmine.pipeline import macro_classes, same_classes
+    from pylogmine.synth.policies import DribblePolicy
+
+    with pylogmine.open() as ws:
+        (macro,) = DribblePolicy().macros()
+        stated = macro_classes(ws.domain, macro["ranges"])
+        assert stated == "kick#Low#Fwd turn#FwdR dash#MAX#Fwd"
+        assert same_classes(ws.domain, "kick#Low#Fwd turn#FwdR dash#100#Fwd", stated)  # MAX holds 100 alone
+        for other in ("kick#Low#FwdR turn#FwdR dash#MAX#Fwd", "kick#10#Fwd turn#FwdR dash#MAX#Fwd",
+                      "kick#Low#Fwd turn#? dash#MAX#Fwd", "kick#Low#Fwd turn#FwdR"):
+            assert not same_classes(ws.domain, other, stated), other
+        wider = [{"action": "kick", "params": [[20, 40], [-100, 100]]}, {"action": "turn", "params": [[80, 100]]}]
+        assert macro_classes(ws.domain, wider) == "kick#?#? turn#?"
+
+
 def test_planted_macro_is_in_the_top_10_summary(demo) -> None:
     assert demo.macros, "the league has a dribbling team with a planted macro"
     for team, macro in demo.macros.items():
         rank = demo.macro_rank.get(team)
-        assert rank is not None and rank <= 10, (macro, demo.summaries[team])
+        assert rank is not None and rank <= demo.k == 10, (macro, demo.summaries[team])
 
 
 def test_outputs(demo) -> None:

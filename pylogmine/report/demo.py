@@ -105,7 +105,8 @@ def _patterns(r: DemoResult) -> list[dict[str, Any]]:
     for team, rows in sorted(r.summaries.items()):
         macro = r.macros.get(team, [])
         teams.append({"team": team, "macro": macro[0] if macro else None, "rank": r.macro_rank.get(team),
-                      "rows": [{"rank": j, "symbols": p.split(" "), "freq": f, "hit": p in macro}
+                      "rows": [{"rank": j, "symbols": p.split(" "), "freq": f,
+                                "hit": j == r.macro_rank.get(team)}
                                for j, (p, f) in enumerate(rows, 1)]})
     return teams
 

@@ -356,6 +356,13 @@ class DribblePolicy(TeamPolicy):
             "symbols": [f"kick#{int(round(q['power_low'] / 10) * 10)}#0", f"turn#{int(math.floor(q['turn_moment'] / 30 + 0.5) * 30)}",
                         f"dash#{int(q['dash_power'])}#0"],
             "description": "kick low -> turn -> dash (repeated; further dashes until the ball is kickable again)",
+            # every value the generator can draw for each step's parameters, as the server receives them (the
+            # clips of macro_kick, turn_moment and the dash): the demo states the macro as the classes that hold them
+            "ranges": [
+                {"action": "kick", "params": [[q["power_low"] - 4.4, q["power_low"] + 4.4], [-14.0, 14.0]]},
+                {"action": "turn", "params": [[q["turn_moment"] - 4.0, q["turn_moment"] + 4.0]]},
+                {"action": "dash", "params": [[q["dash_power"], q["dash_power"]], [-14.0, 14.0]]},
+            ],
         }]
 
     def space_ahead(self, match: MatchView, p: Player, goal_ward: bool = False) -> bool:
