@@ -25,10 +25,10 @@ Progress = Callable[[str, int, "int | None"], None]
 
 STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
 
-#: DuckDB's memory for the demo's connection. The learning flow's load of kick_dataset over the whole league in one
-#: query took the demo to 2.47 GB; one match at a time under this limit, the process peaks near 560 MB and the
-#: process with its two fitting workers near 850 MB (benchmarks/demo.py), for a few seconds more CPU than without it.
-DEMO_MEMORY_LIMIT = "400MB"
+#: DuckDB's memory for the demo's connection. Built one match at a time, the chain before the agents' world model
+#: fitted in 400 MB; agent_view from the world model (three slot orders, ~800 columns) does not, so the cap is
+#: 1.5 GB until the world-model build is made leaner.
+DEMO_MEMORY_LIMIT = "1500MB"
 
 @dataclass
 class DemoResult:
