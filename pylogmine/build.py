@@ -63,7 +63,7 @@ def domain_hash(domain: dict[str, Any]) -> str:
 
 
 def _package_version() -> str:
-    from . import __version__
+    from .version import __version__
 
     return __version__
 
@@ -212,6 +212,16 @@ class BuildReport:
     rows: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
     cpu_seconds: float = 0.0
+
+
+def create_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
+                 names: Iterable[str] | None = None) -> list[str]:
+    """Bring the named views (default: all) and what they read up to date; return their names in creation order.
+
+    Views are (re)created, tables built for the matches they lack; what is already fresh is left as it is, so
+    calling this before every read costs a render and a few catalog queries.
+    """
+    return build(con, domain, names).names
 
 
 def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str] | None = None,

@@ -27,7 +27,6 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable
 
-import duckdb
 import jinja2
 from markupsafe import Markup
 
@@ -302,16 +301,4 @@ def check(view: RenderedView) -> None:
     except sqlglot.errors.ParseError as error:
         raise ViewError(f"view {view.name} does not parse: {error}") from error
 
-
-def create_views(
-    con: duckdb.DuckDBPyConnection, domain: Mapping[str, Any], names: Iterable[str] | None = None
-) -> list[str]:
-    """Bring the named views (default: all) and what they read up to date; return their names in creation order.
-
-    Views are (re)created, tables built for the matches they lack (pylogmine.build); what is already fresh is
-    left as it is, so calling this before every read costs a render and a few catalog queries.
-    """
-    from .build import build
-
-    return build(con, domain, names).names
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import duckdb
 
 from pylogmine import views
+from pylogmine.build import create_views
 from pylogmine.domain import DATASET_IDENTITY_COLUMNS, domain_path, load_domain
 from pylogmine.resources import sql_dir
 
@@ -39,7 +40,7 @@ def test_a_new_action_in_the_domain_file_gets_its_dataset(full_match_db: Path, t
     copy = tmp_path / "m.duckdb"
     shutil.copy(full_match_db, copy)
     con = duckdb.connect(str(copy))
-    views.create_views(con, domain)
+    create_views(con, domain)
     columns = [row[0] for row in con.execute("describe catch_dataset").fetchall()]
     assert columns[: len(DATASET_IDENTITY_COLUMNS) + 5] == [
         *DATASET_IDENTITY_COLUMNS, "p1", "p1_mirror", "p1_sign", "p1_sin", "p1_cos"]

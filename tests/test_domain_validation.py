@@ -9,7 +9,7 @@ import duckdb
 import pytest
 import sqlglot
 
-from pylogmine import views
+from pylogmine.build import create_views
 from pylogmine.domain import (
     BELIEF_COLUMNS,
     DomainError,
@@ -130,7 +130,7 @@ def test_editing_the_domain_file_changes_the_views(full_match_db: Path, tmp_path
     try:
         counts = []
         for domain in (load_domain(), load_domain(path)):
-            views.create_views(con, domain, ["perception", "agent_view", "belief"])
+            create_views(con, domain, ["perception", "agent_view", "belief"])
             counts.append(con.execute(
                 "select count(*) filter (where visible), count(*) filter (where visible and not in_cone) "
                 "from perception where cycle between 100 and 110"

@@ -18,10 +18,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pylogmine"
 
 #: cycles being broken in other parts of the package (the typed domain; the demo report's rewrite), each one cycle
 #: as a sorted tuple of its modules; a new cycle, or one of these growing, fails
-KNOWN: set[tuple[str, ...]] = {
-    ("pylogmine.domain", "pylogmine.sequences.symbols"),
-    ("pylogmine.pipeline", "pylogmine.report.demo"),
-}
+KNOWN: set[tuple[str, ...]] = set()
 
 
 def module_names() -> dict[str, Path]:

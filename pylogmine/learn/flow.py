@@ -19,6 +19,7 @@ import duckdb
 import numpy as np
 import pandas as pd
 
+from ..build import create_views
 from ..errors import NotFoundError
 from ..version import __version__
 from .clustering import (
@@ -505,7 +506,7 @@ def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config
     unknown = [n for n in dict.fromkeys(needed) if n not in known]
     if unknown:
         raise LookupError(f"the learning flow reads {', '.join(unknown)}, which no view file of sql/ defines")
-    views.create_views(con, domain, list(dict.fromkeys(needed)))
+    create_views(con, domain, list(dict.fromkeys(needed)))
     if any(fs.prior for fs in parsed) and prior_run is None:
         from .prior import latest_run
 

@@ -11,16 +11,13 @@ import json
 import re
 from collections import defaultdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import jinja2
 import pandas as pd
 
 from .figures import plt, to_png
 from .pitch import kick_map
-
-if TYPE_CHECKING:
-    from ..pipeline import DemoResult
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 _NUMBER = re.compile(r"^-?\d+(\.\d+)?$")
@@ -100,7 +97,7 @@ def taxonomy_legend(edges: pd.DataFrame | None, symbols: dict[str, Any]) -> list
     return out
 
 
-def _patterns(r: DemoResult) -> list[dict[str, Any]]:
+def _patterns(r: Any) -> list[dict[str, Any]]:
     teams = []
     for team, rows in sorted(r.summaries.items()):
         macro = r.macros.get(team, [])
@@ -127,8 +124,10 @@ def _team_summary(frame: pd.DataFrame | None) -> str:
     return table.to_html(classes="scores", na_rep="-")
 
 
-def render_demo_report(r: DemoResult) -> str:
-    """A self-contained HTML page: the league, and each stage's result next to what was planted."""
+def render_demo_report(r: Any) -> str:
+    """A self-contained HTML page: the league, and each stage's result next to what was planted.
+
+    `r` is a pipeline.DemoResult, typed loosely because the pipeline imports this module."""
     labels = sorted({lab for c in r.confusion.values() for lab in c})
     stages = [(s, v) for s, v in r.seconds.items()]
     template = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=True,

@@ -21,7 +21,8 @@ from typing import Any
 import duckdb
 import pandas as pd
 
-from .. import db, views
+from .. import db
+from ..build import create_views
 from .counting import MiningParams, MiningStats, PatternCounter
 from .formats import InputError, find_cycle, open_text_out, write_patterns
 from .session import closure_sql, render_with, tuned
@@ -53,7 +54,7 @@ class Exported:
 
 def _select(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | None) -> None:
     """Materialise the selected sequences and their taxonomy as temporary tables (_mine_selected, _mine_tax_edge)."""
-    views.create_views(con, domain, SEQUENCE_VIEWS)
+    create_views(con, domain, SEQUENCE_VIEWS)
     min_length = int(domain.symbols_sql.min_sequence_length)
     con.execute(
         f"""

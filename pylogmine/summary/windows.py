@@ -15,7 +15,8 @@ from typing import Any
 
 import duckdb
 
-from .. import db, views
+from .. import db
+from ..build import create_views
 from ..errors import NotFoundError
 from ..sequences.session import close_private
 from . import api, store
@@ -24,7 +25,7 @@ from . import api, store
 def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
                 log_id: str | None = None) -> int:
     """Create the summary views in the database, register a run and fill its D from the team's windows."""
-    views.create_views(con, domain, store.summary_view_names())
+    create_views(con, domain, store.summary_view_names())
     run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
     con.execute(
         "insert into summary_element select run_id, seq from summary_action_window where run_id = ?", [run_id]
