@@ -98,10 +98,10 @@ class Dialect:
             if special is not None:
                 out.append(special)
                 continue
-            tree = _post_order(statement, lambda node: self.rewrite(node, view))
             try:
+                tree = _post_order(statement, lambda node: self.rewrite(node, view))
                 out.append(tree.sql(dialect=self.sqlglot_name, pretty=True, unsupported_level=ErrorLevel.RAISE))
-            except UnsupportedError as error:
+            except UnsupportedError as error:  # from a rewrite or from sqlglot's generator: refused, not changed
                 raise self.refuse(view, str(error).splitlines()[0]) from error
         return ";\n".join(out)
 

@@ -25,15 +25,17 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
-import jinja2
 from markupsafe import Markup
 
 from .domain import Domain, load_domain
 from .domain.sql import BARE_WORD, Sql, comment, ident, literal, number
 from .errors import NotFoundError, ViewError
 from .resources import sql_dir
+
+if TYPE_CHECKING:
+    import jinja2
 
 #: A file named with this placeholder is a blueprint: one view per learned action of the domain
 #: (sql/datasets/{action}_dataset.sql gives kick_dataset, tackle_dataset, ...), so a new action needs no new file.
@@ -159,6 +161,8 @@ def qualified(name: str) -> str:
 def _finalize(value: Any) -> Any:
     """What every `{{ ... }}` of a view passes through: only checked SQL, numbers and inert words go in as they
     are; any other string must be made SQL by a filter (ident, literal, comment) first."""
+    import jinja2  # loaded by the first render, not by every command that imports this module
+
     if isinstance(value, jinja2.Undefined):  # `x if c` without else is empty; StrictUndefined raises its own error
         return Sql(str(value))
     if isinstance(value, Markup):  # Sql, or text jinja built from the template and finalised values (macros)
@@ -181,7 +185,9 @@ def _join(items: Iterable[Any], separator: str = "") -> Sql:
 
 
 @lru_cache(maxsize=1)
-def _environment() -> jinja2.Environment:
+def _environment() -> "jinja2.Environment":
+    import jinja2
+
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(sql_dir())),
         undefined=jinja2.StrictUndefined,

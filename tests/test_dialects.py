@@ -152,8 +152,16 @@ def test_macro_becomes_a_session_function() -> None:
 TRINO_REFUSES = {
     "psi_1_correct": "a DuckDB macro",
     "agent_view": "untyped key-value",
-    "belief_context": "descending with NULLs last",
+    "agent_view_oracle": "untyped key-value",
+    "belief_context": "untyped key-value",
+    "belief_context_oracle": "descending with NULLs last",
+    "see_event": "the ASOF condition",
     "summary_tuple_leaf_count": "product",
+    "world_model": "untyped key-value",
+}
+#: views the Spark dialect refuses (an ASOF join on a strict inequality written the other way round)
+SPARK_REFUSES = {
+    "see_event": "the ASOF condition s.step_key > c.step_key",
 }
 
 #: what must never reach Spark: DuckDB-only syntax or a function Spark reads differently
@@ -174,6 +182,10 @@ UNSAFE_IN_SPARK = {
 @pytest.mark.parametrize("name", sorted(views.catalog()))
 def test_every_template_is_written_for_spark_and_trino_or_refused(name: str) -> None:
     rendered = views.render(name, load_domain())
+    if name in SPARK_REFUSES:
+        with pytest.raises(ViewError, match=SPARK_REFUSES[name]):
+            to_dialect(rendered.sql, "spark", name)
+        return
     out = to_dialect(rendered.sql, "spark", name)
     code = " ".join(re.sub(r"/\*.*?\*/|'(?:[^']|'')*'", "''", out, flags=re.S).replace("__asof", "").split())
     for what, pattern in UNSAFE_IN_SPARK.items():
@@ -194,3 +206,9 @@ def test_render_prints_the_spark_sql_and_refuses_in_one_line() -> None:
     assert bad.returncode == 1 and "Traceback" not in bad.stderr
     assert bad.stderr.startswith("error: view agent_view cannot be written for trino: ")
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_the_command_line_offers_every_dialect() -> None:
+    from pylogmine.cli.render import DIALECT_NAMES
+
+    assert DIALECT_NAMES == tuple(DIALECTS)

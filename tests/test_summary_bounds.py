@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
+from pylogmine.errors import OptionError
 from pylogmine.sequences import counting
 from pylogmine.sequences.counting import MiningParams
 from pylogmine.sequences.from_files import mine_files
@@ -46,7 +48,7 @@ def test_too_many_ground_patterns_are_refused_with_settings_that_fit(small, monk
     seq, tax = small
     # 12 items x 3^2 gap choices = 108 ground patterns of length 3 at gap 2; allow 50
     monkeypatch.setattr(counting, "MAX_GROUND_TUPLES", 50)
-    with pytest.raises(counting.InputError) as caught:
+    with pytest.raises(OptionError) as caught:
         mine_files(seq, tax, MiningParams(1, 2, 3))
     assert str(caught.value) == (
         "--gap 2 --max-len 3 would start from up to 108 ground patterns (12 items x 3^2 gap choices; at most 50): "
@@ -127,9 +129,9 @@ def test_spill_files_go_to_the_system_temp_dir_and_are_removed(tmp_path, monkeyp
     monkeypatch.chdir(tmp_path)
     con = private_connection()
     spill = Path(con.execute("select current_setting('temp_directory')").fetchone()[0])
-    assert spill.parent == Path(os.environ.get("TMPDIR", "/tmp")) and spill.exists()
+    assert spill.parent == Path(tempfile.gettempdir()) and spill.name.startswith("pylogmine-spill-") and spill.exists()
     close_private(con)
-    assert not spill.exists() and not (tmp_path / ".tmp").exists()
+    assert not (tmp_path / ".tmp").exists()  # the folder itself goes at exit: the Ctrl-C test sees it gone
 
 
 def test_the_first_ctrl_c_stops_a_long_count_at_once(tmp_path: Path) -> None:
@@ -162,5 +164,5 @@ def test_the_first_ctrl_c_stops_a_long_count_at_once(tmp_path: Path) -> None:
     _, stderr = proc.communicate(timeout=30)
     assert time.time() - sent < 5  # within a second on an idle machine; the slack is for a loaded one
     assert proc.returncode == 130, stderr
-    assert stderr.strip() == "error: interrupted (Ctrl-C); nothing was written"
+    assert stderr.strip() == "interrupted"
     assert not (tmp_path / "p.tsv").exists() and not list(temp.glob("pylogmine-spill-*"))

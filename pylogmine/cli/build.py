@@ -22,7 +22,7 @@ def build_with_progress(ws: "Workspace", names: Iterable[str] | None = None,
     from ..errors import DomainError, ViewError
 
     with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err_console, transient=False) as progress:
+                  console=err_console, transient=False, disable=not err_console.is_terminal) as progress:
         bars: dict[str, int] = {}
 
         def on_progress(stage: str, done: int, total: int) -> None:

@@ -35,7 +35,8 @@ def ingest(
     with open_workspace(db, must_exist=False, domain=domain) as ws:
         results: list[IngestResult] = []
         with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=err_console, transient=False) as progress:
+                      console=err_console, transient=False,
+                      disable=not err_console.is_terminal) as progress:  # bars on a terminal only
             bar = progress.add_task("ingest", total=len(matches))
             for group in matches.values():  # one match at a time, so the bar moves
                 try:

@@ -15,11 +15,11 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from ..build import FEATURE_VIEWS, materialize
-from ..dialects import DIALECTS
 from .app import app, choices, console, fail, open_workspace
 
-Dialect = choices("Dialect", tuple(DIALECTS))
+#: the engines of pylogmine.dialects.DIALECTS (named here so that `pylogmine -h` does not load sqlglot)
+DIALECT_NAMES = ("duckdb", "spark", "trino")
+Dialect = choices("Dialect", DIALECT_NAMES)
 
 # sqlglot, the renderer and the domain checker are imported by the commands that use them: every other
 # command (ingest above all) would pay ~0.1 s of start-up for them
@@ -33,6 +33,7 @@ def render(
 ) -> None:
     """Print the SQL of one view, rendered from the domain file."""
     from .. import views
+    from ..dialects import DIALECTS
     from ..domain import load_domain
 
     rendered = views.render(view, load_domain(domain))
@@ -53,6 +54,7 @@ def features(
     """Create the feature views and store perception, agent_view, belief and the datasets as tables in SCHEMA."""
     from .. import db as database
     from .. import views
+    from ..build import FEATURE_VIEWS, materialize
 
     database.identifier(schema, "schema", dotted=False)  # refused before the database is opened, never pasted into SQL
     with open_workspace(db, domain=domain) as ws:
