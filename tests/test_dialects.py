@@ -155,7 +155,6 @@ TRINO_REFUSES = {
     "agent_view_oracle": "untyped key-value",
     "belief_context": "untyped key-value",
     "belief_context_oracle": "descending with NULLs last",
-    "see_event": "the ASOF condition",
     "summary_tuple_leaf_count": "product",
     "world_model": "untyped key-value",
 }
