@@ -19,7 +19,7 @@ import duckdb
 import numpy as np
 import pandas as pd
 
-from ..errors import NotFoundError
+from ..errors import NotFoundError, ViewError
 from ..version import __version__
 from .clustering import (
     ALGORITHMS,
@@ -31,7 +31,7 @@ from .clustering import (
     write_labels,
 )
 from .config import ActionSpec, LearnConfig, Task, load_config
-from .data import Group, groups, load_dataset, split_indices
+from .data import Group, groups, load_dataset, relation_exists, split_indices
 from .explain import explain_fit
 from .features import FeatureSet
 from .goals import GoalFeature, fit_goal, label_scores
@@ -505,7 +505,17 @@ def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config
     unknown = [n for n in dict.fromkeys(needed) if n not in known]
     if unknown:
         raise LookupError(f"the learning flow reads {', '.join(unknown)}, which no view file of sql/ defines")
-    views.create_views(con, domain, list(dict.fromkeys(needed)))
+    if _has_matches(con):  # built from the matches' rows; with none there is nothing to build from
+        views.create_views(con, domain, list(dict.fromkeys(needed)))
+    ff = [fs.name for fs in parsed if fs.ff]
+    for spec in specs:  # a relation neither built nor stored is refused here, not skipped as a record
+        if not relation_exists(con, spec.dataset):
+            raise ViewError(f"the database has no view {spec.dataset} and no matches to build it from: "
+                            "ingest matches first (pylogmine ingest)")
+        if ff and spec.goal_view and not relation_exists(con, spec.goal_view):
+            raise ViewError(f"feature set {', '.join(ff)} needs the fast-forward labels of view {spec.goal_view}, "
+                            "which is not in the database and no matches are there to build it from: ingest "
+                            "matches first (pylogmine ingest)")
     if any(fs.prior for fs in parsed) and prior_run is None:
         from .prior import latest_run
 
@@ -567,6 +577,11 @@ def _load_groups(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], config
 
 def _has_log(con: duckdb.DuckDBPyConnection) -> bool:
     return bool(con.execute("select count(*) from information_schema.tables where table_name = 'log'").fetchone()[0])
+
+
+def _has_matches(con: duckdb.DuckDBPyConnection) -> bool:
+    """Whether the database holds an ingested match the views could be built from."""
+    return _has_log(con) and con.execute("select exists (select 1 from log)").fetchone()[0]
 
 
 def best_by_team(records: list[dict[str, Any]], metric: str = "r2",
