@@ -18,7 +18,8 @@ import duckdb
 import pytest
 
 import pylogmine
-from pylogmine.build import drop_materialised, materialize
+from pylogmine.build import build, drop_materialised, materialize
+from pylogmine.domain import load_domain
 
 CHAIN = ("see_event", "perception", "world_model", "agent_view", "belief_context", "belief")
 LAST_CYCLE = 400  # the copies keep the first 700 cycles: the chain is computed twice per copy
@@ -30,11 +31,15 @@ def _wrap(angle: float) -> float:
 
 @pytest.fixture
 def short_match(full_match_db: Path, tmp_path: Path):
-    """A copy of the match's first cycles with the chain saved as it was (schema `before`), for one change."""
+    """A copy of the match's first cycles with the chain saved as it was (schema `before`), for one change; the
+    chain's relations are views, so each recomputation reads the edited raw rows."""
     shutil.copy(full_match_db, tmp_path / "short.duckdb")
     con = duckdb.connect(str(tmp_path / "short.duckdb"))
     for table in ("env_state", "agent_state", "agent_action"):
         con.execute(f"delete from {table} where cycle > {LAST_CYCLE}")
+    # the chain as plain views over the raw rows (stored tables would keep the rows built before the edits), so
+    # `before` and every recomputation read what the copy's raw tables hold now
+    build(con, load_domain(), CHAIN, plain=True)
     con.execute("create schema before")
     materialize(con, CHAIN, into_schema="before")
     yield con
