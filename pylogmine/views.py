@@ -287,10 +287,16 @@ def _is_statement(sql: str) -> bool:
 
 
 def _statement(view: RenderedView) -> str:
-    schema = "" if view.build.schema == MAIN else f"create schema if not exists {view.build.schema};\n"
+    """The view's one statement; a view kept outside `main` needs its schema first (create_schema)."""
     if _is_statement(view.sql):
-        return schema + view.sql
-    return f"{schema}create or replace view {view.qualified} as\n{view.sql}"
+        return view.sql
+    return f"create or replace view {view.qualified} as\n{view.sql}"
+
+
+def create_schema(con: duckdb.DuckDBPyConnection, view: RenderedView) -> None:
+    """Create the schema a view is kept in, when it is not `main`."""
+    if view.build.schema != MAIN:
+        con.execute(f'create schema if not exists "{view.build.schema}"')
 
 
 def check(view: RenderedView) -> None:

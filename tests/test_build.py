@@ -183,7 +183,8 @@ def test_summary_views_read_the_built_action_symbols(cli_db: Path, tmp_path: Pat
     over the stored table each of them answers, and summary_measure agrees with what the command printed."""
     db = tmp_path / "summary.duckdb"
     shutil.copy(cli_db, db)
-    run = pylogmine_cli("summarize", "--db", str(db), "--team", "HELIOS_base", "--length", "3", "--k", "5")
+    run = pylogmine_cli("summarize", "--db", str(db), "--team", "HELIOS_base", "--length", "3", "--k", "5",
+                       "--json")
     assert run.returncode == 0, run.stderr
     printed = json.loads(run.stdout)
     names = ["summary_candidate_weight", "summary_generalisation", "summary_ground", "internal.summary_gts",

@@ -16,12 +16,18 @@ from pylogmine import views
 from pylogmine.build import FEATURE_VIEWS
 from pylogmine.dialects import to_dialect
 from pylogmine.domain import load_domain
+from pylogmine.errors import ViewError
 
 MINE = [
     "see_event", "perception", "world_model", "agent_view", "belief_context", "belief", "agent_view_oracle",
     "belief_context_oracle", "belief_oracle", "action_target", "decision_state",
     "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset",
 ]
+
+# what Spark cannot run, refused in one line: see_event's forward ASOF (the first step after a command)
+SPARK_REFUSES = {
+    "see_event": r"^view see_event cannot be written for spark: the ASOF condition .*only l\.k >= r\.k",
+}
 
 
 @pytest.mark.parametrize("name", MINE)
@@ -32,6 +38,10 @@ def test_view_parses_in_every_dialect_and_follows_the_conventions(name: str) -> 
     assert first.startswith(f"-- {name}: one row per ")
     assert "select * from final" in rendered.sql and "->" not in rendered.sql.replace("-->", "")
     assert sqlglot.parse_one(rendered.sql, read="duckdb") is not None
+    if name in SPARK_REFUSES:
+        with pytest.raises(ViewError, match=SPARK_REFUSES[name]):
+            to_dialect(rendered.sql, "spark", name)
+        return
     assert to_dialect(rendered.sql, "spark").strip()  # Trino's refusals: tests/test_dialects.py
     assert "ROUND_EVEN" not in to_dialect(rendered.sql, "spark").upper()
 
@@ -43,7 +53,9 @@ def test_views_exist_in_the_ingested_database(full_match_db: Path) -> None:
         kept = dict(con.execute("select name, kind from rendered_view").fetchall())
     assert set(MINE) <= have | tables and set(MINE) <= set(kept)
     # the header of each file decides: the heavy chain is stored, the rest are views
+    # (one blueprint, sql/datasets/{action}_dataset.sql, keeps every action's dataset as a table)
     assert {n for n in MINE if kept[n] == "table"} == {"agent_view", "belief", "action_target", "kick_dataset",
+                                                      "dash_dataset", "turn_dataset", "turn_neck_dataset",
                                                       "tackle_dataset"}
     assert all((n in tables) == (kept[n] == "table") for n in MINE)
 

@@ -55,6 +55,7 @@ def create_summary_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any] 
     for name in order:
         view = rendered[name]
         views.check(view)
+        views.create_schema(con, view)
         con.execute(views._statement(view))
     return order
 
