@@ -35,6 +35,7 @@ from .errors import NotFoundError, ViewError
 from .resources import sql_dir
 
 if TYPE_CHECKING:
+    import duckdb
     import jinja2
 
 #: A file named with this placeholder is a blueprint: one view per learned action of the domain
