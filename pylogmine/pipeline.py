@@ -267,7 +267,10 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         # 6. top-K summaries of each team's action windows
         teams = sorted({m.team_l for m in result.matches} | {m.team_r for m in result.matches})
         result.taxonomy = ws.sql("select child, parent from taxonomy_edge")
-        result.symbols = dict(ws.domain.get("symbols", {}))
+        # the legend reads each action's symbol parameters (those with a scale) from its [actions.<name>] table
+        result.symbols = {**ws.domain.get("symbols", {}), "actions": {
+            action: [p for p in spec.get("params", []) if "scale" in p]
+            for action, spec in ws.domain.get("actions", {}).items()}}
         report("summarize", 0, len(teams))
         for i, team in enumerate(teams):
             summary = ws.summarize(team, window, k=k)

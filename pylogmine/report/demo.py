@@ -90,11 +90,19 @@ def taxonomy_legend(edges: pd.DataFrame | None, symbols: dict[str, Any]) -> list
             levels = covers.get((action, i), {})
             scale = str(params[i - 1].get("scale", f"p{i}")) if i - 1 < len(params) else f"p{i}"
             scales.append({"scale": scale, "levels": [
-                {"name": name, "covers": " ".join(sorted(vals, key=float))}
+                {"name": name, "covers": _covered(vals)}
                 for name, vals in sorted(levels.items(), key=lambda kv: min(float(v) for v in kv[1]) if kv[1]
                                          else 0.0)]})
         out.append({"action": action, "shape": shape, "scales": scales})
     return out
+
+
+def _covered(values: set[str]) -> str:
+    """The finest values a level covers: all of them when few, else the range and how many."""
+    ordered = sorted(values, key=float)
+    if len(ordered) <= 6:
+        return " ".join(ordered)
+    return f"{ordered[0]} .. {ordered[-1]} ({len(ordered)} values)"
 
 
 def _patterns(r: Any) -> list[dict[str, Any]]:
