@@ -80,7 +80,7 @@ class Workspace:
     # -- sequence counting -----------------------------------------------------------------------
     def mine(self, min_support: int, gap: int = 0, max_len: int = 3, team: str | None = None,
              occurrences: bool = False, closed: bool = False) -> "pd.DataFrame":
-        """Count the generalised patterns of the action_symbol sequences (thesis ch. 7-8.1; pylogmine.mining).
+        """Count the generalised patterns of the action_symbol sequences (thesis ch. 7-8.1; pylogmine.sequences).
 
         The run is stored in the tables pattern_run and pattern; the frame is its patterns, most frequent first.
         """
