@@ -29,16 +29,16 @@ def tree_rss(pid: int) -> tuple[int, int]:
             except OSError:
                 continue
             children.setdefault(parent, []).append(int(entry))
-    own, others, todo = 0, 0, [pid]
-    while todo:
-        p = todo.pop()
+    own, others, stack = 0, 0, [pid]
+    while stack:
+        p = stack.pop()
         try:
             with open(f"/proc/{p}/status") as f:
                 rss = next((int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS")), 0)
         except OSError:
             rss = 0
         own, others = (rss, others) if p == pid else (own, others + rss)
-        todo += children.get(p, [])
+        stack += children.get(p, [])
     return own, others
 
 

@@ -235,16 +235,12 @@ def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterabl
     started, cpu = time.perf_counter(), time.process_time()
     built = plan(domain, names, plain)
     report = BuildReport(names=[v.name for v in built.views])
-    bar = con.execute("select current_setting('enable_progress_bar')").fetchone()[0]
-    con.execute("set enable_progress_bar = false")  # the caller draws one bar per stage
-    try:
+    with db.settings(con, enable_progress_bar=False):  # the caller draws one bar per stage
         foreign = _foreign(con, built)
         _create(con, built, report, progress, foreign)
         tables = [v for v in built.views if built.kind(v) == "table" and v.name not in foreign]
         if tables:
             _fill(con, built, tables, report, progress, None if log_ids is None else set(log_ids))
-    finally:
-        con.execute(f"set enable_progress_bar = {'true' if bar else 'false'}")
     report.seconds, report.cpu_seconds = time.perf_counter() - started, time.process_time() - cpu
     return report
 
@@ -346,38 +342,34 @@ def _fill(con: duckdb.DuckDBPyConnection, built: Plan, tables: list[RenderedView
     logs: dict[str, Any] = {}
     for rows in lacking.values():
         logs.update(rows)
+    lacking_ids = {name: {log for log, _ in rows} for name, rows in lacking.items()}
     totals = {name: len(rows) for name, rows in lacking.items()}
     done = dict.fromkeys(totals, 0)
     for name in totals:
         if progress and totals[name]:
             progress(name, 0, totals[name])
-    preserve = con.execute("select current_setting('preserve_insertion_order')").fetchone()[0]
-    con.execute("set preserve_insertion_order = false")  # row order means nothing here: write in parallel
-    try:
+
+    def one_done(name: str, rows: int) -> None:
+        done[name] += 1
+        report.matches[name] = report.matches.get(name, 0) + 1
+        report.rows[name] = report.rows.get(name, 0) + rows
+        if progress:
+            progress(name, done[name], totals[name])
+
+    with db.settings(con, preserve_insertion_order=False):  # row order means nothing here: write in parallel
         for log_id in [l for l, _ in con.execute("select log_id, stem from log order by stem, log_id").fetchall()]:
-            if log_id not in logs:
-                continue
-            todo = [t.name for t in tables if any(l == log_id for l, _ in lacking[t.name])]
-
-            def one_done(name: str, rows: int) -> None:
-                done[name] += 1
-                report.matches[name] = report.matches.get(name, 0) + 1
-                report.rows[name] = report.rows.get(name, 0) + rows
-                if progress:
-                    progress(name, done[name], totals[name])
-
-            _build_match(con, built, log_id, logs[log_id], todo, one_done)
-    finally:
-        con.execute(f"set preserve_insertion_order = {'true' if preserve else 'false'}")
+            if log_id in logs:
+                due = [t.name for t in tables if log_id in lacking_ids[t.name]]
+                _build_match(con, built, log_id, logs[log_id], due, one_done)
 
 
 def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, ingested_at: Any,
-                 todo: list[str], on_done: Callable[[str, int], None]) -> None:
-    """One match's rows of the tables in `todo`, each view they need computed once, in one transaction."""
+                 due: list[str], on_done: Callable[[str, int], None]) -> None:
+    """One match's rows of the tables in `due`, each view they need computed once, in one transaction."""
     views = built.by_name
-    targets = set(todo)
+    targets = set(due)
     needed: set[str] = set()
-    stack = list(todo)
+    stack = list(due)
     while stack:
         name = stack.pop()
         if name in needed:

@@ -11,7 +11,6 @@ import collections
 import json
 import math
 import shutil
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -210,11 +209,10 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
             for macro in team["macros"]:
                 planted[team["name"]] = macro["ranges"]
 
-    with pylogmine.open(db) as ws, tempfile.TemporaryDirectory(prefix="pylogmine-demo-") as scratch:
+    with pylogmine.open(db) as ws:  # its spill files go to the process's own temp folder (pylogmine.db)
         ws.con.execute("set memory_limit = ?", [memory_limit])
         for team, ranges in planted.items():  # the classes that hold every value the generator draws
             result.macros[team] = [macro_classes(ws.domain, ranges)]
-        ws.con.execute("set temp_directory = ?", [scratch])
         # 2. strict ingest (no lenient mode): the generated logs must load like real ones
         report("ingest", 0, matches)
         for i, m in enumerate(result.matches):
