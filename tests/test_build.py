@@ -45,11 +45,24 @@ def cli_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def plain_copy(db: Path, out: Path, domain: dict | None = None) -> Path:
-    """The same raw rows with every relation of sql/ a plain view: what a build must equal."""
+@pytest.fixture(scope="module")
+def tiny_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`pylogmine ingest` of the tiny match (277 cycles, 13 executed kicks)."""
+    path = tmp_path_factory.mktemp("tiny") / "tiny.duckdb"
+    run = pylogmine_cli("ingest", *files(TINY), "--db", str(path))
+    assert run.returncode == 0, run.stderr
+    return path
+
+
+def scratch_copy(db: Path, out: Path, domain: dict | None = None) -> Path:
+    """The same raw rows built from nothing: every stored table and build record dropped, then one build."""
     shutil.copy(db, out)
     with pylogmine.open(out) as ws:
-        build.build(ws.con, domain or load_domain(), plain=True)
+        for schema, name in ws.con.execute("select schema_name, name from rendered_view where kind = 'table'").fetchall():
+            ws.con.execute(f'drop table if exists "{schema}"."{name}"')
+        ws.con.execute("delete from rendered_view")
+        ws.con.execute("delete from built_log")
+        build.build(ws.con, domain or load_domain())
     return out
 
 
@@ -70,7 +83,7 @@ def differences(db: Path, reference: Path, domain: dict | None = None) -> dict[s
 
 
 def assert_equal_to_scratch(db: Path, tmp_path: Path, domain: dict | None = None) -> dict[str, tuple[int, int, int]]:
-    found = differences(db, plain_copy(db, tmp_path / "scratch.duckdb", domain), domain)
+    found = differences(db, scratch_copy(db, tmp_path / "scratch.duckdb", domain), domain)
     assert {name: d[1:] for name, d in found.items()} == {name: (0, 0) for name in found}, found
     return found
 
@@ -79,12 +92,8 @@ def test_duckdb_cli_reads_the_built_relations(cli_db: Path, tmp_path: Path) -> N
     cli = shutil.which("duckdb") or str(Path(sys.executable).parent / "duckdb")
     version = subprocess.run([cli, "--version"], capture_output=True, text=True, check=True).stdout
     assert version.startswith("v1.5."), version  # the README's claim: the 1.5.x CLI opens the files
-    reference = plain_copy(cli_db, tmp_path / "scratch.duckdb")
-    with duckdb.connect(str(reference), read_only=True) as con:
-        expected = {r: con.execute(f"select count(*) from {r}").fetchone()[0] for r in CLI_RELATIONS}
     # hand-checked sizes of this match: 1,149 shows x 22 players x 24 other objects; 177 executed kicks
-    assert expected["perception"] == 1149 * 22 * 24 and expected["kick_outcome"] == 177
-    assert expected["team_summary"] == 2 and expected["kick_dataset"] == 177
+    expected = {"perception": 1149 * 22 * 24, "kick_outcome": 177, "team_summary": 2, "kick_dataset": 177}
     query = " union all ".join(f"select '{r}', count(*) from {r}" for r in CLI_RELATIONS)
     run = subprocess.run([cli, "-readonly", "-csv", "-noheader", str(cli_db), "-c", query + ";"],
                          capture_output=True, text=True, timeout=300)
@@ -139,8 +148,6 @@ def test_reingest_replace_and_a_removed_match_keep_the_rows_consistent(cli_db: P
     shutil.copy(cli_db, db)
     again = pylogmine_cli("ingest", *files(SHORT), "--db", str(db))
     assert again.returncode == 0 and "already loaded" in again.stdout
-    replaced = pylogmine_cli("ingest", *files(SHORT), "--db", str(db), "--replace")
-    assert replaced.returncode == 0 and "replaced" in replaced.stdout and "built 1 match(es)" in replaced.stderr
     alone = pylogmine_cli("ingest", *files(TINY, "rcl"), "--db", str(db))
     assert alone.returncode == 0, alone.stderr
     with duckdb.connect(str(db), read_only=True) as con:
@@ -148,6 +155,8 @@ def test_reingest_replace_and_a_removed_match_keep_the_rows_consistent(cli_db: P
         assert con.execute("select count(*) from action_symbol where log_id = ?", [old]).fetchone()[0] > 0
     both = pylogmine_cli("ingest", *files(TINY), "--db", str(db), "--replace")
     assert both.returncode == 0, both.stderr
+    replaced = pylogmine_cli("ingest", *files(TINY), "--db", str(db), "--replace")
+    assert replaced.returncode == 0 and "replaced" in replaced.stdout and "built 1 match(es)" in replaced.stderr
     with duckdb.connect(str(db), read_only=True) as con:
         assert con.execute("select count(*) from log").fetchone()[0] == 2
         left = con.execute("select count(*) from built_log where log_id = ?", [old]).fetchone()[0]
@@ -156,12 +165,12 @@ def test_reingest_replace_and_a_removed_match_keep_the_rows_consistent(cli_db: P
                             "where b.ingested_at <> l.ingested_at").fetchone()[0]
         assert stale == 0
     found = assert_equal_to_scratch(db, tmp_path)
-    assert found["kick_outcome"][0] > 177 and found["agent_view"][0] == (1149 * 22 + 343 * 11)
+    assert found["kick_outcome"][0] == 177 + 13 and found["agent_view"][0] == (1149 * 22 + 343 * 11)
 
 
-def test_a_changed_domain_file_changes_the_views_after_build(cli_db: Path, tmp_path: Path) -> None:
+def test_a_changed_domain_file_changes_the_views_after_build(tiny_db: Path, tmp_path: Path) -> None:
     db = tmp_path / "domain.duckdb"
-    shutil.copy(cli_db, db)
+    shutil.copy(tiny_db, db)
     edited = tmp_path / "robocup.toml"
     edited.write_text(domain_path().read_text() + '\n[[beliefs]]\nname = "ball_ahead"\ntype = "bool"\n'
                       'description = "the ball is 20 m or more into the opponent half"\nexpr = "ball_x >= 20"\n')
@@ -172,7 +181,7 @@ def test_a_changed_domain_file_changes_the_views_after_build(cli_db: Path, tmp_p
     domain = load_domain(edited)
     with duckdb.connect(str(db), read_only=True) as con:
         ahead, kicks = con.execute("select count(*) filter (where b_ball_ahead), count(*) from kick_dataset").fetchone()
-        assert kicks == 177 and 0 < ahead < kicks
+        assert kicks == 13 and ahead == 2  # hand-checked: 2 of the 13 kicks with the ball at x >= 20
         assert con.execute("select count(*) filter (where b_ball_ahead <> (ball_x >= 20)) from belief_context "
                            "join belief using (log_id, cycle, stopped, side, unum)").fetchone()[0] == 0
     assert_equal_to_scratch(db, tmp_path, domain)
