@@ -275,7 +275,8 @@ def _asof_join(select: exp.Select, view: str, dialect: Dialect) -> exp.Expressio
     `from l asof [left] join r on l.e = r.e and l.k >= r.k` picks, per row of l, the row of r with the greatest
     r.k <= l.k (one row, whichever of equal keys). Over one stream of both sides' keys, ordered by key with r's
     keys first at a tie, the running max of r's keys is that match for every key of l; r is reduced to one row per
-    (e, k); then two equi-joins bring the matched r row. `>` puts l's keys first at a tie instead.
+    (e, k); then two equi-joins bring the matched r row. `>` puts l's keys first at a tie instead. `l.k <= r.k`
+    and `l.k < r.k` look forward: the same stream in descending key order, and the running min.
     """
     node = select.args["joins"][0]
     if not _is_asof(node) or sum(_is_asof(j) for j in select.args["joins"]) > 1:
@@ -318,12 +319,12 @@ def _asof_join(select: exp.Select, view: str, dialect: Dialect) -> exp.Expressio
         kind = type(cond)
         if flipped:
             kind = {exp.LTE: exp.GTE, exp.LT: exp.GT, exp.GTE: exp.LTE, exp.GT: exp.LT}.get(kind, kind)
-        if kind not in (exp.GTE, exp.GT) or inequality is not None:
-            raise dialect.refuse(view, f"the ASOF condition {cond.sql('duckdb')} (only l.k >= r.k or l.k > r.k)")
-        inequality = (lhs, rhs, kind is exp.GT)
+        if kind not in (exp.GTE, exp.GT, exp.LTE, exp.LT) or inequality is not None:
+            raise dialect.refuse(view, f"the ASOF condition {cond.sql('duckdb')} (one inequality of l.k and r.k)")
+        inequality = (lhs, rhs, kind in (exp.GT, exp.LT), kind in (exp.LTE, exp.LT))
     if inequality is None:
         raise dialect.refuse(view, "an ASOF join without an inequality")
-    lkey, rkey, strict = inequality
+    lkey, rkey, strict, forward = inequality
     g = dialect.sqlglot_name
 
     def sql(e: exp.Expression) -> str:
@@ -335,12 +336,13 @@ def _asof_join(select: exp.Select, view: str, dialect: Dialect) -> exp.Expressio
     l_cols = ", ".join([f"{sql(a)} as {eq_names[i]}" for i, (a, _) in enumerate(equal)] + [f"{sql(lkey)} as __asof_k"])
     r_cols = ", ".join([f"{sql(b)} as {eq_names[i]}" for i, (_, b) in enumerate(equal)] + [f"{sql(rkey)} as __asof_k"])
     partition = f"partition by {', '.join(eq_names)} " if n else ""
-    # at a tie of keys the r key (side 0) comes before the l key (side 1) for >=, after it for >
+    # at a tie of keys the r key (side 0) comes before the l key (side 1) for >= and <=, after it for > and <
     l_side, r_side = (0, 1) if strict else (1, 0)
+    nearest, order = ("min", "__asof_k desc nulls last") if forward else ("max", "__asof_k nulls last")
     matched = (
         f"select {', '.join(eq_names + ['__asof_k'])}, __asof_match from ("
-        f" select *, max(case when __asof_side = {r_side} then __asof_k end) over ({partition}"
-        f"order by __asof_k, __asof_side rows between unbounded preceding and current row) as __asof_match from ("
+        f" select *, {nearest}(case when __asof_side = {r_side} then __asof_k end) over ({partition}"
+        f"order by {order}, __asof_side rows between unbounded preceding and current row) as __asof_match from ("
         f" select distinct {l_cols}, {l_side} as __asof_side from {left_src}"
         f" union all select {r_cols}, {r_side} as __asof_side from {right_src}"
         f" ) as __asof_stream ) as __asof_ordered where __asof_side = {l_side}"

@@ -99,13 +99,15 @@ ASOF = (
 def test_asof_join_is_an_equi_join_on_the_matched_key() -> None:
     out = spark(ASOF)
     assert "ASOF" not in out.upper().replace("__ASOF", "")
-    assert "MAX(CASE WHEN __asof_side = 0 THEN __asof_k END) OVER ( PARTITION BY __asof_e0 ORDER BY __asof_k, __asof_side" in out
+    assert ("MAX(CASE WHEN __asof_side = 0 THEN __asof_k END) OVER (PARTITION BY __asof_e0 ORDER BY __asof_k NULLS "
+            "LAST, __asof_side") in out.replace("( ", "(")
     assert "select takes *" in refused("select * from c asof left join s on c.g = s.g and c.k >= s.k")
-    assert "only l.k >= r.k" in refused("select c.id from c asof join s on c.g = s.g and c.k <= s.k")
+    assert "one inequality" in refused("select c.id from c asof join s on c.g = s.g and c.k <= s.k and c.k < s.k")
+    assert "without an inequality" in refused("select c.id from c asof join s on c.g = s.g")
 
 
-@pytest.mark.parametrize("strict", [False, True])
-def test_asof_rewrite_gives_duckdbs_rows(strict: bool) -> None:
+@pytest.mark.parametrize("op", [">=", ">", "<=", "<", "s.k < c.k"])
+def test_asof_rewrite_gives_duckdbs_rows(op: str) -> None:
     """A brute-force check: the rewritten SQL (plain joins and a window, which DuckDB also runs) against DuckDB's
     own ASOF join, on random streams with repeated keys, NULL keys and groups without a match."""
     rng = random.Random(7)
@@ -117,11 +119,43 @@ def test_asof_rewrite_gives_duckdbs_rows(strict: bool) -> None:
     # one label per (g, k), so "whichever of equal keys" cannot differ between the two forms
     keys = {(rng.randint(0, 2), rng.choice([None, *range(0, 40, 3)])) for _ in range(60)}
     con.executemany("insert into s values (?, ?, ?)", [(g, k, f"{g}:{k}") for g, k in keys for _ in range(2)])
-    sql = ASOF.replace(">=", ">") if strict else ASOF
+    sql = ASOF.replace("c.k >= s.k", op if " " in op else f"c.k {op} s.k")
     rewritten = to_dialect(sql, "trino")
     expected = con.execute(sql).fetchall()
     assert con.execute(rewritten).fetchall() == expected
     assert len(expected) == 300 and sum(row[2] is None for row in expected) > 10
+
+
+@pytest.mark.parametrize("view", ["see_event", "executed_action"])
+def test_asof_rewrite_of_a_real_view_gives_its_rows(view: str, tmp_path) -> None:
+    """The views with an ASOF join (see_event's looks forward, executed_action's back), with only that join
+    rewritten and written back as DuckDB SQL, give the view's own rows on a real match."""
+    import sqlglot
+
+    import pylogmine
+    from pylogmine import dialects
+    from pylogmine.build import build
+
+    from conftest import ROBOCUP
+
+    stem = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
+    with pylogmine.open(tmp_path / "m.duckdb") as ws:
+        ws.ingest([stem.with_suffix(".rcg.gz"), stem.with_suffix(".rcl.gz")])
+        build(ws.con, ws.domain, [view], plain=True)
+        duckdb_dialect = dialects.DuckDBDialect()
+
+        def asof_only(node):
+            if isinstance(node, sqlglot.exp.Select) and any(dialects._is_asof(j) for j in node.args.get("joins") or []):
+                return dialects._asof_join(node, view, duckdb_dialect)
+            return None
+
+        tree = sqlglot.parse_one(views.render(view, ws.domain).sql, read=dialects._Reader)
+        rewritten = dialects._post_order(tree, asof_only).sql(dialect="duckdb")
+        assert "asof" not in rewritten.lower().replace("__asof", "")
+        rows = ws.con.execute(f"select count(*) from {view}").fetchone()[0]
+        extra = ws.con.execute(f"select count(*) from (({rewritten}) except all (from {view}))").fetchone()[0]
+        lost = ws.con.execute(f"select count(*) from ((from {view}) except all ({rewritten}))").fetchone()[0]
+    assert rows > 1000 and (extra, lost) == (0, 0)
 
 
 def test_recursive_cte_imports_are_dropped_and_union_refused() -> None:
@@ -158,10 +192,8 @@ TRINO_REFUSES = {
     "summary_tuple_leaf_count": "product",
     "world_model": "untyped key-value",
 }
-#: views the Spark dialect refuses (an ASOF join on a strict inequality written the other way round)
-SPARK_REFUSES = {
-    "see_event": "the ASOF condition s.step_key > c.step_key",
-}
+#: views the Spark dialect refuses (none today: a view that cannot be written faithfully is named here)
+SPARK_REFUSES: dict[str, str] = {}
 
 #: what must never reach Spark: DuckDB-only syntax or a function Spark reads differently
 UNSAFE_IN_SPARK = {
