@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -92,6 +93,53 @@ def test_a_bad_edit_elsewhere_is_refused(tmp_path: Path, name: str) -> None:
     old, new, message = BAD_EDITS[name]
     with pytest.raises(DomainError, match=message):
         load_domain(_edited(tmp_path, old, new))
+
+
+# settings that multiply the rendered SQL (slots per side, scan levels) or are packed into it (3-bit counter digits,
+# nested ticks): (text in the default domain file, its replacement, the message after the file's path)
+OUT_OF_RANGE = {
+    "more players than a side": ("max_unum = 11", "max_unum = 3000", "agent_view.max_unum: an integer from 1 to 11 "
+                                 "(the most players of one side in soccer simulation is 11), got 3000"),
+    "no player": ("max_unum = 11", "max_unum = 0", "agent_view.max_unum: an integer from 1 to 11 "
+                  "(the most players of one side in soccer simulation is 11), got 0"),
+    "a string": ("max_unum = 11", 'max_unum = "11"', "agent_view.max_unum: an integer from 1 to 11 "
+                 "(the most players of one side in soccer simulation is 11), got '11'"),
+    "scan levels": ("doubling_levels = 15", "doubling_levels = 1000", "perception.see.doubling_levels: an integer "
+                    "from 1 to 24 (2^24 steps per player is a week of play; each level is one more pass), got 1000"),
+    "send interval": ("wide = 3 }", "wide = 9 }", "perception.see.synch_interval.wide: an integer from 1 to 8 "
+                      "(the send counter holds 0 to 7), got 9"),
+    "ticks per step": ("async_ticks = [3, 2, 3]", "async_ticks = [3, 2, 30]",
+                       "perception.see.async_ticks[2]: an integer from 1 to 3, got 30"),
+    "a slot feature twice": ('{ name = "y", column = "y", angle = false },',
+                             '{ name = "y", column = "y", angle = false }, { name = "y2", column = "y", angle = false },',
+                             "agent_view.slot_features[4] 'y2': column 'y' is already slot_features[3]"),
+}
+
+
+@pytest.mark.parametrize("name", list(OUT_OF_RANGE))
+def test_a_size_outside_the_domain_is_refused_with_its_range(tmp_path: Path, name: str) -> None:
+    old, new, message = OUT_OF_RANGE[name]
+    path = _edited(tmp_path, old, new)
+    with pytest.raises(DomainError) as caught:
+        load_domain(path)
+    assert str(caught.value) == f"{path}: {message}"
+
+
+def test_max_unum_sets_the_slots_of_each_side(tmp_path: Path) -> None:
+    """Teammate slots are one fewer than the side's players (the agent itself is not one), opponents all of them."""
+    from pylogmine import views
+
+    def slots(domain_file: Path | None) -> dict[tuple[str, str], int]:
+        sql = views.render("agent_view", load_domain(domain_file)).sql
+        found: dict[tuple[str, str], int] = {}
+        for order, kind, n in re.findall(r"\b(s|ord|unum)_(tm|op)(\d+)_dist\b", sql):
+            found[(order, kind)] = max(found.get((order, kind), 0), int(n))
+        return found
+
+    assert slots(None) == {("s", "tm"): 10, ("s", "op"): 11, ("ord", "tm"): 10, ("ord", "op"): 11,
+                           ("unum", "tm"): 11, ("unum", "op"): 11}
+    assert slots(_edited(tmp_path, "max_unum = 11", "max_unum = 5")) == {
+        ("s", "tm"): 4, ("s", "op"): 5, ("ord", "tm"): 4, ("ord", "op"): 5, ("unum", "tm"): 5, ("unum", "op"): 5}
 
 
 def test_helpers_expand_to_plain_sql() -> None:

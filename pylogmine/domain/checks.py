@@ -38,10 +38,29 @@ TASK_KINDS = ("regression", "classification")
 
 _FLAG = re.compile(r"^[A-Za-z0-9_]+$")
 
+#: rcssserver's MAX_PLAYER: the most players one side fields, goalie included. agent_view.max_unum sets how many
+#: slots per side the agent views have (their SQL grows with it: 3000 rendered 7 MB in a minute), so it is bounded.
+MAX_PLAYERS_PER_SIDE = 11
+#: perception.see.doubling_levels: the send counter's scan handles 2^levels steps per player, one window pass and
+#: two CTEs per level. 24 covers 2^24 ticks of 37.5 ms (a week of play); a match has fewer than 2^15.
+MAX_DOUBLING_LEVELS = 24
+#: the send counter's values are 3-bit digits (0..7), so an interval (steps or ticks per visual) is at most 8
+MAX_SEND_INTERVAL = 8
+#: see_event composes a step's counter calls as up to 3 nested ticks (a step of the 300 ms loop holds 2 or 3)
+MAX_TICKS_PER_STEP = 3
+
 
 def is_number(value: Any) -> bool:
     """A finite int or float (not a bool): what may go into SQL as a plain number."""
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _integer(value: Any, where: str, low: int, high: int | None = None, why: str = "") -> int:
+    """An integer setting within [low, high] (no upper bound: None); `why` says where the bound comes from."""
+    if not isinstance(value, int) or isinstance(value, bool) or value < low or (high is not None and value > high):
+        allowed = f"an integer from {low} to {high}" if high is not None else f"an integer of at least {low}"
+        raise DomainError(f"{where}: {allowed}{f' ({why})' if why else ''}, got {value!r}")
+    return value
 
 
 def _name(value: Any, where: str, what: str = "names are lower-case identifiers") -> str:
@@ -93,6 +112,7 @@ def check_numbers(domain: Mapping[str, Any], path: Path) -> None:
                 raise DomainError(f"{path}: perception.view_width.{mode}.{name!r}: width names are lower-case identifiers")
             if not is_number(width) or not 0 < width <= 360:
                 raise DomainError(f"{path}: perception.view_width.{mode}.{name} must be degrees in (0, 360]")
+    check_see(perception.get("see", {}), path)
     for i, fade in enumerate(perception.get("identity_fade", [])):
         for key in ("min_protocol", "unum_far", "unum_too_far", "team_far", "team_too_far"):
             if not is_number(fade.get(key)):
@@ -101,6 +121,28 @@ def check_numbers(domain: Mapping[str, Any], path: Path) -> None:
             raise DomainError(f"{path}: perception.identity_fade[{i}]: a too_far distance must exceed its far one")
         if not isinstance(fade.get("team_always_known", False), bool):
             raise DomainError(f"{path}: perception.identity_fade[{i}].team_always_known must be true or false")
+
+
+def check_see(see: Mapping[str, Any], path: Path) -> None:
+    """[perception.see]: the numbers sql/perception/see_event.sql unrolls into its SQL or packs into 3-bit digits."""
+    where = f"{path}: perception.see"
+    if "doubling_levels" in see:
+        _integer(see["doubling_levels"], f"{where}.doubling_levels", 1, MAX_DOUBLING_LEVELS,
+                 f"2^{MAX_DOUBLING_LEVELS} steps per player is a week of play; each level is one more pass")
+    if "synch_min_protocol" in see:
+        _integer(see["synch_min_protocol"], f"{where}.synch_min_protocol", 0)
+    for key in ("synch_interval", "async_interval"):
+        intervals = see.get(key, {})
+        if not isinstance(intervals, Mapping):
+            raise DomainError(f"{where}.{key}: a table of view width = steps per visual")
+        for name, n in intervals.items():
+            _name(name, f"{where}.{key}.{name!r}", "width names are lower-case identifiers")
+            _integer(n, f"{where}.{key}.{name}", 1, MAX_SEND_INTERVAL, "the send counter holds 0 to 7")
+    ticks = see.get("async_ticks", [3, 2, 3])
+    if not isinstance(ticks, list) or len(ticks) != 3:
+        raise DomainError(f"{where}.async_ticks: three numbers of ticks, one per step of the 300 ms loop")
+    for i, n in enumerate(ticks):
+        _integer(n, f"{where}.async_ticks[{i}]", 1, MAX_TICKS_PER_STEP)
 
 
 def compile_world(domain: Mapping[str, Any], path: Path) -> Compiled:
@@ -137,18 +179,24 @@ def compile_world(domain: Mapping[str, Any], path: Path) -> Compiled:
     perceived = compile_expression(
         agent_view.get("perceived", "visible"), perception_columns, f"{path}: agent_view.perceived"
     )
-    for i, feature in enumerate(agent_view.get("slot_features", [])):
-        where = f"{path}: agent_view.slot_features[{i}]"
-        _name(feature.get("name"), where, "name must be a lower-case identifier")
-        if feature.get("column") not in perception_columns:
-            raise DomainError(f"{where}: column {feature.get('column')!r} is not a perception column")
+    # each slot feature is a column of every slot (~64 columns with 11 a side): names and columns are used once,
+    # so their number is bounded by the perception columns
+    read: dict[str, int] = {}
+    for where, feature, name in _named(agent_view.get("slot_features", []), "name",
+                                       f"{path}: agent_view.slot_features", "slot feature"):
+        column = feature.get("column")
+        if column not in perception_columns:
+            raise DomainError(f"{where}: column {column!r} is not a perception column")
+        if column in read:
+            raise DomainError(f"{where}: column {column!r} is already slot_features[{read[column]}]")
+        read[column] = len(read)
         if not isinstance(feature.get("angle", False), bool):
             raise DomainError(f"{where}: angle must be true or false")
     for order in agent_view.get("orders", []):
         if order not in ("recency", "unum", "distance"):
             raise DomainError(f"{path}: agent_view.orders: {order!r} is not 'recency', 'unum' or 'distance'")
-    if not isinstance(agent_view.get("max_unum", 11), int) or isinstance(agent_view.get("max_unum", 11), bool):
-        raise DomainError(f"{path}: agent_view.max_unum must be an integer")
+    _integer(agent_view.get("max_unum", MAX_PLAYERS_PER_SIDE), f"{path}: agent_view.max_unum", 1,
+             MAX_PLAYERS_PER_SIDE, f"the most players of one side in soccer simulation is {MAX_PLAYERS_PER_SIDE}")
 
     check_actions(domain, path)
     targets: dict[str, Sql] = {}
