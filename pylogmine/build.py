@@ -165,11 +165,18 @@ class ViewStatus:
     comment: str = ""
 
 
+def _gone_logs(con: duckdb.DuckDBPyConnection) -> dict[str, int]:
+    """Per table, how many matches it holds rows of that are no longer in `log` (the next build deletes them)."""
+    return dict(con.execute(
+        "select name, count(distinct log_id) from built_log where log_id not in (select log_id from log) group by name"
+    ).fetchall())
+
+
 def status(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str] | None = None
            ) -> list[ViewStatus]:
     """Whether each view (default: all) and what it reads is built and current, without changing anything."""
     built = plan(domain, names)
-    relations, records = _relations(con), _records(con)
+    relations, records, gone = _relations(con), _records(con), _gone_logs(con)
     out = []
     for view in built.views:
         kind, fp = built.kind(view), built.fingerprints[view.name]
@@ -182,21 +189,41 @@ def status(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterab
         elif record[2] != fp or record[1] != kind or record[0] != view.build.schema:
             state, detail = "stale", "its SQL, the domain file or pylogmine changed since it was built"
         elif kind == "table":
-            lacking = len(_missing_logs(con, view.name, fp))
-            state, detail = ("partial", f"{lacking} match(es) not built") if lacking else ("fresh", "")
+            lacking, removed = len(_missing_logs(con, view.name, fp)), gone.get(view.name, 0)
+            details = []
+            if lacking:
+                details.append(f"{lacking} match(es) not built")
+            if removed:
+                details.append(f"rows of {removed} match(es) no longer loaded")
+            state, detail = ("partial", ", ".join(details)) if details else ("fresh", "")
         else:
             state, detail = "fresh", ""
         out.append(ViewStatus(view.name, view.build.schema, kind, state, detail, view.grain))
     return out
 
 
-def require_fresh(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str],
-                  command: str) -> None:
-    """Refuse to read views that are not built and current: say which ones and the command that builds them."""
-    bad = [s for s in status(con, domain, names) if s.state != "fresh"]
+def require_fresh(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str] | None,
+                  command: str, why: str = "") -> list[ViewStatus]:
+    """Refuse to read views that are not built and current: say which ones and the command that builds them
+    (`why` goes before the list: what keeps the caller from building them itself). Returns their status."""
+    states = status(con, domain, names)
+    bad = [s for s in states if s.state != "fresh"]
     if bad:
         listed = ", ".join(f"{s.name} ({s.state})" for s in bad[:6]) + (" ..." if len(bad) > 6 else "")
-        raise ViewError(f"{listed}: run `{command}` first")
+        raise ViewError(f"{why}{listed}: run `{command}` first")
+    return states
+
+
+def build_command(con: duckdb.DuckDBPyConnection, domain: dict[str, Any]) -> str:
+    """The `pylogmine build` command line that brings this database's views up to date for this domain."""
+    import shlex
+
+    from .domain import domain_path
+
+    path = db.database_path(con) or "DB.duckdb"
+    chosen = getattr(domain, "path", None)
+    option = f" --domain {shlex.quote(str(chosen))}" if chosen is not None and chosen != domain_path() else ""
+    return f"pylogmine build --db {shlex.quote(path)}{option}"
 
 
 # -- building --------------------------------------------------------------------------------------------------------
@@ -219,8 +246,12 @@ def create_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
     """Bring the named views (default: all) and what they read up to date; return their names in creation order.
 
     Views are (re)created, tables built for the matches they lack; what is already fresh is left as it is, so
-    calling this before every read costs a render and a few catalog queries.
+    calling this before every read costs a render and a few catalog queries. A database attached read-only
+    cannot be built: there the views must be fresh already, else the error names the command that builds them.
     """
+    if db.is_read_only(con):
+        why = f"{db.database_path(con)} is read-only, so it cannot build what this needs: "
+        return [s.name for s in require_fresh(con, domain, names, build_command(con, domain), why)]
     return build(con, domain, names).names
 
 

@@ -7,18 +7,16 @@ which ran so an old file is migrated forward and a newer one is refused instead 
 Every connection is opened the same way (`duckdb_connection`): DuckDB never installs or loads an extension
 by itself (a `--db md:x` or `s3://...` would otherwise reach the network), its memory is capped
 (`memory_limit`: PYLOGMINE_MEMORY_LIMIT, default half the machine's memory and at most 8 GB) and it spills
-into a private folder of the system temp directory that is removed when the process exits (DuckDB's default
-is `.tmp` in the working directory). Code that changes a setting for one step does it with `settings(...)`,
+into this process's folder of the system temp directory (pylogmine.spill: removed on any exit; DuckDB's default
+is `.tmp` in the working directory). A command that only reads opens a file it may not write read-only
+(`connect_reading`), so reads work on a write-protected file or folder. Code that changes a setting for one step does it with `settings(...)`,
 which puts back what it changed, also after a failure.
 """
 
 from __future__ import annotations
 
-import atexit
 import os
 import re
-import shutil
-import tempfile
 import weakref
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -29,6 +27,7 @@ import duckdb
 
 from .errors import DatabaseError, OptionError, SchemaError
 from .resources import migrations_dir
+from .spill import spill_folder
 
 STORAGE_COMPATIBILITY = "v1.5.0"
 _MIGRATION_NAME = re.compile(r"^(\d{4})_([a-z0-9_]+)\.sql$")
@@ -46,7 +45,6 @@ _OTHER_FORMATS = {".sqlite", ".sqlite3", ".db3", ".parquet", ".csv", ".json", ".
 #: bytes 8-11 of every DuckDB database file
 _DUCKDB_MAGIC = b"DUCK"
 _memory_override: str | None = None
-_spill_folder: Path | None = None
 #: every connection this process opened and has not dropped: what Ctrl-C interrupts
 _open: "weakref.WeakSet[duckdb.DuckDBPyConnection]" = weakref.WeakSet()
 
@@ -76,15 +74,6 @@ def memory_limit() -> str:
     except (AttributeError, ValueError, OSError):
         physical = 2 * MAX_DEFAULT_MEMORY
     return f"{min(MAX_DEFAULT_MEMORY, physical // 2) // 1024**2}MB"
-
-
-def spill_folder() -> Path:
-    """This process's folder for DuckDB's spill files, in the system temp directory, removed at exit."""
-    global _spill_folder
-    if _spill_folder is None or not _spill_folder.is_dir():
-        _spill_folder = Path(tempfile.mkdtemp(prefix="pylogmine-spill-"))
-        atexit.register(shutil.rmtree, _spill_folder, True)
-    return _spill_folder
 
 
 def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.DuckDBPyConnection:
@@ -202,8 +191,8 @@ def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.D
         path = None
     if path is not None:
         path = check_location(path)
-        if not read_only and path.exists() and not os.access(path, os.W_OK):
-            raise DatabaseError(f"{path}: the database is read-only (this command writes to it)")
+        if not read_only:
+            _check_writable(path)
     con = duckdb_connection()
     name = "memory"
     if path is not None:
@@ -226,6 +215,40 @@ def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.D
         migrate(con)
     con.complete()  # a fetchone() above leaves its result open, and DuckDB 2 then refuses con.sql(...)
     return con
+
+
+def writable(path: str | Path) -> bool:
+    """Whether this process may write the database: the file, and its folder (DuckDB writes `<file>.wal` there
+    and removes it at each checkpoint)."""
+    path = Path(path)
+    return os.access(path, os.W_OK) and os.access(path.parent, os.W_OK | os.X_OK)
+
+
+def _check_writable(path: Path) -> None:
+    if path.exists() and not os.access(path, os.W_OK):
+        raise DatabaseError(f"{path}: the database is read-only (this command writes to it)")
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        what = "writes to the database" if path.exists() else "creates the database"
+        raise DatabaseError(f"{path}: its folder is read-only (this command {what}, and DuckDB keeps "
+                            f"{path.name}.wal beside it)")
+
+
+def connect_reading(path: str | Path) -> duckdb.DuckDBPyConnection:
+    """A database for a command that only reads: read-write when this process may write it (a read may build
+    a view first), read-only when it may not, where a view that needs a build is refused with the command."""
+    return connect(path, read_only=Path(path).exists() and not writable(path))
+
+
+def is_read_only(con: duckdb.DuckDBPyConnection) -> bool:
+    """Whether the connection's current database is attached read-only."""
+    rows = con.execute("select readonly from duckdb_databases() where database_name = current_database()").fetchall()
+    return bool(rows and rows[0][0])
+
+
+def database_path(con: duckdb.DuckDBPyConnection) -> str | None:
+    """The file of the connection's current database (None in memory)."""
+    rows = con.execute("select path from duckdb_databases() where database_name = current_database()").fetchall()
+    return rows[0][0] if rows and rows[0][0] else None
 
 
 def _first_line(error: BaseException) -> str:

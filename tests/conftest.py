@@ -18,9 +18,12 @@ import pytest
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 ROBOCUP = SHARED_DATA / "robocup"
 FULL_MATCH = ROBOCUP / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
+#: 277 cycles of a real match in which only the left team connected: the shortest built database with sequences
+SHORT_MATCH = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
 
 #: names by which a test or fixture reaches ../shared/data
-REAL_DATA_NAMES = ("SHARED_DATA", "ROBOCUP", "FULL_MATCH", "shared_data", "full_match_db", "features_con")
+REAL_DATA_NAMES = ("SHARED_DATA", "ROBOCUP", "FULL_MATCH", "SHORT_MATCH", "shared_data", "full_match_db",
+                   "short_match_db", "features_con")
 #: modules whose tests run a whole pipeline or many fits (minutes of CPU on a shared machine)
 SLOW_MODULES = {"test_demo", "test_learn_real"}
 
@@ -132,6 +135,23 @@ def full_match_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("full") / "full.duckdb"
     with pylogmine.open(path) as ws:
         ws.ingest([FULL_MATCH.with_suffix(".rcg.gz"), FULL_MATCH.with_suffix(".rcl.gz")])
+        ws.build_views()
+    return path
+
+
+@pytest.fixture(scope="session")
+def short_match_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """SHORT_MATCH (rcg + rcl) ingested and every view built, once per test session (~20 s of CPU).
+
+    Tests open it read-only or copy it; never write to it.
+    """
+    if not SHORT_MATCH.with_suffix(".rcg.gz").is_file():
+        pytest.skip(f"the real match {SHORT_MATCH.name} is not in the shared data folder")
+    import pylogmine
+
+    path = tmp_path_factory.mktemp("short") / "short.duckdb"
+    with pylogmine.open(path) as ws:
+        ws.ingest([SHORT_MATCH.with_suffix(".rcg.gz"), SHORT_MATCH.with_suffix(".rcl.gz")])
         ws.build_views()
     return path
 

@@ -1,4 +1,4 @@
-"""The views on Spark give DuckDB's rows: one short real match, exported as Parquet, chained on local[2] with ANSI on.
+"""The views on Spark give DuckDB's rows: one short real match (conftest's short_match_db), exported as Parquet, chained on local[2] with ANSI on.
 
 Each view is computed on Spark from the Parquet Spark wrote for the views before it (the runner's own path), and
 compared with DuckDB's view on the same match: order-insensitive, NULLs equal, floats to 1e-9. Spark is slow to
@@ -18,9 +18,6 @@ import pytest
 
 from pylogmine.engines.parquet import RAW_TABLES, export_parquet
 
-from conftest import ROBOCUP
-
-SHORT = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
 
 #: the views behind the construct classes, with what they need (compared too): ASOF (executed_action), the symbol
 #: levels and segments (action_symbol), lateral range, len and column subscripts (taxonomy_edge), recursion
@@ -41,28 +38,15 @@ def _views() -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def short_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    if not SHORT.with_suffix(".rcg.gz").is_file():
-        pytest.skip(f"the real match {SHORT.name} is not in the shared data folder")
-    import pylogmine
-
-    path = tmp_path_factory.mktemp("spark") / "short.duckdb"
-    with pylogmine.open(path) as ws:
-        ws.ingest([SHORT.with_suffix(".rcg.gz"), SHORT.with_suffix(".rcl.gz")])
-        ws.build_views()
-    return path
-
-
-@pytest.fixture(scope="module")
-def exported(short_db: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+def exported(short_match_db: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("parquet")
-    with duckdb.connect(str(short_db), read_only=True) as con:
+    with duckdb.connect(str(short_match_db), read_only=True) as con:
         export_parquet(con, out)
     return out
 
 
-def test_export_writes_each_match_as_a_log_id_partition(short_db: Path, exported: Path) -> None:
-    with duckdb.connect(str(short_db), read_only=True) as con:
+def test_export_writes_each_match_as_a_log_id_partition(short_match_db: Path, exported: Path) -> None:
+    with duckdb.connect(str(short_match_db), read_only=True) as con:
         log_id = con.execute("select log_id from log").fetchone()[0]
         counts = {t: con.execute(f"select count(*) from {t}").fetchone()[0] for t in RAW_TABLES}
         # DuckDB reads the export back: the same rows, log_id from the folder name
@@ -99,13 +83,13 @@ def spark_chain(exported: Path, tmp_path_factory: pytest.TempPathFactory):
 
 @pytest.mark.spark
 @pytest.mark.parametrize("view", _views())
-def test_view_on_spark_gives_duckdbs_rows(view: str, spark_chain, short_db: Path) -> None:
+def test_view_on_spark_gives_duckdbs_rows(view: str, spark_chain, short_match_db: Path) -> None:
     from pylogmine.engines.parity import compare
 
     out, built = spark_chain
     if built[view].rows is None:
         pytest.skip(f"{view} is a function on Spark, compared through the views that call it")
-    with duckdb.connect(str(short_db), read_only=True) as con:
+    with duckdb.connect(str(short_match_db), read_only=True) as con:
         parity = compare(con, view, out / view, digits=9)
     assert parity.columns_equal, f"{view}: the columns differ"
     assert (parity.rows, parity.only_here, parity.only_there) == (parity.other_rows, 0, 0), parity

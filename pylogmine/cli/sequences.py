@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Optional
 
@@ -61,7 +60,8 @@ def mine(
                 raise fail(f"{db}: no such database")
             run = mine_database(db, params, team=team, threads=threads)
             stats = run.stats
-            where = f"{db}: table pattern, run_id {run.run_id}"
+            where = f"{db}: table pattern, run_id {run.run_id}" if run.run_id is not None else \
+                f"{db} is read-only: not stored"
             if out is not None:
                 run.write(out)
                 where += f", and {out}"
@@ -95,7 +95,7 @@ def export_sequences(
     if not db.exists():
         raise fail(f"{db}: no such database")
     try:
-        written = export_database(db, out, team=team, read_only=not os.access(db, os.W_OK))
+        written = export_database(db, out, team=team)
     except OSError as error:
         raise fail(f"{error.filename or out}: {error.strerror or error}")
     print_plain(f"{written.seq_path}: {written.n_sequences:,} sequences, {written.n_items:,} items; "

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from .app import app, choices, fail
+from .app import app, choices, fail, print_plain
 
 Method = choices("Method", ("greedy", "knapsack", "exact"))
 Cost = choices("Cost", ("unit", "length", "specific"))
@@ -97,6 +97,8 @@ def summarize(
         if not db.exists():
             raise fail(f"{db}: no such database")
         result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
+        if result.run_id is None:
+            print_plain(f"{db} is read-only: the summary is not stored in it", stderr=True)
     else:
         assert sequences is not None and taxonomy is not None
         try:

@@ -9,6 +9,8 @@ tables SQL users and later steps read:
   pattern      one row per frequent pattern of a run: the pattern (items separated by spaces), its items as a list,
                length, support, and per item its level: the fewest coarsening steps from a logged symbol (0 = a
                symbol as logged, higher = more general).
+
+On a database attached read-only the run is counted the same way but not stored (its run_id is None).
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ SEQUENCE_VIEWS = ["action_symbol", "taxonomy_edge", "taxonomy_closure"]
 
 @dataclass
 class DatabaseRun:
-    """One counting run: its id in pattern_run, its sizes, and its patterns sorted as in file mode."""
+    """One counting run: its id in pattern_run (None: not stored, the database is read-only), its sizes, and its
+    patterns sorted as in file mode."""
 
-    run_id: int
+    run_id: int | None
     stats: MiningStats
     patterns: pd.DataFrame
 
@@ -128,6 +131,23 @@ def _load(con: duckdb.DuckDBPyConnection) -> int:
     return con.execute("select count(*) from _mine_node").fetchone()[0]
 
 
+#: the decoded patterns (`_mine_decoded`) with each item's level (`_mine_level`): the columns of `pattern` after run_id
+_PATTERNS = """
+    with slot as (
+        select pattern, unnest(items) as name, generate_subscripts(items, 1) as slot
+        from _mine_decoded
+    ),
+    levelled as (
+        select s.pattern, list(coalesce(l.level, 0) order by s.slot) as levels
+        from slot as s left join _mine_level as l on l.name = s.name
+        group by s.pattern
+    )
+    select d.pattern, d.items, d.length, d.support, v.levels
+    from _mine_decoded as d join levelled as v on v.pattern = d.pattern
+"""
+_ORDER = "order by support desc, pattern"
+
+
 def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: MiningParams, team: str | None,
            stats: MiningStats) -> int:
     """Write the run and its decoded patterns (`_mine_decoded`) in one transaction; return the run id."""
@@ -140,22 +160,7 @@ def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: Minin
              stats.n_sequences, stats.n_items, stats.n_nodes, stats.n_patterns, stats.seconds,
              str(domain.path)],
         )
-        con.execute(
-            f"""
-            insert into pattern
-            with slot as (
-                select pattern, unnest(items) as name, generate_subscripts(items, 1) as slot
-                from _mine_decoded
-            ),
-            levelled as (
-                select s.pattern, list(coalesce(l.level, 0) order by s.slot) as levels
-                from slot as s left join _mine_level as l on l.name = s.name
-                group by s.pattern
-            )
-            select {run_id}, d.pattern, d.items, d.length, d.support, v.levels
-            from _mine_decoded as d join levelled as v on v.pattern = d.pattern
-            """
-        )
+        con.execute(f"insert into pattern select {int(run_id)}, * from ({_PATTERNS})")
         con.execute("commit")
     except Exception:
         con.execute("rollback")
@@ -170,7 +175,8 @@ def mine_connection(
     team: str | None = None,
     threads: int | None = None,
 ) -> DatabaseRun:
-    """Count the selected sequences; store the run in pattern_run and its patterns in pattern."""
+    """Count the selected sequences; store the run in pattern_run and its patterns in pattern (unless the
+    database is read-only)."""
     params.check()
     started = time.perf_counter()
     with tuned(con, threads):
@@ -189,20 +195,23 @@ def mine_connection(
         )
         con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
         stats.seconds = time.perf_counter() - started
-        run_id = _store(con, domain, params, team, stats)
-    patterns = con.execute(
-        "select pattern, length, support, items, levels from pattern where run_id = ? order by support desc, pattern",
-        [run_id],
-    ).df()
+        if db.is_read_only(con):
+            run_id = None
+            patterns = con.execute(f"select pattern, length, support, items, levels from ({_PATTERNS}) {_ORDER}").df()
+        else:
+            run_id = _store(con, domain, params, team, stats)
+            patterns = con.execute(
+                f"select pattern, length, support, items, levels from pattern where run_id = ? {_ORDER}", [run_id]
+            ).df()
     return DatabaseRun(run_id, stats, patterns)
 
 
 def mine_database(path: str | Path, params: MiningParams, team: str | None = None,
                   threads: int | None = None) -> DatabaseRun:
-    """`pylogmine mine --db`: open the database with its default domain and count."""
+    """`pylogmine mine --db`: open the database with its default domain and count (read-only: not stored)."""
     from ..domain import load_domain
 
-    con = db.connect(path)
+    con = db.connect_reading(path)
     try:
         return mine_connection(con, load_domain(), params, team=team, threads=threads)
     finally:
@@ -231,12 +240,11 @@ def export_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], pr
     return Exported(seq_path, tax_path, len(lines), int(n_items), len(edges))
 
 
-def export_database(path: str | Path, prefix: str | Path, team: str | None = None,
-                    read_only: bool = False) -> Exported:
-    """`pylogmine export-sequences` (it only reads: `read_only` for a file this process may not write)."""
+def export_database(path: str | Path, prefix: str | Path, team: str | None = None) -> Exported:
+    """`pylogmine export-sequences` (it only reads: a database this process may not write is opened read-only)."""
     from ..domain import load_domain
 
-    con = db.connect(path, read_only=read_only)
+    con = db.connect_reading(path)
     try:
         return export_connection(con, load_domain(), prefix, team=team)
     finally:

@@ -22,9 +22,10 @@ METHODS = ("greedy", "knapsack", "exact")
 
 @dataclass
 class SummaryResult:
-    """A chosen summary (one row per tuple) with its measures and what the selection knows about itself."""
+    """A chosen summary (one row per tuple) with its measures and what the selection knows about itself; run_id is
+    None for a summary not stored (of a read-only database)."""
 
-    run_id: int
+    run_id: int | None
     summary: pd.DataFrame
     measures: dict[str, Any]
     selection: select.Selection

@@ -5,7 +5,8 @@ D is every window of L consecutive symbols of one player within one play segment
 ``taxonomy_closure``. The run, D and the chosen summary are stored in summary_run, summary_element and
 summary_tuple, so ``select * from summary_measure`` in the database shows the same measures the command
 printed. Counting and selection run in a private in-memory copy (D and the closure only): the views
-over the whole database are not re-evaluated for every candidate query.
+over the whole database are not re-evaluated for every candidate query. A database attached read-only gives the
+same summary from the same D, not stored.
 """
 
 from __future__ import annotations
@@ -18,8 +19,16 @@ import duckdb
 from .. import db
 from ..build import create_views
 from ..errors import NotFoundError
-from ..sequences.session import close_private
+from ..sequences.session import close_private, render_with
 from . import api, store
+
+
+def _no_windows(con: duckdb.DuckDBPyConnection, team: str, length: int) -> NotFoundError:
+    teams = con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
+    return NotFoundError(
+        f"team {team!r} has no window of {length} symbols"
+        + (f"; teams: {', '.join(t for (t,) in teams)}" if teams else " (ingest an rcl first)")
+    )
 
 
 def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
@@ -32,30 +41,53 @@ def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: st
     )
     n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
     if n == 0:
-        teams = con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
+        error = _no_windows(con, team, length)
         con.execute("delete from summary_run where run_id = ?", [run_id])
-        raise NotFoundError(
-            f"team {team!r} has no window of {length} symbols"
-            + (f"; teams: {', '.join(t for (t,) in teams)}" if teams else " (ingest an rcl first)")
-        )
+        raise error
     return run_id
+
+
+def read_windows(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
+                 log_id: str | None = None) -> list[str]:
+    """The team's windows without registering a run (a read-only database cannot hold one): the SQL of
+    summary_action_window over a one-row request in place of summary_run."""
+    create_views(con, domain, store.summary_view_names())
+    con.execute("create or replace temp table _summary_request as select 0 as run_id, ?::varchar as team, "
+                "?::integer as length, ?::varchar as log_id", [team, length, log_id])
+    try:
+        windows = render_with("summary_action_window", domain, {"summary_run": "temp._summary_request"})
+        elements = [seq for (seq,) in con.execute(f"select seq from ({windows})").fetchall()]
+    finally:
+        con.execute("drop table if exists temp._summary_request")
+    if not elements:
+        raise _no_windows(con, team, length)
+    return elements
+
+
+def _choose(con: duckdb.DuckDBPyConnection, elements: list[str], length: int,
+            options: dict[str, Any]) -> api.SummaryResult:
+    """Count and select in a private in-memory database holding D and the database's taxonomy closure."""
+    closure = con.execute("select item, ancestor, distance from taxonomy_closure").df()
+    mem = store.closure_connection(closure)
+    try:
+        return api.summarize_run(mem, store.new_run(mem, elements, length=length), **options)
+    finally:
+        close_private(mem)
 
 
 def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
                          log_id: str | None = None, **options: Any) -> api.SummaryResult:
-    """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple)."""
+    """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple); on a
+    database attached read-only the same summary, not stored (run_id None)."""
     api.check_options(**{k: options.get(k) for k in ("k", "budget", "min_accuracy", "time_limit")})
+    if db.is_read_only(con):
+        result = _choose(con, read_windows(con, domain, team, length, log_id), length, options)
+        return api.SummaryResult(None, result.summary, result.measures, result.selection)
     run_id = prepare_run(con, domain, team, length, log_id)
     try:
         elements = [s for (s,) in con.execute(
             "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
-        closure = con.execute("select item, ancestor, distance from taxonomy_closure").df()
-        mem = store.closure_connection(closure)
-        try:
-            mem_run = store.new_run(mem, elements, length=length)
-            result = api.summarize_run(mem, mem_run, **options)
-        finally:
-            close_private(mem)
+        result = _choose(con, elements, length, options)
     except BaseException:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
         for table in ("summary_tuple", "summary_element", "summary_run"):
             con.execute(f"delete from {table} where run_id = ?", [run_id])
@@ -79,7 +111,7 @@ def summarize_team(db_path: str | Path, team: str, length: int, log_id: str | No
     from ..domain import load_domain
 
     chosen = load_domain(domain)
-    con = db.connect(db_path)
+    con = db.connect_reading(db_path)
     try:
         return summarize_connection(con, chosen, team, length, log_id, **options)
     finally:
