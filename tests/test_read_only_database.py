@@ -154,3 +154,19 @@ def test_sql_and_info_on_a_stale_view_name_the_build(stale_read_only_db: Path) -
     assert out.stderr.strip() == f"error: action_symbol (stale): run `pylogmine build --db {stale_read_only_db}` first"
     info = ok(run("info", "--db", stale_read_only_db))
     assert info.stdout.strip().endswith(f"action_symbol (stale); run `pylogmine build --db {stale_read_only_db}`")
+
+
+def test_rows_of_a_match_no_longer_loaded_are_not_fresh(short_match_db: Path, tmp_path: Path) -> None:
+    """A build deletes a table's rows of matches that left `log`; until it has, reading them is refused."""
+    import pylogmine
+    from pylogmine.build import status
+
+    path = tmp_path / "removed.duckdb"
+    shutil.copy(short_match_db, path)
+    with duckdb.connect(str(path)) as con:
+        con.execute("delete from log")
+        tables = {n for (n,) in con.execute("select distinct name from built_log").fetchall()}
+    with pylogmine.open(path, read_only=True) as ws:
+        states = {s.name: (s.state, s.detail) for s in status(ws.con, ws.domain) if s.kind == "table"}
+    assert tables and set(states) == tables
+    assert set(states.values()) == {("partial", "rows of 1 match(es) no longer loaded")}

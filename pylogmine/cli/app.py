@@ -2,9 +2,10 @@
 
 A command raises PylogmineError (or returns `fail(...)` to raise) for anything the user can fix; the group below
 prints its message as one line on stderr and exits 1. Usage errors (unknown option, bad value, a choice not in
-the list) are click's and exit 2. Ctrl-C prints "interrupted" and exits 130: the work of the command is in an
-open transaction that DuckDB rolls back when the connection closes, so the database is as it was. Anything else
-is a bug and keeps its traceback.
+the list) are click's and exit 2. Ctrl-C prints "interrupted" and exits 130, SIGTERM "terminated" and 143, SIGHUP
+"hung up" and 129: the work of the command is in an open transaction that DuckDB rolls back when the connection
+closes, so the database is as it was, and the process's spill folder goes at its exit. Anything else is a bug and
+keeps its traceback.
 
 User text (team names, paths, query results, messages that quote them) is printed as plain text, never as Rich
 markup: a team named `[/]` must print as `[/]`.
@@ -13,10 +14,10 @@ markup: a team named `[/]` must print as `[/]`.
 from __future__ import annotations
 
 import _thread
-import os
 import signal
 import threading
 from contextlib import contextmanager
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Iterator, Optional
@@ -53,16 +54,34 @@ def print_plain(text: str, stderr: bool = False, style: str | None = None) -> No
     (err_console if stderr else console).print(Text(text, style=style or ""), highlight=False, soft_wrap=True)
 
 
+#: the signals that end a command cleanly, with what it prints; it exits 128 + the signal's number
+STOPS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
+if hasattr(signal, "SIGHUP"):  # not on Windows
+    STOPS[signal.SIGHUP] = "hung up"
+_DEFAULT_HANDLERS = {signal.SIGINT: signal.default_int_handler}
+
+
+@dataclass
+class Stop:
+    """The first stopping signal a command received, if any."""
+
+    signum: int | None = None
+
+
 @contextmanager
-def ctrl_c_stops_queries() -> Iterator[None]:
-    """Make Ctrl-C stop a running DuckDB query as well as Python code.
+def signals_stop_queries(stop: Stop) -> Iterator[None]:
+    """Make Ctrl-C, SIGTERM and SIGHUP stop a running DuckDB query as well as Python code, and record which came.
 
     A Python signal handler runs only when the main thread is back in the interpreter, never while DuckDB
-    computes. So SIGINT is blocked here and a watcher thread waits for it: it interrupts every open connection
-    (the query raises duckdb.InterruptException) and then the main thread (KeyboardInterrupt in Python code).
+    computes. So the signals are blocked here and a watcher thread waits for them: on the first it interrupts every
+    open connection (the query raises duckdb.InterruptException) and then the main thread (KeyboardInterrupt in
+    Python code); later ones are dropped while the command unwinds. The command's transaction is rolled back when
+    its connection closes, and the process then exits normally, so its spill folder is removed (pylogmine.spill).
+    A signal whose handler is not the default one (SIGHUP ignored under nohup, a host's own handler) is left alone.
     """
+    watched = {s for s in STOPS if signal.getsignal(s) is _DEFAULT_HANDLERS.get(s, signal.SIG_DFL)}
     if (threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask")
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+            or signal.SIGINT not in watched):
         yield  # not the console's main thread (a test runner's worker, a host that handles SIGINT itself)
         return
     from .. import db
@@ -71,36 +90,44 @@ def ctrl_c_stops_queries() -> Iterator[None]:
 
     def watch() -> None:
         while not done.is_set():
-            if signal.sigtimedwait({signal.SIGINT}, 0.1) is not None:
+            info = signal.sigtimedwait(watched, 0.1)
+            if info is not None and stop.signum is None:
+                stop.signum = info.si_signo
                 db.interrupt_all()
                 _thread.interrupt_main()
-                return
 
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    watcher = threading.Thread(target=watch, name="pylogmine-ctrl-c", daemon=True)
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, watched)
+    watcher = threading.Thread(target=watch, name="pylogmine-signals", daemon=True)
     watcher.start()
     try:
         yield
     finally:
         done.set()
+        if stop.signum is not None:  # the watcher's interrupt of the main thread, if still on its way, and more
+            for signum in watched:
+                signal.signal(signum, signal.SIG_IGN)
         watcher.join()
         signal.pthread_sigmask(signal.SIG_SETMASK, before)
 
 
 class Commands(TyperGroup):
-    """The command group: PylogmineError becomes one line and exit 1; Ctrl-C one line and exit 130."""
+    """The command group: PylogmineError becomes one line and exit 1; a stopping signal one line and 128 + it."""
 
     def invoke(self, ctx: Any) -> Any:
+        stop = Stop()
         try:
-            with ctrl_c_stops_queries():
+            with signals_stop_queries(stop):
                 return super().invoke(ctx)
-        except PylogmineError as error:
-            print_error(str(error))
-            raise typer.Exit(code=1) from None
-        except (KeyboardInterrupt, duckdb.InterruptException):
+        except (KeyboardInterrupt, duckdb.InterruptException, PylogmineError) as error:
+            if stop.signum is None and not isinstance(error, (KeyboardInterrupt, duckdb.InterruptException)):
+                print_error(str(error))
+                raise typer.Exit(code=1) from None
+            # once a signal came, whatever unwinds the command (a view's error that wraps DuckDB's interrupt) is it
+            signum = stop.signum or signal.SIGINT
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # the watcher's second interrupt, if still on its way
-            print_plain("interrupted", stderr=True)
-            raise typer.Exit(code=130) from None
+            detail = getattr(error, "detail", None)
+            print_plain(STOPS[signum] + (f": {detail}" if detail else ""), stderr=True)
+            raise typer.Exit(code=128 + signum) from None
 
 
 app = typer.Typer(
@@ -183,7 +210,9 @@ def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None
     check_database(db)
     if must_exist and not db.exists():
         raise fail(f"{db}: no such database")
-    read_only = not writes and db.exists() and not os.access(db, os.W_OK)
+    from .. import db as database
+
+    read_only = not writes and db.exists() and not database.writable(db)
     ws = pylogmine.open(db, domain=domain, read_only=read_only)
     try:
         yield ws

@@ -59,7 +59,12 @@ ADAPTERS: dict[str, Adapter] = {"rcg": parse_rcg, "rcl": parse_rcl, "jsonl": par
 
 
 class IngestInterrupted(IngestError, KeyboardInterrupt):
-    """Ctrl-C during an ingest: the match being loaded was rolled back; said in one line like any refusal."""
+    """Ctrl-C (or SIGTERM) during an ingest: the match being loaded was rolled back; `detail` says what was and
+    was not written, which the command line prints after the signal's word."""
+
+    def __init__(self, detail: str) -> None:
+        self.detail = detail
+        super().__init__(f"interrupted: {detail}")
 
 
 @dataclass
@@ -105,7 +110,7 @@ def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: boo
             try:
                 results.append(ingest_match(con, pool, schema, stem, files, replace=replace, lenient=lenient))
             except KeyboardInterrupt:
-                raise IngestInterrupted(f"interrupted: nothing of match {stem} was written{_before(results)}") from None
+                raise IngestInterrupted(f"nothing of match {stem} was written{_before(results)}") from None
             except PylogmineError as error:
                 if not any(r.status != "already loaded" for r in results):
                     raise
