@@ -93,7 +93,11 @@ def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.Du
 
 def interrupt_all() -> None:
     """Stop the query each open connection is running (Ctrl-C: DuckDB does not watch for it itself)."""
-    for con in list(_open):
+    try:
+        connections = list(_open)
+    except RuntimeError:  # the main thread opened or dropped one meanwhile: the caller tries again
+        return
+    for con in connections:
         try:
             con.interrupt()
         except duckdb.Error:  # closed meanwhile

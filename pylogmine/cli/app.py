@@ -13,8 +13,9 @@ markup: a team named `[/]` must print as `[/]`.
 
 from __future__ import annotations
 
-import _thread
+import os
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -63,9 +64,19 @@ _DEFAULT_HANDLERS = {signal.SIGINT: signal.default_int_handler}
 
 @dataclass
 class Stop:
-    """The first stopping signal a command received, if any."""
+    """The first stopping signal a command received, if any; whether (and where: frame, instruction) the handler
+    raised KeyboardInterrupt in the main thread."""
 
     signum: int | None = None
+    raised: bool = False
+    where: tuple[Any, int] | None = None
+
+    def still_in_the_call(self) -> bool:
+        """Whether the main thread is still in the call it was in when the handler raised: DuckDB runs the
+        handler from inside a query (it checks for signals) and may carry on with the KeyboardInterrupt dropped."""
+        current = sys._current_frames().get(threading.main_thread().ident)  # CPython: the thread's running frame
+        return (self.where is not None and current is self.where[0]
+                and current.f_lasti == self.where[1])
 
 
 @contextmanager
@@ -73,41 +84,56 @@ def signals_stop_queries(stop: Stop) -> Iterator[None]:
     """Make Ctrl-C, SIGTERM and SIGHUP stop a running DuckDB query as well as Python code, and record which came.
 
     A Python signal handler runs only when the main thread is back in the interpreter, never while DuckDB
-    computes. So the signals are blocked here and a watcher thread waits for them: on the first it interrupts every
-    open connection (the query raises duckdb.InterruptException) and then the main thread (KeyboardInterrupt in
-    Python code); later ones are dropped while the command unwinds. The command's transaction is rolled back when
-    its connection closes, and the process then exits normally, so its spill folder is removed (pylogmine.spill).
-    A signal whose handler is not the default one (SIGHUP ignored under nohup, a host's own handler) is left alone.
+    computes. So each signal also writes its number to a pipe (signal.set_wakeup_fd) that a watcher thread reads:
+    on the first it interrupts every open connection (the query raises duckdb.InterruptException), and again every
+    50 ms until the main thread has left the call it was in when the handler raised KeyboardInterrupt (a query
+    clears an interrupt that comes as it starts, and DuckDB may drop the KeyboardInterrupt of a handler it ran
+    itself); later signals are dropped while the command unwinds. No signal is blocked: worker
+    processes would inherit the mask, and multiprocessing unblocks SIGINT and SIGTERM in the main thread when it
+    starts its resource tracker. The command's transaction is rolled back when its connection closes and the
+    process exits normally, so its spill folder is removed (pylogmine.spill). A signal whose handler is not the
+    default one (SIGHUP ignored under nohup, a host's own handler) is left alone.
     """
     watched = {s for s in STOPS if signal.getsignal(s) is _DEFAULT_HANDLERS.get(s, signal.SIG_DFL)}
-    if (threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask")
+    if (threading.current_thread() is not threading.main_thread() or os.name != "posix"
             or signal.SIGINT not in watched):
         yield  # not the console's main thread (a test runner's worker, a host that handles SIGINT itself)
         return
     from .. import db
 
-    done = threading.Event()
+    def on_signal(signum: int, frame: Any) -> None:
+        if stop.raised:
+            return  # the command is already unwinding
+        stop.signum, stop.raised = stop.signum or signum, True
+        stop.where = (frame, frame.f_lasti) if frame is not None else None
+        raise KeyboardInterrupt
+
+    over = threading.Event()
 
     def watch() -> None:
-        while not done.is_set():
-            info = signal.sigtimedwait(watched, 0.1)
-            if info is not None and stop.signum is None:
-                stop.signum = info.si_signo
+        while (byte := os.read(reader, 1)) not in (b"", b"\0"):  # \0: the block is over
+            stop.signum = stop.signum or byte[0]
+            while not over.is_set() and (not stop.raised or stop.still_in_the_call()):
                 db.interrupt_all()
-                _thread.interrupt_main()
+                over.wait(0.05)
 
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, watched)
+    reader, writer = os.pipe()
+    os.set_blocking(writer, False)  # the C-level handler must never block
+    before = {signum: signal.signal(signum, on_signal) for signum in watched}
+    old_fd = signal.set_wakeup_fd(writer, warn_on_full_buffer=False)
     watcher = threading.Thread(target=watch, name="pylogmine-signals", daemon=True)
     watcher.start()
     try:
         yield
     finally:
-        done.set()
-        if stop.signum is not None:  # the watcher's interrupt of the main thread, if still on its way, and more
-            for signum in watched:
-                signal.signal(signum, signal.SIG_IGN)
+        for signum, handler in before.items():  # after a stop, more of them must not cut the unwinding short
+            signal.signal(signum, signal.SIG_IGN if stop.signum is not None else handler)
+        signal.set_wakeup_fd(old_fd)
+        over.set()
+        os.write(writer, b"\0")
         watcher.join()
-        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+        os.close(reader)
+        os.close(writer)
 
 
 class Commands(TyperGroup):
@@ -118,16 +144,27 @@ class Commands(TyperGroup):
         try:
             with signals_stop_queries(stop):
                 return super().invoke(ctx)
-        except (KeyboardInterrupt, duckdb.InterruptException, PylogmineError) as error:
-            if stop.signum is None and not isinstance(error, (KeyboardInterrupt, duckdb.InterruptException)):
+        except (KeyboardInterrupt, duckdb.InterruptException) as error:
+            raise _stopped(stop, error) from None
+        except typer.Exit:
+            raise
+        except Exception as error:
+            # once a signal came, whatever unwinds the command is it: a view's error that wraps DuckDB's interrupt,
+            # or the RuntimeError("Query interrupted") DuckDB raises when the handler it ran raised
+            if stop.signum is not None:
+                raise _stopped(stop, error) from None
+            if isinstance(error, PylogmineError):
                 print_error(str(error))
                 raise typer.Exit(code=1) from None
-            # once a signal came, whatever unwinds the command (a view's error that wraps DuckDB's interrupt) is it
-            signum = stop.signum or signal.SIGINT
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the watcher's second interrupt, if still on its way
-            detail = getattr(error, "detail", None)
-            print_plain(STOPS[signum] + (f": {detail}" if detail else ""), stderr=True)
-            raise typer.Exit(code=128 + signum) from None
+            raise
+
+
+def _stopped(stop: Stop, error: BaseException) -> typer.Exit:
+    """Say which signal ended the command (and what an interrupted ingest had written); exit 128 + its number."""
+    signum = stop.signum or signal.SIGINT
+    detail = getattr(error, "detail", None)
+    print_plain(STOPS[signum] + (f": {detail}" if detail else ""), stderr=True)
+    return typer.Exit(code=128 + signum)
 
 
 app = typer.Typer(

@@ -237,8 +237,8 @@ class WorkerPool:
         self._pool[self._pool.index(worker)] = _Worker()
 
     def close(self) -> None:
-        for worker in self._pool:
-            worker.stop(kill=worker.job is not None)
+        for worker in self._pool:  # a busy or still-starting worker has nothing to finish: killed, not waited for
+            worker.stop(kill=worker.job is not None or not worker.ready)
         self._pool = []
         self._queue = []
 
