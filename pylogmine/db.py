@@ -9,8 +9,8 @@ by itself (a `--db md:x` or `s3://...` would otherwise reach the network), its m
 (`memory_limit`: PYLOGMINE_MEMORY_LIMIT, default half the machine's memory and at most 8 GB) and it spills
 into this process's folder of the system temp directory (pylogmine.spill: removed on any exit; DuckDB's default
 is `.tmp` in the working directory). A command that only reads opens a file it may not write read-only
-(`connect_reading`), so reads work on a write-protected file or folder. Code that changes a setting for one step does it with `settings(...)`,
-which puts back what it changed, also after a failure.
+(`connect_reading`), so reads work on a write-protected file or folder. Code that changes a setting for one
+step does it with `settings(...)`, which puts back what it changed, also after a failure.
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.Du
 
 
 def interrupt_all() -> None:
-    """Stop the query each open connection is running (Ctrl-C: DuckDB does not watch for it itself)."""
+    """Stop the query each open connection is running (Ctrl-C, SIGTERM: DuckDB does not watch for them itself)."""
     try:
         connections = list(_open)
     except RuntimeError:  # the main thread opened or dropped one meanwhile: the caller tries again
@@ -231,16 +231,21 @@ def writable(path: str | Path) -> bool:
 def _check_writable(path: Path) -> None:
     if path.exists() and not os.access(path, os.W_OK):
         raise DatabaseError(f"{path}: the database is read-only (this command writes to it)")
-    if not os.access(path.parent, os.W_OK | os.X_OK):
+    if path.parent.is_dir() and not os.access(path.parent, os.W_OK | os.X_OK):
         what = "writes to the database" if path.exists() else "creates the database"
         raise DatabaseError(f"{path}: its folder is read-only (this command {what}, and DuckDB keeps "
                             f"{path.name}.wal beside it)")
 
 
+def reads_only(path: str | Path) -> bool:
+    """Whether a command that only reads must open this file read-only: it exists and this process may not write it."""
+    return Path(path).exists() and not writable(path)
+
+
 def connect_reading(path: str | Path) -> duckdb.DuckDBPyConnection:
     """A database for a command that only reads: read-write when this process may write it (a read may build
     a view first), read-only when it may not, where a view that needs a build is refused with the command."""
-    return connect(path, read_only=Path(path).exists() and not writable(path))
+    return connect(path, read_only=reads_only(path))
 
 
 def is_read_only(con: duckdb.DuckDBPyConnection) -> bool:

@@ -82,7 +82,8 @@ class Workspace:
              occurrences: bool = False, closed: bool = False) -> "pd.DataFrame":
         """Count the generalised patterns of the action_symbol sequences (thesis ch. 7-8.1; pylogmine.sequences).
 
-        The run is stored in the tables pattern_run and pattern; the frame is its patterns, most frequent first.
+        The run is stored in the tables pattern_run and pattern (not on a read-only workspace); the frame is its
+        patterns, most frequent first.
         """
         from .sequences.counting import MiningParams
         from .sequences.from_database import mine_connection
@@ -94,8 +95,9 @@ class Workspace:
     def summarize(self, team: str, length: int, k: int | None = None, **options: Any) -> "pd.DataFrame":
         """Choose a summary of a team's action windows (thesis ch. 8-10; pylogmine.summary).
 
-        Stored in summary_run / summary_element / summary_tuple (``select * from summary_measure``); the
-        frame is the summary, one row per tuple in the order chosen, with its measures in ``frame.attrs``.
+        Stored in summary_run / summary_element / summary_tuple (``select * from summary_measure``; not on a
+        read-only workspace, where ``frame.attrs["run_id"]`` is None); the frame is the summary, one row per tuple
+        in the order chosen, with its measures in ``frame.attrs``.
         """
         from .summary.windows import summarize_connection
 

@@ -111,7 +111,8 @@ OUT_OF_RANGE = {
     "ticks per step": ("async_ticks = [3, 2, 3]", "async_ticks = [3, 2, 30]",
                        "perception.see.async_ticks[2]: an integer from 1 to 3, got 30"),
     "a slot feature twice": ('{ name = "y", column = "y", angle = false },',
-                             '{ name = "y", column = "y", angle = false }, { name = "y2", column = "y", angle = false },',
+                             '{ name = "y", column = "y", angle = false }, '
+                             '{ name = "y2", column = "y", angle = false },',
                              "agent_view.slot_features[4] 'y2': column 'y' is already slot_features[3]"),
 }
 

@@ -1,4 +1,5 @@
-"""The views on Spark give DuckDB's rows: one short real match (conftest's short_match_db), exported as Parquet, chained on local[2] with ANSI on.
+"""The views on Spark give DuckDB's rows: one short real match (conftest's short_match_db), exported as Parquet,
+chained on local[2] with ANSI on.
 
 Each view is computed on Spark from the Parquet Spark wrote for the views before it (the runner's own path), and
 compared with DuckDB's view on the same match: order-insensitive, NULLs equal, floats to 1e-9. Spark is slow to

@@ -24,7 +24,8 @@ from pylogmine import spill
 #: a statement that runs for hours: a sort of 10^12 rows
 ENDLESS = "create table big as select i, sqrt(i) as s from range(1000000000000) t(i) order by s desc"
 #: a process that opens a pylogmine connection, says its spill folder and waits for its stdin to close
-HOLDER = "from pylogmine import db; db.connect(None); print(db.spill_folder(), flush=True); import sys; sys.stdin.read()"
+HOLDER = ("from pylogmine import db; db.connect(None); print(db.spill_folder(), flush=True); "
+          "import sys; sys.stdin.read()")
 
 
 def digest(path: Path) -> str:

@@ -249,8 +249,7 @@ def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None
         raise fail(f"{db}: no such database")
     from .. import db as database
 
-    read_only = not writes and db.exists() and not database.writable(db)
-    ws = pylogmine.open(db, domain=domain, read_only=read_only)
+    ws = pylogmine.open(db, domain=domain, read_only=not writes and database.reads_only(db))
     try:
         yield ws
     finally:
