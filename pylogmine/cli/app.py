@@ -2,9 +2,10 @@
 
 A command raises PylogmineError (or returns `fail(...)` to raise) for anything the user can fix; the group below
 prints its message as one line on stderr and exits 1. Usage errors (unknown option, bad value, a choice not in
-the list) are click's and exit 2. Ctrl-C prints "interrupted" and exits 130: the work of the command is in an
-open transaction that DuckDB rolls back when the connection closes, so the database is as it was. Anything else
-is a bug and keeps its traceback.
+the list) are click's and exit 2. Ctrl-C prints "interrupted" and exits 130, SIGTERM "terminated" and 143, SIGHUP
+"hung up" and 129: the work of the command is in an open transaction that DuckDB rolls back when the connection
+closes, so the database is as it was, and the process's spill folder goes at its exit. Anything else is a bug and
+keeps its traceback.
 
 User text (team names, paths, query results, messages that quote them) is printed as plain text, never as Rich
 markup: a team named `[/]` must print as `[/]`.
@@ -12,11 +13,12 @@ markup: a team named `[/]` must print as `[/]`.
 
 from __future__ import annotations
 
-import _thread
 import os
 import signal
+import sys
 import threading
 from contextlib import contextmanager
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Iterator, Optional
@@ -53,54 +55,116 @@ def print_plain(text: str, stderr: bool = False, style: str | None = None) -> No
     (err_console if stderr else console).print(Text(text, style=style or ""), highlight=False, soft_wrap=True)
 
 
+#: the signals that end a command cleanly, with what it prints; it exits 128 + the signal's number
+STOPS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
+if hasattr(signal, "SIGHUP"):  # not on Windows
+    STOPS[signal.SIGHUP] = "hung up"
+_DEFAULT_HANDLERS = {signal.SIGINT: signal.default_int_handler}
+
+
+@dataclass
+class Stop:
+    """The first stopping signal a command received, if any; whether (and where: frame, instruction) the handler
+    raised KeyboardInterrupt in the main thread."""
+
+    signum: int | None = None
+    raised: bool = False
+    where: tuple[Any, int] | None = None
+
+    def still_in_the_call(self) -> bool:
+        """Whether the main thread is still in the call it was in when the handler raised: DuckDB runs the
+        handler from inside a query (it checks for signals) and may carry on with the KeyboardInterrupt dropped."""
+        current = sys._current_frames().get(threading.main_thread().ident)  # CPython: the thread's running frame
+        return (self.where is not None and current is self.where[0]
+                and current.f_lasti == self.where[1])
+
+
 @contextmanager
-def ctrl_c_stops_queries() -> Iterator[None]:
-    """Make Ctrl-C stop a running DuckDB query as well as Python code.
+def signals_stop_queries(stop: Stop) -> Iterator[None]:
+    """Make Ctrl-C, SIGTERM and SIGHUP stop a running DuckDB query as well as Python code, and record which came.
 
     A Python signal handler runs only when the main thread is back in the interpreter, never while DuckDB
-    computes. So SIGINT is blocked here and a watcher thread waits for it: it interrupts every open connection
-    (the query raises duckdb.InterruptException) and then the main thread (KeyboardInterrupt in Python code).
+    computes. So each signal also writes its number to a pipe (signal.set_wakeup_fd) that a watcher thread reads:
+    on the first it interrupts every open connection (the query raises duckdb.InterruptException), and again every
+    50 ms until the main thread has left the call it was in when the handler raised KeyboardInterrupt (a query
+    clears an interrupt that comes as it starts, and DuckDB may drop the KeyboardInterrupt of a handler it ran
+    itself); later signals are dropped while the command unwinds. No signal is blocked: worker
+    processes would inherit the mask, and multiprocessing unblocks SIGINT and SIGTERM in the main thread when it
+    starts its resource tracker. The command's transaction is rolled back when its connection closes and the
+    process exits normally, so its spill folder is removed (pylogmine.spill). A signal whose handler is not the
+    default one (SIGHUP ignored under nohup, a host's own handler) is left alone.
     """
-    if (threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask")
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+    watched = {s for s in STOPS if signal.getsignal(s) is _DEFAULT_HANDLERS.get(s, signal.SIG_DFL)}
+    if (threading.current_thread() is not threading.main_thread() or os.name != "posix"
+            or signal.SIGINT not in watched):
         yield  # not the console's main thread (a test runner's worker, a host that handles SIGINT itself)
         return
     from .. import db
 
-    done = threading.Event()
+    def on_signal(signum: int, frame: Any) -> None:
+        if stop.raised:
+            return  # the command is already unwinding
+        stop.signum, stop.raised = stop.signum or signum, True
+        stop.where = (frame, frame.f_lasti) if frame is not None else None
+        raise KeyboardInterrupt
+
+    over = threading.Event()
 
     def watch() -> None:
-        while not done.is_set():
-            if signal.sigtimedwait({signal.SIGINT}, 0.1) is not None:
+        while (byte := os.read(reader, 1)) not in (b"", b"\0"):  # \0: the block is over
+            stop.signum = stop.signum or byte[0]
+            while not over.is_set() and (not stop.raised or stop.still_in_the_call()):
                 db.interrupt_all()
-                _thread.interrupt_main()
-                return
+                over.wait(0.05)
 
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    watcher = threading.Thread(target=watch, name="pylogmine-ctrl-c", daemon=True)
+    reader, writer = os.pipe()
+    os.set_blocking(writer, False)  # the C-level handler must never block
+    before = {signum: signal.signal(signum, on_signal) for signum in watched}
+    old_fd = signal.set_wakeup_fd(writer, warn_on_full_buffer=False)
+    watcher = threading.Thread(target=watch, name="pylogmine-signals", daemon=True)
     watcher.start()
     try:
         yield
     finally:
-        done.set()
+        for signum, handler in before.items():  # after a stop, more of them must not cut the unwinding short
+            signal.signal(signum, signal.SIG_IGN if stop.signum is not None else handler)
+        signal.set_wakeup_fd(old_fd)
+        over.set()
+        os.write(writer, b"\0")
         watcher.join()
-        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+        os.close(reader)
+        os.close(writer)
 
 
 class Commands(TyperGroup):
-    """The command group: PylogmineError becomes one line and exit 1; Ctrl-C one line and exit 130."""
+    """The command group: PylogmineError becomes one line and exit 1; a stopping signal one line and 128 + it."""
 
     def invoke(self, ctx: Any) -> Any:
+        stop = Stop()
         try:
-            with ctrl_c_stops_queries():
+            with signals_stop_queries(stop):
                 return super().invoke(ctx)
-        except PylogmineError as error:
-            print_error(str(error))
-            raise typer.Exit(code=1) from None
-        except (KeyboardInterrupt, duckdb.InterruptException):
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the watcher's second interrupt, if still on its way
-            print_plain("interrupted", stderr=True)
-            raise typer.Exit(code=130) from None
+        except (KeyboardInterrupt, duckdb.InterruptException) as error:
+            raise _stopped(stop, error) from None
+        except typer.Exit:
+            raise
+        except Exception as error:
+            # once a signal came, whatever unwinds the command is it: a view's error that wraps DuckDB's interrupt,
+            # or the RuntimeError("Query interrupted") DuckDB raises when the handler it ran raised
+            if stop.signum is not None:
+                raise _stopped(stop, error) from None
+            if isinstance(error, PylogmineError):
+                print_error(str(error))
+                raise typer.Exit(code=1) from None
+            raise
+
+
+def _stopped(stop: Stop, error: BaseException) -> typer.Exit:
+    """Say which signal ended the command (and what an interrupted ingest had written); exit 128 + its number."""
+    signum = stop.signum or signal.SIGINT
+    detail = getattr(error, "detail", None)
+    print_plain(STOPS[signum] + (f": {detail}" if detail else ""), stderr=True)
+    return typer.Exit(code=128 + signum)
 
 
 app = typer.Typer(
@@ -183,8 +247,9 @@ def open_workspace(db: Path, must_exist: bool = True, domain: Path | None = None
     check_database(db)
     if must_exist and not db.exists():
         raise fail(f"{db}: no such database")
-    read_only = not writes and db.exists() and not os.access(db, os.W_OK)
-    ws = pylogmine.open(db, domain=domain, read_only=read_only)
+    from .. import db as database
+
+    ws = pylogmine.open(db, domain=domain, read_only=not writes and database.reads_only(db))
     try:
         yield ws
     finally:
