@@ -45,15 +45,6 @@ def cli_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def tiny_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """`pylogmine ingest` of the tiny match (277 cycles, 13 executed kicks)."""
-    path = tmp_path_factory.mktemp("tiny") / "tiny.duckdb"
-    run = pylogmine_cli("ingest", *files(TINY), "--db", str(path))
-    assert run.returncode == 0, run.stderr
-    return path
-
-
 def scratch_copy(db: Path, out: Path, domain: dict | None = None) -> Path:
     """The same raw rows built from nothing: every stored table and build record dropped, then one build."""
     shutil.copy(db, out)
@@ -168,9 +159,9 @@ def test_reingest_replace_and_a_removed_match_keep_the_rows_consistent(cli_db: P
     assert found["kick_outcome"][0] == 177 + 13 and found["agent_view"][0] == (1149 * 22 + 343 * 11)
 
 
-def test_a_changed_domain_file_changes_the_views_after_build(tiny_db: Path, tmp_path: Path) -> None:
+def test_a_changed_domain_file_changes_the_views_after_build(short_match_db: Path, tmp_path: Path) -> None:
     db = tmp_path / "domain.duckdb"
-    shutil.copy(tiny_db, db)
+    shutil.copy(short_match_db, db)
     edited = tmp_path / "robocup.toml"
     edited.write_text(domain_path().read_text() + '\n[[beliefs]]\nname = "ball_ahead"\ntype = "bool"\n'
                       'description = "the ball is 20 m or more into the opponent half"\nexpr = "ball_x >= 20"\n')
