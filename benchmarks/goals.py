@@ -47,7 +47,7 @@ def main() -> int:
             with run.measure("all goal views, one after another") as total:
                 for view in GOAL_VIEWS:
                     materialise(ws, view)
-    run.save(args.json)
+    run.save(args.json, args.results)
     verdict = "within" if total.wall <= BUDGET_SECONDS else "OVER"
     print(f"all goal views: {total.wall:.2f} s ({verdict} the {BUDGET_SECONDS:.0f} s budget)")
     return 0 if total.wall <= BUDGET_SECONDS else 1

@@ -2,8 +2,10 @@
 
 The machine is shared and its speed drifts, so a wall time alone does not compare across days. Each measured step
 records wall and CPU seconds, the peak RSS, and the load average while it ran; each run also times a fixed CPU loop
-in the same process (`reference_loop`), and a figure divided by that loop is what compares between runs.
-Results are printed and written as JSON to benchmarks/results/<script>.json, from which README tables are made.
+in the same process (`reference_loop`, at the start and again at the end), and a figure divided by that loop is what
+compares between runs. CPU seconds count this process, its finished children and its live descendants (a worker
+pool, Spark's JVM), read from /proc. Results are printed and written as JSON to benchmarks/results/<name>.json,
+with the command that produced them; benchmarks/readme.py makes the README's figure tables from those files.
 """
 
 from __future__ import annotations
@@ -13,23 +15,41 @@ import json
 import os
 import platform
 import resource
+import shlex
+import subprocess
 import sys
 import time
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 ROBOCUP = DATA / "robocup"
 FULL_MATCH = ROBOCUP / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
+#: the full matches' stems (rcg + rcl), in name order
+FULL_MATCHES = sorted(p.with_name(p.name[:-len(".rcg.gz")]) for p in (ROBOCUP / "full").glob("*.rcg.gz"))
+REAL_2018 = ROBOCUP / "real" / "20180504161434-MT2018_2-vs-YuShan2018_0.rcl.gz"
 RESULTS = ROOT / "benchmarks" / "results"
+
+# a benchmark measures the checkout it is in, in this process and in the `pylogmine` commands it starts, whatever
+# copy of the package is installed
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])
 
 
 def match_files(stem: Path) -> list[Path]:
     """The .rcg.gz and .rcl.gz of a match stem that exist (a partial log may have only one)."""
     return [p for p in (stem.with_name(stem.name + ".rcg.gz"), stem.with_name(stem.name + ".rcl.gz")) if p.exists()]
+
+
+def cli() -> list[str]:
+    """The `pylogmine` console script beside this interpreter (a pyenv or asdf shim on PATH adds ~0.2 s of bash),
+    else `python -m pylogmine`."""
+    script = Path(sys.executable).parent / "pylogmine"
+    return [str(script)] if script.exists() else [sys.executable, "-m", "pylogmine"]
 
 
 def reference_loop() -> float:
@@ -39,10 +59,42 @@ def reference_loop() -> float:
     return time.perf_counter() - start
 
 
+_TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def _live_descendants_cpu() -> float:
+    """CPU seconds of this process's live descendants (and of the children they reaped), from /proc/<pid>/stat.
+
+    A process is counted here while it lives and in RUSAGE_CHILDREN once this process has reaped it, never in both.
+    """
+    try:
+        entries = [e for e in os.listdir("/proc") if e.isdigit()]
+    except OSError:
+        return 0.0
+    parent: dict[int, int] = {}
+    ticks: dict[int, int] = {}
+    for entry in entries:
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        parent[int(entry)] = int(fields[1])
+        ticks[int(entry)] = sum(int(x) for x in fields[11:15])  # utime, stime, cutime, cstime
+    me, total = os.getpid(), 0
+    for pid in parent:
+        p = parent[pid]
+        while p not in (0, 1, me) and p in parent:
+            p = parent[p]
+        if p == me:
+            total += ticks[pid]
+    return total / _TICK
+
+
 def _cpu() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF)
     kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime + _live_descendants_cpu()
 
 
 def _peak_rss_mb() -> float:
@@ -51,9 +103,27 @@ def _peak_rss_mb() -> float:
     return max(own, kids) / 1024
 
 
+def _format(value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    return f"{value:,}" if isinstance(value, int) else f"{value:.4g}"
+
+
+def _command_line() -> str:
+    """How this benchmark was started, as a shell line (with `nice` when it ran niced)."""
+    script = Path(sys.argv[0])
+    try:
+        script = script.resolve().relative_to(ROOT)
+    except ValueError:
+        pass
+    niced = "nice " if os.nice(0) > 0 else ""
+    return niced + shlex.join(["python", str(script), *sys.argv[1:]])
+
+
 @dataclass
 class Step:
-    """One measured step: wall and CPU seconds, peak RSS so far (MB), 1-minute load average at its end."""
+    """One measured step: wall and CPU seconds, peak RSS (MB), 1-minute load average at its end, and what else the
+    script found (rows, accuracy, ...)."""
 
     label: str
     wall: float = 0.0
@@ -65,41 +135,105 @@ class Step:
 
 @dataclass
 class Run:
-    """The figures of one benchmark run, printed as they come and saved at the end."""
+    """The figures of one benchmark run, printed as they come and saved at the end.
+
+    `script` is the results file's stem: the script's name, or script_mode for a script with several modes.
+    """
 
     script: str
     steps: list[Step] = field(default_factory=list)
+    tables: dict[str, dict[str, Any]] = field(default_factory=dict)
+    command_line: str = field(default_factory=_command_line)
+    started: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    load_start: float = field(default_factory=lambda: os.getloadavg()[0])
     reference: float = field(default_factory=reference_loop)
+
+    def _done(self, step: Step) -> Step:
+        step.load = os.getloadavg()[0]
+        self.steps.append(step)
+        details = "".join(f", {k} {_format(v)}" for k, v in step.extra.items())
+        print(f"{step.label}: {step.wall:.2f} s wall, {step.cpu:.2f} s CPU, peak RSS {step.rss_mb:.0f} MB, "
+              f"load {step.load:.1f} ({step.wall / self.reference:.2f}x the reference loop){details}", flush=True)
+        return step
 
     @contextmanager
     def measure(self, label: str, **extra: Any) -> Iterator[Step]:
+        """Time the block (the step's `extra` may be filled inside it); peak RSS is this process's or a finished
+        child's, whichever is larger, so far."""
         step = Step(label, extra=dict(extra))
         wall, cpu = time.perf_counter(), _cpu()
         yield step
         step.wall = time.perf_counter() - wall
         step.cpu = _cpu() - cpu
         step.rss_mb = _peak_rss_mb()
-        step.load = os.getloadavg()[0]
-        self.steps.append(step)
-        details = "".join(f", {k} {v}" for k, v in step.extra.items())
-        print(f"{label}: {step.wall:.2f} s wall, {step.cpu:.2f} s CPU, peak RSS {step.rss_mb:.0f} MB, "
-              f"load {step.load:.1f} ({step.wall / self.reference:.1f}x the reference loop){details}", flush=True)
+        self._done(step)
 
-    def save(self, as_json: bool = False) -> Path:
-        RESULTS.mkdir(parents=True, exist_ok=True)
-        record = {"script": self.script, "when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": platform.node(),
-                  "cpus": os.cpu_count(), "reference_loop_s": self.reference,
-                  "steps": [asdict(s) for s in self.steps]}
-        path = RESULTS / f"{self.script}.json"
-        path.write_text(json.dumps(record, indent=2) + "\n")
-        if as_json:
-            json.dump(record, sys.stdout, indent=2)
-            print()
+    def command(self, label: str, cmd: Sequence[str | Path], repeat: int = 1,
+                before: Callable[[], object] | None = None, relative_to: dict[str, Step] | None = None,
+                **extra: Any) -> tuple[Step, str]:
+        """Run a command `repeat` times (output discarded; `before`, untimed, ahead of each run, e.g. to remove the
+        database the last run wrote): the fastest run's wall and CPU seconds, the largest peak RSS of the command's
+        own process (never below this process's own at the fork, which the child's count starts from), and the last
+        run's stderr. `relative_to` names earlier steps whose wall time this one's is
+        divided by (`{"x cat": cat}` adds extra["x cat"]). A failing command ends the benchmark."""
+        step = Step(label, wall=float("inf"), extra=dict(extra))
+        args = [str(c) for c in cmd]
+        stderr = ""
+        for _ in range(repeat):
+            if before is not None:
+                before()
+            start = time.perf_counter()
+            proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            stderr = proc.stderr.read() if proc.stderr else ""
+            _, status, usage = os.wait4(proc.pid, 0)
+            wall = time.perf_counter() - start
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            if proc.returncode != 0:
+                raise SystemExit(f"{shlex.join(args)} failed ({proc.returncode}):\n{stderr[-2000:]}")
+            if wall < step.wall:
+                step.wall, step.cpu = wall, usage.ru_utime + usage.ru_stime
+            step.rss_mb = max(step.rss_mb, usage.ru_maxrss / 1024)
+        for name, other in (relative_to or {}).items():
+            step.extra[name] = round(step.wall / other.wall, 1)
+        return self._done(step), stderr.strip()
+
+    def table(self, name: str, columns: Sequence[tuple[str, str]], rows: Sequence[Sequence[Any]]) -> None:
+        """Keep a table of figures for the results file: columns as (name, format spec, e.g. '.3f', '+.3f', ',',
+        or '' for text), rows in order. benchmarks/readme.py prints it with those formats."""
+        self.tables[name] = {"columns": [{"name": n, "format": f} for n, f in columns],
+                             "rows": [list(r) for r in rows]}
+
+    def record(self) -> dict[str, Any]:
+        return {"script": self.script, "command": self.command_line, "when": self.started,
+                "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": platform.node(), "cpus": os.cpu_count(),
+                "load_start": self.load_start, "load_end": os.getloadavg()[0], "reference_loop_s": self.reference,
+                "reference_loop_end_s": reference_loop(), "steps": [asdict(s) for s in self.steps],
+                "tables": self.tables}
+
+    def save(self, as_json: bool | str | None = None, results: Path | None = None) -> Path:
+        """Write the results file (in `results`, default benchmarks/results); with `as_json` True or '-' also print
+        it as JSON, with a path also write it there."""
+        record = self.record()
+        folder = results or RESULTS
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{self.script}.json"
+        text = json.dumps(record, indent=2) + "\n"
+        path.write_text(text)
+        print(f"reference loop {self.reference:.2f} s at the start, {record['reference_loop_end_s']:.2f} s at the "
+              f"end; load {self.load_start:.1f} -> {record['load_end']:.1f}; results: {path}")
+        if as_json is True or as_json == "-":
+            sys.stdout.write(text)
+        elif as_json:
+            Path(as_json).write_text(text)
         return path
 
 
-def parser(doc: str | None) -> argparse.ArgumentParser:
-    """An argument parser with the options every benchmark takes."""
-    p = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
-    p.add_argument("--json", action="store_true", help="also print the results as JSON")
+def parser(doc: str | None, **kwargs: Any) -> argparse.ArgumentParser:
+    """An argument parser with the options every benchmark takes (`kwargs` go to ArgumentParser)."""
+    kwargs.setdefault("description", (doc or "").splitlines()[0] if doc else None)
+    p = argparse.ArgumentParser(**kwargs)
+    p.add_argument("--json", nargs="?", const="-", metavar="FILE",
+                   help="also print the results as JSON (or write them to FILE)")
+    p.add_argument("--results", type=Path, default=RESULTS,
+                   help="folder of the results file (default: benchmarks/results)")
     return p

@@ -1,142 +1,105 @@
-"""Time `pylogmine ingest` of one full match (rcg ~22 MB + rcl ~12.5 MB) into a fresh database.
+"""Time `pylogmine ingest` of each full match (rcg ~22 MB + rcl ~12.5 MB) into a fresh database.
 
-Prints seconds for the whole CLI call (start-up included) of `ingest --no-build` (ingest alone), for the
-uncompressed pair and for the .gz pair, each as a ratio to `cat` (`zcat` for .gz) of the same files; then of
-`ingest` of the .gz pair with its build (every view, the stored tables of the match); and the peak RSS of each.
-The host's speed drifts by up to a third over minutes, so it also times a fixed CPU loop on both cores
-before and after, and prints the ingest time as a multiple of it: that ratio is what compares across runs.
-Usage: python benchmarks/ingest.py [STEM]   (default: the first full match in ../shared/data/robocup/full)
+Per match, whole CLI calls (start-up included): "ingest alone" (`pylogmine ingest --no-build`) of the uncompressed
+pair and of the .gz pair, best of --repeat, each beside `cat` (`zcat` for .gz) of the same files; then "ingest +
+build" (`pylogmine ingest`, which builds every view and the stored tables of the match) of the .gz pair, once.
+Targets: <= 1.5 s for the plain pair, <= 4 s for ingest + build. Every figure comes with its CPU seconds, the load
+average and the ratio to the harness's reference loop, since the host's speed drifts by up to a third in minutes.
+
+Usage: python benchmarks/ingest.py [STEM ...] [--repeat N]   (default: every full match in ../shared/data/robocup/full)
        python benchmarks/ingest.py --jsonl [STEM]   the same match as JSONL (exported with `pylogmine export-jsonl`)
        against its rcg+rcl, and the time to answer "already loaded" for it
 """
 
 from __future__ import annotations
 
+import gzip
 import sys
+import tempfile
+from functools import partial
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from harness import FULL_MATCH, FULL_MATCHES, Run, cli, match_files, parser
 
-import gzip
-import os
-import resource
-import subprocess
-import tempfile
-import time
-DEFAULT = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
+TARGET_PLAIN_S, TARGET_BUILD_S = 1.5, 4.0
 
 
-def timed(cmd: list[str], repeat: int = 3) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        best = min(best, time.perf_counter() - start)
-    return best
+def short(stem: Path) -> str:
+    """A match's teams without the timestamp: what a table row needs to tell the matches apart."""
+    return stem.name.split("-", 1)[-1]
 
 
-def ingest_time(files: list[Path], work: Path, repeat: int = 3, build: bool = False) -> float:
-    best = float("inf")
-    # the console script pip installed beside this interpreter (a pyenv or asdf shim on PATH adds ~0.2 s of bash)
-    script = Path(sys.executable).parent / "pylogmine"
-    prefix = [str(script)] if script.exists() else [sys.executable, "-m", "pylogmine"]
-    for i in range(repeat):
-        db = work / f"bench{i}.duckdb"
-        start = time.perf_counter()
-        subprocess.run([*prefix, "ingest", *map(str, files), "--db", str(db), *([] if build else ["--no-build"])],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        best = min(best, time.perf_counter() - start)
-        db.unlink()
-    return best
+def ingest_command(files: list[Path], db: Path, build: bool) -> list[str]:
+    return [*cli(), "ingest", *map(str, files), "--db", str(db), *([] if build else ["--no-build"])]
 
 
-def reference_loop() -> float:
-    """Seconds for a fixed pure-Python loop run on both cores at once (the slower of the two)."""
-    code = "import time; t = time.perf_counter(); sum(i * i for i in range(10**7)); print(time.perf_counter() - t)"
-    runs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    return max(float(run.communicate()[0]) for run in runs)
+def match_case(run: Run, stem: Path, work: Path, repeat: int) -> None:
+    """Ingest alone (plain and .gz) and ingest + build (.gz) of one match, each in a fresh database."""
+    gz = match_files(stem)
+    plain = []
+    for f in gz:
+        out = work / f.name[:-3]
+        out.write_bytes(gzip.decompress(f.read_bytes()))
+        plain.append(out)
+    mb = round(sum(p.stat().st_size for p in plain) / 1e6, 1)
+    db = work / "bench.duckdb"
+    fresh = partial(db.unlink, missing_ok=True)
+    alone: dict[str, float] = {}
+    for kind, files in (("plain", plain), ("gz", gz)):
+        cat, _ = run.command(f"{short(stem)}: {'zcat' if kind == 'gz' else 'cat'} {kind}",
+                             ["zcat" if kind == "gz" else "cat", *files], repeat=repeat)
+        step, _ = run.command(f"{short(stem)}: ingest alone, {kind}", ingest_command(files, db, build=False),
+                              repeat=repeat, before=fresh, relative_to={"x cat": cat}, MB=mb)
+        alone[kind] = step.wall
+    step, _ = run.command(f"{short(stem)}: ingest + build, gz", ingest_command(gz, db, build=True), before=fresh,
+                          MB=mb)
+    fresh()
+    print(f"{short(stem)}: the build is {step.wall - alone['gz']:.2f} s of ingest + build; targets "
+          f"<= {TARGET_PLAIN_S} s ingest alone plain ({alone['plain']:.2f} s), <= {TARGET_BUILD_S} s ingest + build "
+          f"({step.wall:.2f} s)")
+
+
+def jsonl_case(run: Run, stem: Path, repeat: int) -> None:
+    """JSONL ingest of one match against the rcg+rcl ingest of the same match (target: within 2x), and the
+    re-ingest of the JSONL file, answered from the file hash (target: well under a second)."""
+    pair = match_files(stem)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        run.command("setup: ingest rcg+rcl", [*cli(), "ingest", *pair, "--db", work / "src.duckdb"])
+        run.command("setup: export-jsonl", [*cli(), "export-jsonl", "--db", work / "src.duckdb", "--out", work])
+        jsonl = work / f"{stem.name}.jsonl.gz"
+        db = work / "bench.duckdb"
+        fresh = partial(db.unlink, missing_ok=True)
+        best = {label: run.command(f"{label} ingest (whole CLI call, with its build)",
+                                   [*cli(), "ingest", *files, "--db", db], repeat=repeat, before=fresh)[0]
+                for label, files in (("rcg+rcl", pair), ("jsonl", [jsonl]))}
+        again, _ = run.command("already loaded (jsonl again)", [*cli(), "ingest", jsonl, "--db", db], repeat=repeat)
+        start, _ = run.command("CLI start-up (import pylogmine.cli)", [sys.executable, "-c", "import pylogmine.cli"],
+                               repeat=repeat)
+    print(f"jsonl / rcg+rcl: {best['jsonl'].wall / best['rcg+rcl'].wall:.2f}x wall, "
+          f"{best['jsonl'].cpu / best['rcg+rcl'].cpu:.2f}x CPU (target <= 2x)")
+    print(f"already loaded (jsonl again): {again.wall:.2f} s wall, of which {start.wall:.2f} s is the CLI start-up "
+          f"(target well under 1 s)")
 
 
 def main() -> None:
-    base = Path(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT
-    before = reference_loop()
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        gz = [base.with_suffix(".rcg.gz"), base.with_suffix(".rcl.gz")]
-        plain = []
-        for f in gz:
-            out = work / f.name[:-3]
-            out.write_bytes(gzip.decompress(f.read_bytes()))
-            plain.append(out)
-        mb = sum(p.stat().st_size for p in plain) / 1e6
-        times: dict[str, float] = {}
-        for label, files in (("plain", plain), ("gz", gz)):
-            cat = timed(["zcat" if label == "gz" else "cat", *map(str, files)])
-            seconds = ingest_time(files, work)
-            times[label] = seconds
-            print(f"{label:5s} {mb:.1f} MB: ingest {seconds:.2f} s (whole CLI call, --no-build), cat {cat:.3f} s, "
-                  f"ratio {seconds / cat:.0f}x")
-        ingest_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-        times["build"] = ingest_time(gz, work, repeat=1, build=True)
-        print(f"gz    {mb:.1f} MB: ingest + build {times['build']:.2f} s (whole CLI call, every view built)")
-    loop = (before + reference_loop()) / 2
-    print(f"reference loop {loop:.2f} s (before {before:.2f}): ingest = {times['plain'] / loop:.2f}x it plain, "
-          f"{times['gz'] / loop:.2f}x gz")
-    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    print(f"peak RSS: ingest {ingest_rss:.0f} MB, ingest + build {rss:.0f} MB; targets <= 1.5 s for the plain pair, "
-          f"<= 4 s for ingest + build")
-
-
-def cli_prefix() -> list[str]:
-    script = Path(sys.executable).parent / "pylogmine"
-    return [str(script)] if script.exists() else [sys.executable, "-m", "pylogmine"]
-
-
-def run_cpu(cmd: list[str]) -> tuple[float, float]:
-    """Wall and CPU seconds (user + system, of the child) of one command."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-
-
-def jsonl_case(base: Path, repeat: int = 2) -> None:
-    """JSONL ingest of one match against the rcg+rcl ingest of the same match (target: within 2x), and the
-    re-ingest of the JSONL file, answered from the file hash (target: well under a second)."""
-    prefix = cli_prefix()
-    pair = [str(base.with_suffix(".rcg.gz")), str(base.with_suffix(".rcl.gz"))]
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        subprocess.run([*prefix, "ingest", *pair, "--db", str(work / "src.duckdb")], check=True, stdout=subprocess.DEVNULL)
-        subprocess.run([*prefix, "export-jsonl", "--db", str(work / "src.duckdb"), "--out", str(work)], check=True,
-                       stdout=subprocess.DEVNULL)
-        jsonl = work / f"{base.name}.jsonl.gz"
-        best: dict[str, tuple[float, float]] = {}
-        for label, files in (("rcg+rcl", pair), ("jsonl", [str(jsonl)])):
-            for i in range(repeat):
-                db = work / f"{label}{i}.duckdb"
-                timing = run_cpu([*prefix, "ingest", *files, "--db", str(db)])
-                best[label] = min(best.get(label, timing), timing)
-                if i < repeat - 1:
-                    db.unlink()
-        again = min(run_cpu([*prefix, "ingest", str(jsonl), "--db", str(work / f"jsonl{repeat - 1}.duckdb")])
-                    for _ in range(repeat))
-        start = run_cpu([sys.executable, "-c", "import pylogmine.cli"])
-    for label, (wall, cpu) in best.items():
-        print(f"{label:8s} ingest {wall:.2f} s wall, {cpu:.2f} s CPU (whole CLI call)")
-    ratio_wall = best["jsonl"][0] / best["rcg+rcl"][0]
-    ratio_cpu = best["jsonl"][1] / best["rcg+rcl"][1]
-    print(f"jsonl / rcg+rcl: {ratio_wall:.2f}x wall, {ratio_cpu:.2f}x CPU (target <= 2x)")
-    print(f"already loaded (jsonl again): {again[0]:.2f} s wall, of which {start[0]:.2f} s is the CLI start-up "
-          f"(target well under 1 s)")
-    print(f"load average {os.getloadavg()[0]:.1f}")
+    p = parser(__doc__)
+    p.add_argument("stems", nargs="*", type=Path, help="match paths without .rcg.gz/.rcl.gz (default: the full "
+                                                        "matches; --jsonl: the first of them)")
+    p.add_argument("--jsonl", action="store_true", help="time the JSONL ingest against the rcg+rcl one instead")
+    p.add_argument("--repeat", type=int, help="runs of each timed ingest, the fastest counts (default: 3 for ingest "
+                                             "alone, 2 with --jsonl)")
+    args = p.parse_args()
+    if args.jsonl:
+        run = Run("ingest_jsonl")
+        jsonl_case(run, args.stems[0] if args.stems else FULL_MATCH, args.repeat or 2)
+    else:
+        run = Run("ingest")
+        with tempfile.TemporaryDirectory() as tmp:
+            for stem in args.stems or FULL_MATCHES:
+                match_case(run, stem, Path(tmp), args.repeat or 3)
+    run.save(args.json, args.results)
 
 
 if __name__ == "__main__":
-    if "--jsonl" in sys.argv[1:]:
-        rest = [a for a in sys.argv[1:] if a != "--jsonl"]
-        jsonl_case(Path(rest[0]) if rest else DEFAULT)
-    else:
-        main()
+    main()

@@ -7,160 +7,166 @@
 
 Databases are built once (ingest + views) under --cache (default: the system temp folder) and reused. Loading the
 dataset views (perception and beliefs computed on the fly) is also timed on its own: the flow loads them again, and
-its time in all includes that. CPU time counts the flow's worker processes too.
+its time in all includes that. CPU time counts the flow's worker processes too. The figures go to
+benchmarks/results/learn_<mode>.json (the check's table too, from which the README's is made).
 """
 
 from __future__ import annotations
 
-import sys
-
-
 import argparse
 import json
-import os
-import resource
 import tempfile
-import time
 from pathlib import Path
 
 import duckdb
 import pandas as pd
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from harness import ROBOCUP, Run, parser
 
 import pylogmine
 from pylogmine.domain import load_domain
 from pylogmine.learn import evaluate_groups, load_config
-from pylogmine.learn.pool import WorkerPool
 from pylogmine.learn.data import groups, load_dataset
 from pylogmine.learn.flow import LearnResult, best_by_team, run_learning
+from pylogmine.learn.pool import WorkerPool
 
-DATA = ROOT.parent / "shared" / "data" / "robocup"
-FULL = sorted((DATA / "full").glob("*.rcg.gz"))
-LEAGUE = sorted((DATA / "league").glob("*.rcg.gz"))
+FULL = sorted((ROBOCUP / "full").glob("*.rcg.gz"))
+LEAGUE = sorted((ROBOCUP / "league").glob("*.rcg.gz"))
+CHECK_SETS = ["S", "S+order", "S+B", "S+order+B", "S+B+FF-Perfect", "S+B+oracle"]
+#: the check's differences: (column, the set, the set it is compared with)
+CHECK_GAINS = [("order gain", "S+order", "S"), ("order+B gain", "S+order+B", "S+B"), ("B gain", "S+B", "S"),
+               ("FF-Perfect gain", "S+B+FF-Perfect", "S+B"), ("oracle gain", "S+B+oracle", "S+B")]
+#: a difference at least this large counts as "above" (the forests' noise between runs is ~0.02)
+CLEAR = 0.03
 
 
-def database(name: str, rcgs: list[Path], cache: Path) -> Path:
+def database(run: Run, name: str, rcgs: list[Path], cache: Path) -> Path:
     """Ingest the matches (rcg + rcl) and create the views, once; later runs reuse the file."""
     path = cache / f"{name}.duckdb"
     if path.exists():
+        print(f"reusing {path} ({len(rcgs)} matches)")
         return path
     cache.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
     tmp = path.with_suffix(".tmp")
     tmp.unlink(missing_ok=True)
-    with pylogmine.open(tmp) as ws:
-        files = [p for rcg in rcgs for p in (rcg, rcg.with_name(rcg.name.replace(".rcg.gz", ".rcl.gz")))]
-        ws.ingest(files)
+    with run.measure(f"build {path.name}: ingest + views of {len(rcgs)} matches"), pylogmine.open(tmp) as ws:
+        ws.ingest([p for rcg in rcgs for p in (rcg, rcg.with_name(rcg.name.replace(".rcg.gz", ".rcl.gz")))])
         ws.build_views()
     tmp.rename(path)
-    print(f"built {path} ({len(rcgs)} matches) in {time.perf_counter() - started:.1f} s")
     return path
 
 
-def cpu_seconds() -> float:
-    """User + system CPU of this process and of its finished children (the flow's worker processes)."""
-    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+def keep_frame(run: Run, name: str, frame: pd.DataFrame, index: str, number: str = ".3f") -> None:
+    """A DataFrame as a results table: its index as the first (text) column, every other column as `number`."""
+    rows = [[key, *(None if pd.isna(v) else float(v) for v in values)]
+            for key, values in zip(frame.index.astype(str), frame.to_numpy())]
+    run.table(name, [(index, ""), *((str(c), number) for c in frame.columns)], rows)
 
 
-def fast(cache: Path, feature_sets: list[str] | None, workers: int | None) -> None:
-    db = database("full2", FULL, cache)
+def failures(records: list[dict]) -> None:
+    for r in records:
+        if r.get("status") != "ok":
+            print(f"  {r['team']} {r['feature_set']} {r['model']}: {r['status']}: {r.get('error')}")
+
+
+def fast(run: Run, cache: Path, feature_sets: list[str] | None, workers: int | None) -> None:
+    db = database(run, "full2", FULL, cache)
     domain = load_domain()
     with duckdb.connect(str(db)) as con:
-        started = time.perf_counter()
         config = load_config(domain)
-        load_dataset(con, config.action("kick"), config)  # warm: the view's cost, reported apart
-        loaded = time.perf_counter() - started
-        print(f"load average before: {os.getloadavg()[0]:.2f}")
-        started, cpu = time.perf_counter(), cpu_seconds()
-        result = run_learning(con, domain, ["kick"], feature_sets=feature_sets, models="fast", workers=workers)
-        total, cpu = time.perf_counter() - started, cpu_seconds() - cpu
-    fits = pd.DataFrame(result.timings)
-    print(f"kick dataset view (2 full matches): {loaded:.1f} s to load")
-    print(f"fast flow, kick, {fits['team'].nunique()} teams, {len(result.records)} records "
-          f"({len(set(fits['feature_set']))} feature sets x 3 models): {total:.1f} s in all, including the load,"
-          f" clustering (10 algorithms per team), the execution states; {cpu:.0f} s of CPU; model fits "
-          f"{fits['seconds'].sum():.1f} s summed over the workers; load average after {os.getloadavg()[0]:.2f}")
-    print(best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2").round(3))
+        with run.measure("kick dataset view (2 full matches), loaded"):
+            load_dataset(con, config.action("kick"), config)  # warm: the view's cost, reported apart
+        with run.measure("fast flow, kick (the load, clustering, execution states included)") as step:
+            result = run_learning(con, domain, ["kick"], feature_sets=feature_sets, models="fast", workers=workers)
+            fits = pd.DataFrame(result.timings)
+            step.extra.update(teams=int(fits["team"].nunique()), records=len(result.records),
+                              feature_sets=len(set(fits["feature_set"])),
+                              fit_seconds_summed=round(float(fits["seconds"].sum()), 1))
+    best = best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2")
+    print(best.round(3))
+    keep_frame(run, "r2", best, "feature set")
+    failures(result.records)
 
 
-def sweep(cache: Path, budget: float | None, matches: int) -> None:
-    db = database("full2", FULL, cache) if matches >= 2 else database("full1", FULL[:1], cache)
+def sweep(run: Run, cache: Path, budget: float | None, matches: int) -> None:
+    db = database(run, "full2", FULL, cache) if matches >= 2 else database(run, "full1", FULL[:1], cache)
     domain = load_domain()
     config = load_config(domain)
     spec = config.action("kick")
-    with duckdb.connect(str(db), read_only=True) as con:
+    with duckdb.connect(str(db), read_only=True) as con, run.measure(f"kick dataset, {matches} full match(es)"):
         frame = load_dataset(con, spec, config)
     result = LearnResult(meta={})
-    started = time.perf_counter()
     with WorkerPool(config.workers, budget if budget is not None else config.sweep_time_budget) as pool:
-        evaluate_groups(groups(frame), spec, config, ["S"], "all", pool=pool, result=result)
-    total = time.perf_counter() - started
+        with run.measure("full sweep, kick on S", workers=pool.workers, budget_s=pool.budget) as step:
+            evaluate_groups(groups(frame), spec, config, ["S"], "all", pool=pool, result=result)
+            records = pd.DataFrame(result.records)
+            step.extra.update(estimators=int(records["model"].nunique()), teams=int(records["team"].nunique()))
     fits = pd.DataFrame(result.timings)
-    records = pd.DataFrame(result.records)
-    print(f"full sweep, kick on S, {matches} full match(es), {records['model'].nunique()} estimators x "
-          f"{records['team'].nunique()} teams: "
-          f"{total:.1f} s ({pool.workers} workers, budget {pool.budget} s per fit)")
     table = (records.assign(seconds=fits["seconds"].to_numpy())
              .pivot_table(index="model", values=["r2", "seconds"], aggfunc={"r2": "median", "seconds": "sum"})
              .sort_values("r2", ascending=False))
     with pd.option_context("display.max_rows", 200):
         print(table.round(3))
-    bad = records[records["status"] != "ok"]
-    for row in bad.itertuples():
-        print(f"  {row.team} {row.model}: {row.status}: {row.error}")
+    keep_frame(run, "models", table.rename(columns={"r2": "median r2", "seconds": "seconds summed"}), "model")
+    failures(result.records)
 
 
-def check(cache: Path) -> None:
+def check(run: Run, cache: Path) -> None:
     """Per team, best fast model, on the agent's own S_t / B_t (world model): does distance order help (thesis:
     ~0.4 -> just under 0.6), do beliefs and the Perfect goal feature help, and how far the omniscient S+B+oracle
     (the true state, as the views gave before the world model) is above the honest S+B."""
-    db = database("full_league", FULL + LEAGUE, cache)
+    db = database(run, "full_league", FULL + LEAGUE, cache)
     domain = load_domain()
     config = load_config(domain)
     spec = config.action("kick")
-    sets = ["S", "S+order", "S+B", "S+order+B", "S+B+FF-Perfect", "S+B+oracle"]
     with duckdb.connect(str(db), read_only=True) as con:
-        started = time.perf_counter()
-        frame = load_dataset(con, spec, config, oracle=True)
-        print(f"kick dataset, {len(FULL + LEAGUE)} matches: {len(frame)} kicks in {time.perf_counter() - started:.1f} s")
-    started = time.perf_counter()
-    result = evaluate_groups(groups(frame), spec, config, sets, "fast")
-    print(f"  {len(result.records)} fits of {len(groups(frame))} teams in {time.perf_counter() - started:.0f} s")
-    best = best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")[sets]
-    best["n"] = [len(g.frame) for g in groups(frame)]
-    best["order gain"] = best["S+order"] - best["S"]
-    best["B gain"] = best["S+B"] - best["S"]
-    best["FF-Perfect gain"] = best["S+B+FF-Perfect"] - best["S+B"]
-    best["oracle gain"] = best["S+B+oracle"] - best["S+B"]
+        with run.measure(f"kick dataset with the oracle columns, {len(FULL + LEAGUE)} matches") as step:
+            frame = load_dataset(con, spec, config, oracle=True)
+            step.extra.update(kicks=len(frame), columns=frame.shape[1])
+    teams = groups(frame)
+    with run.measure(f"fits: {len(CHECK_SETS)} feature sets x the fast models") as step:
+        result = evaluate_groups(teams, spec, config, CHECK_SETS, "fast")
+        step.extra.update(fits=len(result.records), teams=len(teams))
+    best = (best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")
+            .reindex(index=[g.team for g in teams], columns=CHECK_SETS))
+    kicks = pd.Series({g.team: len(g.frame) for g in teams})
+    for column, this, other in CHECK_GAINS:
+        best[column] = best[this] - best[other]
     print("kick R^2 on the 25 % test split, best of HistGradientBoosting / ExtraTrees / RandomForest per team:")
-    with pd.option_context("display.width", 200):
-        print(best.round(3).to_string())
-    print(f"distance order above recency order (>= +0.03) for {(best['order gain'] >= 0.03).sum()} of {len(best)} "
-          f"teams; FF-Perfect clearly above S+B (>= +0.03) for {(best['FF-Perfect gain'] >= 0.03).sum()}; "
-          f"omniscience above S+B (>= +0.03) for {(best['oracle gain'] >= 0.03).sum()}")
+    with pd.option_context("display.width", 250):
+        print(best.assign(kicks=kicks).round(3).to_string())
+    failures(result.records)
+    counts = {column: int((best[column] >= CLEAR).sum()) for column, _, _ in CHECK_GAINS}
+    print(f"of {len(best)} teams, by at least +{CLEAR}: distance order above recency order for "
+          f"{counts['order gain']} (S) and {counts['order+B gain']} (S+B); B above S for {counts['B gain']}; "
+          f"FF-Perfect above S+B for {counts['FF-Perfect gain']}; omniscience above S+B for {counts['oracle gain']}")
+    run.table("r2", [("team", ""), ("kicks", ","), *((s, ".3f") for s in CHECK_SETS),
+                     *((c, "+.3f") for c, _, _ in CHECK_GAINS)],
+              [[team, int(kicks[team]), *(None if pd.isna(v) else float(v) for v in row)]
+               for team, row in zip(best.index, best.to_numpy())])
+    run.table("clear", [("difference", ""), (f"teams >= +{CLEAR}", ",")],
+              [[f"{this} - {other}", counts[column]] for column, this, other in CHECK_GAINS])
     out = cache / "check_results.json"
     out.write_text(json.dumps(result.to_json(), indent=1, sort_keys=True))
     print(f"records: {out}")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=["fast", "sweep", "check"])
-    parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "pylogmine-bench")
-    parser.add_argument("--feature-sets", help="fast: comma-separated (default: the domain's Fig. 6-1 list)")
-    parser.add_argument("--budget", type=float, help="sweep: seconds per fit (default: the domain's)")
-    parser.add_argument("--matches", type=int, default=2, choices=[1, 2], help="sweep: one or both full matches")
-    parser.add_argument("--workers", type=int, help="fast: worker processes (default: one per core; 0: in-process)")
-    args = parser.parse_args()
+    p = parser(__doc__, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("what", choices=["fast", "sweep", "check"])
+    p.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "pylogmine-bench")
+    p.add_argument("--feature-sets", help="fast: comma-separated (default: the domain's Fig. 6-1 list)")
+    p.add_argument("--budget", type=float, help="sweep: seconds per fit (default: the domain's)")
+    p.add_argument("--matches", type=int, default=2, choices=[1, 2], help="sweep: one or both full matches")
+    p.add_argument("--workers", type=int, help="fast: worker processes (default: one per core; 0: in-process)")
+    args = p.parse_args()
+    run = Run(f"learn_{args.what}")
     if args.what == "fast":
-        fast(args.cache, args.feature_sets.split(",") if args.feature_sets else None, args.workers)
+        fast(run, args.cache, args.feature_sets.split(",") if args.feature_sets else None, args.workers)
     elif args.what == "sweep":
-        sweep(args.cache, args.budget, args.matches)
+        sweep(run, args.cache, args.budget, args.matches)
     else:
-        check(args.cache)
+        check(run, args.cache)
+    run.save(args.json, args.results)
 
 
 if __name__ == "__main__":

@@ -16,9 +16,8 @@ import tempfile
 from pathlib import Path
 
 import duckdb
+from harness import ROBOCUP, match_files
 
-ROOT = Path(__file__).resolve().parents[1]
-ROBOCUP = ROOT.parent / "shared" / "data" / "robocup"
 MATCHES = (
     ROBOCUP / "league" / "20261213192826-Cyrus2DBase_0-vs-HELIOS_base_0",
     ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null",
@@ -30,7 +29,7 @@ def _build(db: Path) -> list[str]:
 
     with pylogmine.open(db) as ws:
         for stem in MATCHES:
-            ws.ingest([p for p in (stem.with_suffix(".rcg.gz"), stem.with_suffix(".rcl.gz")) if p.exists()])
+            ws.ingest(match_files(stem))
         ws.build_views()
         return [r[0] for r in ws.con.execute(
             "select view_name from duckdb_views() where not internal and database_name = current_database() "
