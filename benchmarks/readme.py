@@ -65,7 +65,8 @@ def caption(record: dict[str, Any], steps: bool) -> str:
     text = (f"`{record['command']}`, {when[:10]} {when[11:16]} {when[19:]}, {record['cpus']} CPUs, load "
             f"{record['load_start']:.1f} at the start and {record['load_end']:.1f} at the end")
     if steps:
-        text += f"; reference loop {record['reference_loop_s']:.2f} s (x ref = wall / reference loop)"
+        text += (f"; reference loop {record['reference_loop_s']:.2f} s at the start, "
+                 f"{record['reference_loop_end_s']:.2f} s at the end (x ref = wall / the loop at the start)")
     return text + ":"
 
 
@@ -92,8 +93,16 @@ def kept_table(record: dict[str, Any], name: str) -> list[str]:
                      [[_cell(v, spec) for v, spec in zip(row, specs)] for row in table["rows"]])
 
 
+#: what a results file must say for its tables to say how they were made (files the harness wrote before it
+#: recorded these lack some)
+REQUIRED = ("command", "when", "cpus", "load_start", "load_end", "reference_loop_s", "reference_loop_end_s", "steps")
+
+
 def render(record: dict[str, Any], table: str | None) -> str:
     """The text between a block's markers."""
+    missing = [key for key in REQUIRED if key not in record]
+    if missing:
+        raise FiguresError(f"results {record.get('script', '?')} lack {', '.join(missing)}: run the benchmark again")
     lines = steps_table(record) if table is None else kept_table(record, table)
     return "\n".join([caption(record, table is None), "", *lines]) + "\n"
 

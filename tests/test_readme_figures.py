@@ -61,3 +61,7 @@ def test_a_changed_figure_or_a_missing_file_is_caught() -> None:
         readme.rewrite(text, {k: v for k, v in results.items() if k != "ingest"})
     with pytest.raises(readme.FiguresError, match="no table 'nope'"):
         readme.rewrite("<!-- figures:ingest:nope -->\n<!-- /figures -->", results)
+    # a results file from before the harness recorded its command cannot make a table that says how it was made
+    old = {k: v for k, v in results["ingest"].items() if k != "command"}
+    with pytest.raises(readme.FiguresError, match="lack command"):
+        readme.rewrite("<!-- figures:ingest -->\n<!-- /figures -->", {"ingest": old})
