@@ -18,6 +18,7 @@ import resource
 import shlex
 import subprocess
 import sys
+import threading
 import time
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -103,6 +104,15 @@ def _peak_rss_mb() -> float:
     return max(own, kids) / 1024
 
 
+def _watch(sample: Callable[[int], int], pid: int, stop: threading.Event, step: Step) -> None:
+    """Keep the largest of `sample(pid)` (bytes) in step.extra["tree RSS MB"] until `stop` is set."""
+    while True:
+        mb = round(sample(pid) / 2**20)
+        step.extra["tree RSS MB"] = max(step.extra.get("tree RSS MB", 0), mb)
+        if stop.wait(0.2):
+            return
+
+
 def _format(value: Any) -> str:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return str(value)
@@ -147,6 +157,9 @@ class Run:
     started: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
     load_start: float = field(default_factory=lambda: os.getloadavg()[0])
     reference: float = field(default_factory=reference_loop)
+    #: what a reader of the figures must know about this run (what was left out and why); the README's captions
+    #: say it
+    note: str = ""
 
     def _done(self, step: Step) -> Step:
         step.load = os.getloadavg()[0]
@@ -170,12 +183,14 @@ class Run:
 
     def command(self, label: str, cmd: Sequence[str | Path], repeat: int = 1,
                 before: Callable[[], object] | None = None, relative_to: dict[str, Step] | None = None,
-                **extra: Any) -> tuple[Step, str]:
+                sample: Callable[[int], int] | None = None, **extra: Any) -> tuple[Step, str]:
         """Run a command `repeat` times (output discarded; `before`, untimed, ahead of each run, e.g. to remove the
         database the last run wrote): the fastest run's wall and CPU seconds, the largest peak RSS of the command's
         own process (never below this process's own at the fork, which the child's count starts from), and the last
         run's stderr. `relative_to` names earlier steps whose wall time this one's is
-        divided by (`{"x cat": cat}` adds extra["x cat"]). A failing command ends the benchmark."""
+        divided by (`{"x cat": cat}` adds extra["x cat"]). `sample(pid)`, called every 0.2 s while the command
+        runs, gives bytes (e.g. the resident memory of its whole process tree, which the kernel's peak of one
+        process does not see); the largest goes into extra["tree RSS MB"]. A failing command ends the benchmark."""
         step = Step(label, wall=float("inf"), extra=dict(extra))
         args = [str(c) for c in cmd]
         stderr = ""
@@ -184,7 +199,14 @@ class Run:
                 before()
             start = time.perf_counter()
             proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            stop = threading.Event()
+            watcher = threading.Thread(target=_watch, args=(sample, proc.pid, stop, step), daemon=True)
+            if sample is not None:
+                watcher.start()
             stderr = proc.stderr.read() if proc.stderr else ""
+            stop.set()
+            if sample is not None:
+                watcher.join()
             _, status, usage = os.wait4(proc.pid, 0)
             wall = time.perf_counter() - start
             proc.returncode = os.waitstatus_to_exitcode(status)
@@ -208,7 +230,7 @@ class Run:
                 "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "host": platform.node(), "cpus": os.cpu_count(),
                 "load_start": self.load_start, "load_end": os.getloadavg()[0], "reference_loop_s": self.reference,
                 "reference_loop_end_s": reference_loop(), "steps": [asdict(s) for s in self.steps],
-                "tables": self.tables}
+                "tables": self.tables, **({"note": self.note} if self.note else {})}
 
     def save(self, as_json: bool | str | None = None, results: Path | None = None) -> Path:
         """Write the results file (in `results`, default benchmarks/results); with `as_json` True or '-' also print

@@ -60,13 +60,15 @@ def _markdown(header: list[str], rows: list[list[str]]) -> list[str]:
 
 def caption(record: dict[str, Any], steps: bool) -> str:
     """Which command made the figures, when, and how busy the machine was (for a steps table: the reference loop
-    its `x ref` column divides by)."""
+    its `x ref` column divides by), and the run's note (what it left out and why) when it has one."""
     when = record["when"]
     text = (f"`{record['command']}`, {when[:10]} {when[11:16]} {when[19:]}, {record['cpus']} CPUs, load "
             f"{record['load_start']:.1f} at the start and {record['load_end']:.1f} at the end")
     if steps:
         text += (f"; reference loop {record['reference_loop_s']:.2f} s at the start, "
                  f"{record['reference_loop_end_s']:.2f} s at the end (x ref = wall / the loop at the start)")
+    if record.get("note"):
+        text += f"; {record['note']}"
     return text + ":"
 
 
