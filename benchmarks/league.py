@@ -55,7 +55,16 @@ RSS_TARGET_MB = 4096
 #: a later peak RSS within this factor of the earlier one is the same (one command's peak varies by a few per cent
 #: from run to run): the stage's memory is taken as flat
 MEMORY_NOISE = 1.05
+#: the stages whose data lives in DuckDB: what their peak RSS gains per match is DuckDB's buffer pool filling up
+#: to its memory cap, past which DuckDB evicts and spills to the temp directory instead of growing (under a 2.7 GiB
+#: cap, `--memory-limit 3GB`, build ran N = 4 in 3,123 MB at the CPU it took uncapped); their line stops at the
+#: cap plus DUCKDB_SLACK_MB for what the process holds outside the pool. Summary and learning hold their data in
+#: Python (the windows, the pandas frames of the fitting workers): their line does not stop.
+DUCKDB_BOUND = ("ingest", "goal labels", "build", "mining")
+DUCKDB_SLACK_MB = 512
 MB = 2**20
+_UNITS = {"bytes": 1, "KB": 1e3, "MB": 1e6, "GB": 1e9, "TB": 1e12, "KiB": 2**10, "MiB": 2**20, "GiB": 2**30,
+          "TiB": 2**40}
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,7 @@ class Projection:
     cpu_hours: float
     memory_mb: float
     memory_per_match_mb: float
+    duckdb_cap_at: float | None
     out_of_memory_at: float
     db_bytes: float
     under_target: bool
@@ -186,21 +196,29 @@ def check_goals(db: Path, matches: Sequence[Match]) -> int:
     return kicks["kicks"]
 
 
-def work_done(db: Path, learn_out: Path, kicks: int) -> dict[str, str]:
-    """How much each stage had to do at this N, by stage: rows read or written, patterns, windows, fits."""
+def size_mb(text: str) -> float:
+    """A size as DuckDB prints a setting ('7.6 GiB', '512.0 MiB'), in MiB."""
+    number, unit = text.split()
+    return float(number) * _UNITS[unit] / MB
+
+
+def work_done(db: Path, learn_out: Path, kicks: int) -> tuple[dict[str, str], float]:
+    """How much each stage had to do at this N, by stage (rows read or written, patterns, windows, fits), and the
+    DuckDB memory cap the commands ran under (MiB)."""
     (row,) = query(db, "select (select count(*) from agent_action) as commands, "
                        "(select count(*) from action_symbol) as symbols, (select count(*) from pattern) as patterns, "
-                       "(select count(*) from summary_element) as windows")
+                       "(select count(*) from summary_element) as windows, current_setting('memory_limit') as cap")
     records = json.loads((learn_out / "results.json").read_text())["records"]
     fits = sum(1 for r in records if r.get("status") == "ok")
-    return {"ingest": f"{row['commands']:,} commands", "goal labels": f"{kicks:,} kicks",
-            "build": f"{row['symbols']:,} action symbols", "mining": f"{row['patterns']:,} patterns",
-            "summary": f"{row['windows']:,} windows", "learning": f"{fits} of {len(records)} fits"}
+    return ({"ingest": f"{row['commands']:,} commands", "goal labels": f"{kicks:,} kicks",
+             "build": f"{row['symbols']:,} action symbols", "mining": f"{row['patterns']:,} patterns",
+             "summary": f"{row['windows']:,} windows", "learning": f"{fits} of {len(records)} fits"},
+            size_mb(row["cap"]))
 
 
 def measure_league(run: Run, n: int, matches: Sequence[Match], args: argparse.Namespace,
-                   folder: Path) -> list[Figure]:
-    """Every stage on a fresh database of the first n matches."""
+                   folder: Path) -> tuple[list[Figure], float]:
+    """Every stage on a fresh database of the first n matches; and DuckDB's memory cap (MiB) they ran under."""
     folder.mkdir(parents=True, exist_ok=True)
     db, out = folder / "league.duckdb", folder / "learn"
     team_matches = sum(1 for m in matches if args.team in m.teams)
@@ -212,21 +230,22 @@ def measure_league(run: Run, n: int, matches: Sequence[Match], args: argparse.Na
         size = now
         if stage == "goal labels":
             kicks = check_goals(db, matches)
-    work = work_done(db, out, kicks)
+    work, cap = work_done(db, out, kicks)
     print(f"N={n}: " + ", ".join(f"{stage} {what}" for stage, what in work.items())
-          + f"; database {size / MB:,.0f} MB")
+          + f"; database {size / MB:,.0f} MB; DuckDB's memory cap {cap:,.0f} MB")
     return [Figure(stage, n, team_matches if stage == "summary" else n, step.cpu, step.wall, step.rss_mb,
                    step.extra.get("tree RSS MB", 0), now, added, work[stage])
-            for stage, step, now, added in measured]
+            for stage, step, now, added in measured], cap
 
 
-def project(figures: Sequence[Figure], memory_mb: float) -> Projection:
+def project(figures: Sequence[Figure], memory_mb: float, duckdb_cap_mb: float | None = None) -> Projection:
     """One stage at ARCHIVE matches. CPU: the growth exponent of its total between the smallest and the largest
     N, never below 1 (a stage is not taken to get cheaper per match past what was measured). Memory: a straight
     line through the smallest and largest N (a fixed start plus what each match adds), flat when the peak grew by
-    less than MEMORY_NOISE; where it meets `memory_mb` is where the stage runs out. Disk: what the stage added to
-    the database per match at the largest N (none when the file shrank). The summary's figures are per team match:
-    the archive has ARCHIVE times the team's share of them."""
+    less than MEMORY_NOISE; with `duckdb_cap_mb` (a DUCKDB_BOUND stage) it stops at the cap plus DUCKDB_SLACK_MB;
+    where it meets `memory_mb` is where the stage runs out. Disk: what the stage added to the database per match
+    at the largest N (none when the file shrank). The summary's figures are per team match: the archive has
+    ARCHIVE times the team's share of them."""
     first, last = figures[0], figures[-1]
     share = last.per / last.n
     target = ARCHIVE * share
@@ -236,12 +255,18 @@ def project(figures: Sequence[Figure], memory_mb: float) -> Projection:
     cpu = last.cpu * (target / last.per) ** max(exponent, 1.0)
     grows = last.per > first.per and last.memory_mb > first.memory_mb * MEMORY_NOISE
     slope = (last.memory_mb - first.memory_mb) / (last.per - first.per) if grows else 0.0
-    memory = last.memory_mb + slope * (target - last.per)
-    if last.memory_mb >= memory_mb:
-        runs_out = float(last.n)
-    else:
-        runs_out = (last.per + (memory_mb - last.memory_mb) / slope) / share if slope > 0 else math.inf
-    return Projection(last.stage, ratio, exponent, cpu / 3600, memory, slope, runs_out,
+
+    def reaches(mb: float) -> float:
+        """The league size at which the line reaches `mb`."""
+        if last.memory_mb >= mb:
+            return float(last.n)
+        return (last.per + (mb - last.memory_mb) / slope) / share if slope > 0 else math.inf
+
+    ceiling = math.inf if duckdb_cap_mb is None else max(last.memory_mb, duckdb_cap_mb + DUCKDB_SLACK_MB)
+    memory = min(ceiling, last.memory_mb + slope * (target - last.per))
+    runs_out = reaches(memory_mb) if ceiling > memory_mb else math.inf
+    cap_at = None if duckdb_cap_mb is None else reaches(duckdb_cap_mb)
+    return Projection(last.stage, ratio, exponent, cpu / 3600, memory, slope, cap_at, runs_out,
                       max(0, last.added_bytes) / last.n * ARCHIVE, all(f.memory_mb < RSS_TARGET_MB for f in figures))
 
 
@@ -262,7 +287,7 @@ def _finite(value: float) -> float | None:
 
 
 def limits(projections: Sequence[Projection], figures: Sequence[Figure], cores: int, memory_mb: float,
-           free_bytes: int) -> tuple[list[list], str]:
+           free_bytes: int, duckdb_cap_mb: float) -> tuple[list[list], str]:
     """The limits table's rows (resource, this machine, per match at the largest N, what ARCHIVE matches need,
     the matches at which it runs out, whether it is the first to) and a sentence saying what ends the archive."""
     last_n = max(f.n for f in figures)
@@ -276,7 +301,7 @@ def limits(projections: Sequence[Projection], figures: Sequence[Figure], cores: 
     rows = [
         ["CPU", f"{cores} cores", f"{cpu_per_match:,.0f} s (all stages)",
          f"{cpu_hours:,.1f} CPU h, {cpu_hours / cores / 24:,.1f} days of all {cores} cores", None, False],
-        ["memory", f"{memory_mb / 1024:,.1f} GiB",
+        ["memory", f"{memory_mb / 1024:,.1f} GiB (DuckDB's cap {duckdb_cap_mb / 1024:,.1f} GiB)",
          f"{worst.stage}: +{worst.memory_per_match_mb:,.0f} MB" if worst.memory_per_match_mb else "flat, every stage",
          f"{worst.memory_mb / 1024:,.1f} GiB ({worst.stage})", _finite(worst.out_of_memory_at), first == "memory"],
         ["disk (database)", f"{free_bytes / 1e9:,.1f} GB free", f"{db_per_match / 1e6:,.0f} MB",
@@ -307,6 +332,7 @@ def not_run_note(figures: Sequence[Figure], measured: Sequence[int], cores: int)
 
 def keep_tables(run: Run, figures: Sequence[Figure], projections: Sequence[Projection],
                 limit_rows: list[list]) -> None:
+    """The three tables the README shows: every stage at every N, the projection, and the machine's limits."""
     base = figures[0].n
     last = max(f.n for f in figures)
     firsts = {f.stage: f for f in reversed(figures)}
@@ -317,10 +343,11 @@ def keep_tables(run: Run, figures: Sequence[Figure], projections: Sequence[Proje
                 f.tree_mb, f.wall, f.db_bytes / MB] for f in sorted(figures, key=lambda f: STAGES.index(f.stage))])
     run.table("projection", [("stage", ""), (f"x N={base} at N={last}", ".2f"), ("CPU exponent", ".2f"),
                              ("faster than linear", ""), (f"CPU h for {ARCHIVE:,}", ",.2f"),
-                             (f"memory GiB at {ARCHIVE:,}", ",.1f"), ("MB more per match", ",.0f"),
-                             ("out of memory at matches", ",.0f"), (f"database GB for {ARCHIVE:,}", ",.1f"),
-                             ("under 4 GB", "")],
-              [[p.stage, p.ratio, p.exponent, p.superlinear, p.cpu_hours, p.memory_mb / 1024, p.memory_per_match_mb,
+                             ("MB more per match", ",.0f"), ("DuckDB's cap at matches", ",.0f"),
+                             (f"memory GiB at {ARCHIVE:,}", ",.1f"), ("out of memory at matches", ",.0f"),
+                             (f"database GB for {ARCHIVE:,}", ",.1f"), ("under 4 GB", "")],
+              [[p.stage, p.ratio, p.exponent, p.superlinear, p.cpu_hours, p.memory_per_match_mb,
+                None if p.duckdb_cap_at is None else _finite(p.duckdb_cap_at), p.memory_mb / 1024,
                 _finite(p.out_of_memory_at), p.db_bytes / 1e9, p.under_target] for p in projections])
     run.table("limits", [("resource", ""), ("this machine", ""), (f"per match at N={last}", ""),
                          (f"{ARCHIVE:,} matches need", ""), ("runs out at matches", ",.0f"), ("first", "")],
@@ -340,13 +367,17 @@ def generate(run: Run, folder: Path, args: argparse.Namespace) -> list[Match]:
 
 
 def report(figures: Sequence[Figure], projections: Sequence[Projection], verdict: str) -> None:
-    last = max(f.n for f in figures)
-    grows = [p.stage for p in projections if p.superlinear]
-    print(f"faster than linearly (per-match CPU at N={last} over {GROWTH_RATIO}x that at N={figures[0].n}): "
-          + (", ".join(f"{p.stage} {p.ratio:.2f}x" for p in projections if p.superlinear) if grows else "none"))
-    over = [p.stage for p in projections if p.ratio > TARGET_RATIO]
-    print(f"target {TARGET_RATIO}x at 16" + ("" if 16 in {f.n for f in figures} else f" (measured at N={last})")
-          + ": " + (f"missed by {', '.join(over)}" if over else "met by every stage"))
+    """The verdicts: which stages grow faster than linearly, the two targets, and what ends the archive."""
+    first, last = min(f.n for f in figures), max(f.n for f in figures)
+    if first == last:
+        print(f"one league size (N={last}): no growth measured")
+    else:
+        grows = [f"{p.stage} {p.ratio:.2f}x" for p in projections if p.superlinear]
+        print(f"faster than linearly (per-match CPU at N={last} over {GROWTH_RATIO}x that at N={first}): "
+              + (", ".join(grows) or "none"))
+        over = [p.stage for p in projections if p.ratio > TARGET_RATIO]
+        print(f"target {TARGET_RATIO}x at 16" + ("" if last == 16 else f" (measured at N={last})")
+              + ": " + (f"missed by {', '.join(over)}" if over else "met by every stage"))
     heavy = [p.stage for p in projections if not p.under_target]
     print(f"peak RSS under {RSS_TARGET_MB:,} MB: " + (f"not for {', '.join(heavy)}" if heavy else "every stage"))
     print(f"{ARCHIVE:,}-match archive: {verdict}")
@@ -363,10 +394,15 @@ def main() -> int:
     p.add_argument("--team", default="Power_A", help="the team summarize summarises (default: Power_A)")
     p.add_argument("--workdir", type=Path, help="keep the logs here (and, with --keep, each N's database)")
     p.add_argument("--keep", action="store_true", help="leave each N's database and learn output in --workdir")
+    p.add_argument("--memory-limit", help="DuckDB's memory cap in every command, e.g. 3GB (PYLOGMINE_MEMORY_LIMIT; "
+                                          "default: pylogmine's, half the machine's memory and at most 8 GB)")
     args = p.parse_args()
+    if args.memory_limit:
+        os.environ["PYLOGMINE_MEMORY_LIMIT"] = args.memory_limit
     if args.keep and args.workdir is None:
         p.error("--keep needs --workdir")
-    run = Run("league")
+    # a capped run is another experiment: its figures go to their own results file
+    run = Run("league_memory_limit" if args.memory_limit else "league")
     with tempfile.TemporaryDirectory(prefix="pylogmine-league-") as tmp:
         work = args.workdir or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -378,12 +414,14 @@ def main() -> int:
         for n in args.matches:
             folder = work / f"n{n}"
             shutil.rmtree(folder, ignore_errors=True)
-            figures += measure_league(run, n, league[:n], args, folder)
+            measured, cap = measure_league(run, n, league[:n], args, folder)
+            figures += measured
             if not args.keep:
                 shutil.rmtree(folder)
     cores, memory = os.cpu_count() or 1, machine_memory_mb()
-    projections = [project(group, memory) for group in by_stage(figures).values()]
-    rows, verdict = limits(projections, figures, cores, memory, free)
+    projections = [project(group, memory, cap if stage in DUCKDB_BOUND else None)
+                   for stage, group in by_stage(figures).items()]
+    rows, verdict = limits(projections, figures, cores, memory, free, cap)
     keep_tables(run, figures, projections, rows)
     run.note = not_run_note(figures, args.matches, cores)
     for name in run.tables:

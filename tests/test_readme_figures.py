@@ -26,7 +26,8 @@ def test_readme_tables_are_generated_from_the_results_files() -> None:
     text = (ROOT / "README.md").read_text()
     results = readme.load_results()
     # the sections whose figures come from a results file: removing a marker must not pass unnoticed
-    assert {"ingest", "learn_check", "learn_check:r2"} <= set(readme.blocks(text))
+    assert {"ingest", "learn_check", "learn_check:r2", "league:stages", "league:projection",
+            "league:limits"} <= set(readme.blocks(text))
     regenerated = readme.rewrite(text, results)
     stale = [name for name, old, new in zip(readme.blocks(text), readme.BLOCK.findall(text),
                                             readme.BLOCK.findall(regenerated)) if old != new]
@@ -46,6 +47,15 @@ def test_a_table_says_its_command_date_and_load() -> None:
     for row, step in zip(rows, record["steps"]):
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert cells[:3] == [step["label"], f"{step['wall']:.2f}", f"{step['cpu']:.2f}"]
+
+
+def test_a_runs_note_ends_its_captions() -> None:
+    record = dict(readme.load_results()["ingest"], note="N = 16 not run: it would take an hour")
+    for table in (None, "r2"):
+        if table:
+            record["tables"] = {"r2": {"columns": [{"name": "x", "format": ""}], "rows": [[1]]}}
+        first = readme.render(record, table).splitlines()[0]
+        assert first.endswith("; N = 16 not run: it would take an hour:")
 
 
 def test_a_changed_figure_or_a_missing_file_is_caught() -> None:
