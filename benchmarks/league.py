@@ -57,8 +57,9 @@ RSS_TARGET_MB = 4096
 MEMORY_NOISE = 1.05
 #: the stages whose data lives in DuckDB: what their peak RSS gains per match is DuckDB's buffer pool filling up
 #: to its memory cap, past which DuckDB evicts and spills to the temp directory instead of growing (under a 2.7 GiB
-#: cap, `--memory-limit 3GB`, build ran N = 4 in 3,123 MB at the CPU it took uncapped); their line stops at the
-#: cap plus DUCKDB_SLACK_MB for what the process holds outside the pool. Summary and learning hold their data in
+#: cap, `--memory-limit 3GB`, the build of 4 full matches stays within about 3 GB at about its uncapped CPU, well
+#: above the cap's 2.7 GiB less than DUCKDB_SLACK_MB); their line stops at the cap plus DUCKDB_SLACK_MB for what
+#: the process holds outside the pool. Summary and learning hold their data in
 #: Python (the windows, the pandas frames of the fitting workers): their line does not stop.
 DUCKDB_BOUND = ("ingest", "goal labels", "build", "mining")
 DUCKDB_SLACK_MB = 512
@@ -318,11 +319,12 @@ def limits(projections: Sequence[Projection], figures: Sequence[Figure], cores: 
 
 
 def not_run_note(figures: Sequence[Figure], measured: Sequence[int], cores: int) -> str:
-    """What the results must say when a default N was left out: how long it would have taken, from this run."""
-    skipped = [n for n in DEFAULT_MATCHES if n not in measured]
+    """What the results must say when a default N above the largest measured one was left out (to save time): how
+    long it would have taken, from this run."""
+    last = max(measured)
+    skipped = [n for n in DEFAULT_MATCHES if n > last]
     if not skipped:
         return ""
-    last = max(measured)
     cpu = sum(f.cpu for f in figures if f.n == last) / last
     wall = sum(f.wall for f in figures if f.n == last) / last
     takes = " and ".join(f"{n} matches would take ~{n * wall / 60:,.0f} min" for n in skipped)

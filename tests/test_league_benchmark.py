@@ -111,6 +111,9 @@ def test_a_left_out_league_size_is_said_with_its_time() -> None:
     assert note.startswith("N = 16 not run: at this run's 60 s of CPU and 180 s wall per match")
     assert "16 matches would take ~48 min" in note
     assert league.not_run_note(figures, [1, 4, 16], cores=2) == ""
+    # a run of N = 4 alone (an experiment) left out 16 for time; 1 is no reader's question
+    alone = [f for f in figures if f.n == 4]
+    assert league.not_run_note(alone, [4], cores=2).startswith("N = 16 not run:")
 
 
 def test_league_sizes_and_cycles_are_checked() -> None:
