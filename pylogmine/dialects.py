@@ -148,6 +148,8 @@ class _PortableDialect(Dialect):
             return self._type(node, view)
         if isinstance(node, exp.Select) and any(_is_asof(j) for j in node.args.get("joins") or []):
             return _asof_join(node, view, self)
+        if isinstance(node, exp.Star) and node.args.get("replace"):
+            raise self.refuse(view, "* replace (...) (write * exclude (c), <expression> as c)")
         if isinstance(node, exp.With) and node.args.get("recursive"):
             return self._recursive(node, view)
         if isinstance(node, exp.Join) and _lateral_range(node) is not None:
@@ -383,7 +385,7 @@ class SparkDialect(_PortableDialect):
 
     name = "spark"
     sqlglot_name = "spark"
-    renames: ClassVar[dict[str, str]] = {"round_even": "bround"}
+    renames: ClassVar[dict[str, str]] = {"round_even": "bround", "error": "raise_error"}
     element_at = "TRY_ELEMENT_AT"
     lateral_template = (
         "select * from t, lateral explode(if(__e__ - 1 < __s__, array(), sequence(__s__, __e__ - 1))) as {alias}"
@@ -486,7 +488,7 @@ class TrinoDialect(_PortableDialect):
     sqlglot_name = "trino"
     #: round_even is half-to-even like the server's rint; Trino has no such rounding, so there exact ties round
     #: away from zero
-    renames: ClassVar[dict[str, str]] = {"round_even": "round"}
+    renames: ClassVar[dict[str, str]] = {"round_even": "round", "error": "fail"}
     lateral_template = (
         "select * from t cross join unnest(if(__e__ - 1 < __s__, array[], sequence(__s__, __e__ - 1))) as {alias}"
     )

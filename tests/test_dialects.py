@@ -158,6 +158,16 @@ def test_asof_rewrite_of_a_real_view_gives_its_rows(view: str, tmp_path) -> None
     assert rows > 1000 and (extra, lost) == (0, 0)
 
 
+def test_error_raises_on_every_engine() -> None:
+    assert spark("select error('too many steps')") == "SELECT RAISE_ERROR('too many steps')"
+    assert " ".join(to_dialect("select error('too many steps')", "trino").split()) == "SELECT FAIL('too many steps')"
+
+
+def test_star_replace_is_refused_and_star_exclude_kept() -> None:
+    assert "* replace" in refused("select * replace (x + 1 as x) from t")
+    assert " ".join(spark("select * exclude (x) from t").split()) == "SELECT * EXCEPT (x) FROM t"
+
+
 def test_recursive_cte_imports_are_dropped_and_union_refused() -> None:
     out = spark("with recursive e as (select * from e), w(n) as (select 1 union all select n + 1 from w "
                 "where n < 3) select * from w join e on e.x = w.n")
@@ -206,6 +216,7 @@ UNSAFE_IN_SPARK = {
     # collect_list of CASE WHEN structs (list()) or of CAST(x AS DOUBLE) (product, which skips NULLs too)
     "a bare collect_list (drops NULLs, no order)": re.compile(r"COLLECT_LIST\((?! ?CASE WHEN| ?CAST\()"),
     "round_even": re.compile(r"ROUND_EVEN"),
+    "DuckDB's error() (Spark: raise_error)": re.compile(r"(?<![_\w])ERROR\("),
     "product()": re.compile(r"\bPRODUCT\("),
 }
 

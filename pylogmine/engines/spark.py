@@ -50,6 +50,9 @@ def new_session(master: str = "local[2]", memory: str = "3g", ansi: bool = True)
         .config("spark.sql.ansi.enabled", "true" if ansi else "false")
         # partition folders are log_id=<text>: keep them text, whatever the text looks like
         .config("spark.sql.sources.partitionColumnTypeInference.enabled", "false")
+        # see_event composes its send counters in ~14 chained CTE blocks: more than the analyzer's default 100 passes
+        .config("spark.sql.analyzer.maxIterations", "1000")
+        .config("spark.sql.optimizer.maxIterations", "1000")
         .getOrCreate()
     )
 
@@ -122,8 +125,9 @@ class SparkRunner:
                 continue
             try:
                 frame = self.spark.sql(text)
-            except Exception as error:  # pyspark's AnalysisException: name the view, keep the first line
-                raise ViewError(f"view {view.name} on Spark: {str(error).splitlines()[0]}") from error
+            except Exception as error:  # pyspark's AnalysisException: name the view, keep the first line said
+                said = next((line.strip() for line in str(error).splitlines() if line.strip()), type(error).__name__)
+                raise ViewError(f"view {view.name} on Spark: {said}") from error
             rows = None
             if out is not None:
                 target = Path(out) / view.name

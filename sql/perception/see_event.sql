@@ -249,13 +249,12 @@ lagged_{{ j }} as (
 
 maps_{{ j + 1 }} as (
     select
-        * exclude (earlier) replace (
-            case when earlier is null then m else
-                {%- for s in range(8) %}
-                ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
-                {%- endfor %}
-            end as m
-        ),
+        * exclude (earlier, m),
+        case when earlier is null then m else
+            {%- for s in range(8) %}
+            ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
+            {%- endfor %}
+        end as m,
     from lagged_{{ j }}
 ),
 {%- endfor %}
