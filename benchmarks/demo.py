@@ -3,9 +3,10 @@ peak memory of the demo's process tree (the process and its fitting workers, sum
 
     python benchmarks/demo.py [--out DIR] [--matches 2] [--cycles 6000]
 
-Prints one line per progress update (seconds since the start, seconds since the previous update, stage, count),
-then the totals. The targets: no wait over a few seconds of CPU between two updates, and at most 1 GB peak RSS.
-Every figure comes with the load average, since the machine may be shared.
+Prints one line per progress update (seconds since the start, seconds since the previous update, stage, count and
+the step inside the stage that moved: a view of the build, a team's greedy pick), then the totals, with the longest
+waits between two updates and the step each ended in. The targets: no wait over a few seconds between two updates,
+and at most 1 GB peak RSS. Every figure comes with the load average, since the machine may be shared.
 """
 
 from __future__ import annotations
@@ -65,14 +66,15 @@ def main() -> None:
     cpu_started = last_cpu = time.process_time()
     gaps: list[tuple[float, float, str]] = []
 
-    def progress(stage: str, done: int, total: int | None) -> None:
+    def progress(stage: str, done: float, total: int | None, step: str) -> None:
         nonlocal last, last_cpu
         now, cpu = time.perf_counter(), time.process_time()
-        gaps.append((now - last, cpu - last_cpu, f"{stage} {done}/{total}"))
-        print(f"{now - started:7.1f} s (+{now - last:5.1f} s wall, +{cpu - last_cpu:5.1f} s CPU here)  "
-              f"{stage} {done}/{total}", flush=True)
+        where = f"{stage} {done:.1f}/{total}" + (f" ({step})" if step else "")
+        gaps.append((now - last, cpu - last_cpu, where))
+        print(f"{now - started:7.1f} s (+{now - last:5.1f} s wall, +{cpu - last_cpu:5.1f} s CPU here)  {where}",
+              flush=True)
         last, last_cpu = now, cpu
-        current[0] = f"{stage} {done}/{total}"
+        current[0] = where
 
     threading.Thread(target=sample, daemon=True).start()
     load = os.getloadavg()[0]
@@ -83,12 +85,15 @@ def main() -> None:
     cpu_self = after.user - times.user + after.system - times.system
     cpu_children = after.children_user - times.children_user + after.children_system - times.children_system
     wall = time.perf_counter() - started
+    gaps.append((wall - (last - started), time.process_time() - last_cpu, "the end of run_demo"))
     longest = max(gaps)
     print("stages (s): " + ", ".join(f"{k} {v:.1f}" for k, v in result.seconds.items()))
+    print(f"{len(gaps) - 1} progress updates; the longest waits between two (wall, CPU of this process, the update "
+          "that ended it): " + "; ".join(f"{w:.1f} s, {c:.1f} s, `{what}`" for w, c, what in sorted(gaps)[-5:][::-1]))
     print(f"demo, {args.matches} matches of {args.cycles} cycles: {wall:.1f} s wall, {cpu_self:.1f} s CPU in the "
           f"process + {cpu_children:.1f} s in its finished children; peak RSS of the process tree "
           f"{sum(peak[0]) / 2**20:.0f} MB ({peak[0][0] / 2**20:.0f} MB the process, {peak[0][1] / 2**20:.0f} MB its "
-          f"workers; after `{peak_stage[0]}`); longest wait between two updates {longest[0]:.1f} s wall "
+          f"workers; after `{peak_stage[0]}`); longest wait between two progress updates {longest[0]:.1f} s wall "
           f"({longest[1]:.1f} s CPU of this process) before `{longest[2]}`; load average {load:.2f} before, "
           f"{os.getloadavg()[0]:.2f} after; process CPU {time.process_time() - cpu_started:.1f} s")
 

@@ -28,6 +28,7 @@ import duckdb
 from . import db
 from .errors import ViewError
 from .ingest.load import TABLES as RAW_TABLES
+from .progress import COMMIT, VIEWS, Progress, Steps, report as report_progress, tracking
 from .views import MAIN, RenderedView, _statement, check, render_all
 
 #: The chain the learning flow reads, in dependency order (`pylogmine features` and benchmarks/features.py).
@@ -45,9 +46,6 @@ FEATURE_VIEWS: tuple[str, ...] = (
     "turn_neck_dataset",
     "tackle_dataset",
 )
-
-#: (stage, done, total) -> None: a stage is "views" (creating the relations) or a table's name (its matches)
-Progress = Callable[[str, int, int], None]
 
 _TEMP = "__build_"
 
@@ -215,13 +213,13 @@ class BuildReport:
 
 
 def create_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
-                 names: Iterable[str] | None = None) -> list[str]:
+                 names: Iterable[str] | None = None, progress: Optional[Progress] = None) -> list[str]:
     """Bring the named views (default: all) and what they read up to date; return their names in creation order.
 
     Views are (re)created, tables built for the matches they lack; what is already fresh is left as it is, so
     calling this before every read costs a render and a few catalog queries.
     """
-    return build(con, domain, names).names
+    return build(con, domain, names, progress=progress).names
 
 
 def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterable[str] | None = None,
@@ -231,11 +229,15 @@ def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterabl
 
     `log_ids` limits the tables' builds to those matches (ingest builds the matches it loaded); with `plain`
     every relation is created as a view (nothing stored): the from-scratch reference a test compares with.
+
+    `progress(stage, done, total)` (pylogmine.progress) hears of stage "views" (relations (re)created), then one
+    stage per view computed match by match, named after it (matches done: a stored table's match is half done
+    when computed and whole once stored; fractional while its query runs), and "commit" (matches committed).
     """
     started, cpu = time.perf_counter(), time.process_time()
     built = plan(domain, names, plain)
     report = BuildReport(names=[v.name for v in built.views])
-    with db.settings(con, enable_progress_bar=False):  # the caller draws one bar per stage
+    with tracking(con, progress):  # DuckDB measures each query for the caller's bars and prints none itself
         foreign = _foreign(con, built)
         _create(con, built, report, progress, foreign)
         tables = [v for v in built.views if built.kind(v) == "table" and v.name not in foreign]
@@ -266,6 +268,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
 
     sqlglot_version = installed("sqlglot")  # recorded beside each view; importing sqlglot costs 0.1 s
 
+    report_progress(progress, VIEWS, 0, len(built.views))
     con.execute("begin transaction")
     try:
         for i, view in enumerate(built.views):
@@ -303,8 +306,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
                  fp, dhash, version, sqlglot_version],
             )
             report.created.append(view.name)
-            if progress:
-                progress("views", i + 1, len(built.views))
+            report_progress(progress, VIEWS, i + 1, len(built.views))
         for view in built.views:  # a match that left the database leaves nothing behind
             if built.kind(view) == "table" and view.name not in foreign:
                 con.execute(f"delete from {view.qualified} where log_id not in (select log_id from log)")
@@ -314,8 +316,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
     except BaseException:
         con.execute("rollback")
         raise
-    if progress:
-        progress("views", len(built.views), len(built.views))
+    report_progress(progress, VIEWS, len(built.views), len(built.views))
 
 
 def _inline(built: Plan, view: RenderedView, log_id: str) -> str:
@@ -343,29 +344,30 @@ def _fill(con: duckdb.DuckDBPyConnection, built: Plan, tables: list[RenderedView
     for rows in lacking.values():
         logs.update(rows)
     lacking_ids = {name: {log for log, _ in rows} for name, rows in lacking.items()}
-    totals = {name: len(rows) for name, rows in lacking.items()}
-    done = dict.fromkeys(totals, 0)
-    for name in totals:
-        if progress and totals[name]:
-            progress(name, 0, totals[name])
+    ordered = [l for l, _ in con.execute("select log_id, stem from log order by stem, log_id").fetchall() if l in logs]
+    due = {log_id: [t.name for t in tables if log_id in lacking_ids[t.name]] for log_id in ordered}
+    chains = {log_id: _chain(built, names) for log_id, names in due.items()}
+    totals: dict[str, int | None] = {}
+    for view in built.views:  # every view's stage in creation order, with the matches that compute it
+        n = sum(view.name in chain for chain in chains.values())
+        if n:
+            totals[view.name] = n
+    if ordered:
+        totals[COMMIT] = len(ordered)
+    steps = Steps(con, progress, totals)
 
     def one_done(name: str, rows: int) -> None:
-        done[name] += 1
         report.matches[name] = report.matches.get(name, 0) + 1
         report.rows[name] = report.rows.get(name, 0) + rows
-        if progress:
-            progress(name, done[name], totals[name])
 
     with db.settings(con, preserve_insertion_order=False):  # row order means nothing here: write in parallel
-        for log_id in [l for l, _ in con.execute("select log_id, stem from log order by stem, log_id").fetchall()]:
-            if log_id in logs:
-                due = [t.name for t in tables if log_id in lacking_ids[t.name]]
-                _build_match(con, built, log_id, logs[log_id], due, one_done)
+        for log_id in ordered:
+            _build_match(con, built, log_id, logs[log_id], due[log_id], chains[log_id], steps, one_done)
 
 
-def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, ingested_at: Any,
-                 due: list[str], on_done: Callable[[str, int], None]) -> None:
-    """One match's rows of the tables in `due`, each view they need computed once, in one transaction."""
+def _chain(built: Plan, due: list[str]) -> list[str]:
+    """The views one match's build of the tables in `due` computes, in creation order: the tables and every
+    per-match view they read that is not a table already fresh for the match."""
     views = built.by_name
     targets = set(due)
     needed: set[str] = set()
@@ -378,7 +380,17 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
         for ref in views[name].refs:
             if ref in built.per_log and not (built.kind(views[ref]) == "table" and ref not in targets):
                 stack.append(ref)
-    order = [v.name for v in built.views if v.name in needed]
+    return [v.name for v in built.views if v.name in needed]
+
+
+def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, ingested_at: Any,
+                 due: list[str], order: list[str], steps: Steps, on_done: Callable[[str, int], None]) -> None:
+    """One match's rows of the tables in `due`, each view of `order` (their chain) computed once, in one
+    transaction; each view is a step of its stage (a table's: half computing, half storing), the commit one of
+    "commit"."""
+    views = built.by_name
+    targets = set(due)
+    needed = set(order)
     consumers = {n: sum(1 for m in order if n in views[m].refs) for n in order}
     lit = _literal(log_id)
 
@@ -389,13 +401,14 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
             return f"(select * from {views[ref].qualified if ref in views else ref} where log_id = {lit})"
         return views[ref].qualified if ref in views else ref
 
-    counts: dict[str, int] = {}
     con.execute("begin transaction")
     try:
         for name in order:
             view = views[name]
+            share = 0.5 if name in targets else 1.0
             try:
-                con.execute(f'create or replace temp table "{_TEMP}{name}" as {view.resolve(resolve)}')
+                steps.run(name, f'create or replace temp table "{_TEMP}{name}" as {view.resolve(resolve)}',
+                          share=share)
             except duckdb.Error as error:
                 raise ViewError(f"view {name}, match {log_id}: {error}") from error
             for ref in view.refs:
@@ -405,13 +418,14 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
                         con.execute(f'drop table temp.main."{_TEMP}{ref}"')
             if name in targets:
                 con.execute(f"delete from {view.qualified} where log_id = ?", [log_id])
-                con.execute(f'insert into {view.qualified} by name select * from temp.main."{_TEMP}{name}"')
-                counts[name] = con.execute(f'select count(*) from temp.main."{_TEMP}{name}"').fetchone()[0]
+                steps.run(name, f'insert into {view.qualified} by name select * from temp.main."{_TEMP}{name}"',
+                          share=share)
+                rows = con.execute(f'select count(*) from temp.main."{_TEMP}{name}"').fetchone()[0]
                 con.execute("delete from built_log where name = ? and log_id = ?", [name, log_id])
                 con.execute("insert into built_log values (?, ?, ?, ?, ?, current_timestamp)",
-                            [name, log_id, ingested_at, built.fingerprints[name], counts[name]])
-                on_done(name, counts[name])
-        con.execute("commit")
+                            [name, log_id, ingested_at, built.fingerprints[name], rows])
+                on_done(name, rows)
+        steps.run(COMMIT, "commit")
     except BaseException:
         con.execute("rollback")
         raise

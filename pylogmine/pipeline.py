@@ -17,10 +17,12 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .domain.scales import Scale, parse_scale
+from .progress import Progress as LibraryProgress, prefixed
 from .synth.league import MatchFiles, generate_league
 
-#: (stage, done, total) -> None; total is None while a stage cannot say how long it is
-Progress = Callable[[str, int, "int | None"], None]
+#: (stage, done, total, step) -> None: one bar per stage of STAGES; total is None while a stage cannot say how long
+#: it is; step names what moved inside the stage (a view of the build, a pattern length; "" when nothing finer)
+Progress = Callable[[str, float, "int | None", str], None]
 
 STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
 
@@ -174,9 +176,25 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
     """
     import pylogmine
 
-    def report(stage: str, done: int, total: int | None) -> None:
+    def report(stage: str, done: float, total: int | None, step: str = "") -> None:
         if progress is not None:
-            progress(stage, done, total)
+            progress(stage, done, total, step)
+
+    def folded(stage: str) -> LibraryProgress:
+        """A library's progress callable (pylogmine.progress) moving the one bar of `stage`: done and total are the
+        sums over the library's stages of known size (one of unknown size shows as the step only)."""
+        parts: dict[str, tuple[float, int]] = {}
+        unknown: set[str] = set()
+
+        def on_progress(inner: str, done: float, total: int | None) -> None:
+            if total is None or inner in unknown:
+                unknown.add(inner)
+            else:
+                parts[inner] = (done, total)
+            report(stage, sum(d for d, _t in parts.values()), sum(t for _d, t in parts.values()) if parts else None,
+                   f"{inner} {done:,.{0 if done == int(done) else 1}f}/{'?' if total is None else f'{total:,}'}")
+
+        return on_progress
 
     out = Path(out)
     logs = out / "logs"
@@ -221,15 +239,9 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
                     result.rows[table] = result.rows.get(table, 0) + n
             report("ingest", i + 1, matches)
         lap("ingest")
-        # 3. every view of the domain
+        # 3. every view of the domain, each view's matches and commits on one bar
         report("views", 0, None)
-        build_steps: dict[str, tuple[int, int]] = {}
-
-        def build_step(stage: str, done: int, total: int) -> None:  # every stage of the build on one bar
-            build_steps[stage] = (done, total)
-            report("views", sum(d for d, _ in build_steps.values()), sum(t for _, t in build_steps.values()))
-
-        result.views = len(ws.build_views(progress=build_step))
+        result.views = len(ws.build_views(progress=folded("views")))
         lap("views")
         # 4. fast-forward labels against the planted intents
         report("goals", 0, 1)
@@ -259,8 +271,7 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         # 5. generalised sequence counts over every player's action symbols
         report("mine", 0, None)
         min_support = max(20, 25 * matches)
-        result.patterns = len(ws.mine(min_support=min_support, gap=1, max_len=window))
-        report("mine", 1, 1)
+        result.patterns = len(ws.mine(min_support=min_support, gap=1, max_len=window, progress=folded("mine")))
         lap("mine")
         # 6. top-K summaries of each team's action windows
         teams = sorted({m.team_l for m in result.matches} | {m.team_r for m in result.matches})
@@ -269,15 +280,15 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         result.symbols = {**ws.domain.get("symbols", {}), "actions": {
             action: [p for p in spec.get("params", []) if "scale" in p]
             for action, spec in ws.domain.get("actions", {}).items()}}
-        report("summarize", 0, len(teams))
-        for i, team in enumerate(teams):
-            summary = ws.summarize(team, window, k=k)
+        report("summarize", 0, None)
+        summarising = folded("summarize")  # each team's stages, under its name, on one bar
+        for team in teams:
+            summary = ws.summarize(team, window, k=k, progress=prefixed(summarising, f"{team}: "))
             rows = [(str(p), int(f)) for p, f in zip(summary["pattern"], summary["freq"])]
             result.summaries[team] = rows
             for macro in result.macros.get(team, []):
                 ranks = [j + 1 for j, (p, _f) in enumerate(rows) if same_classes(ws.domain, p, macro)]
                 result.macro_rank[team] = ranks[0] if ranks else None
-            report("summarize", i + 1, len(teams))
         lap("summarize")
         # 7. the kick's parameters, learned per team with and without beliefs
         steps = {"done": 0, "total": None}
@@ -286,9 +297,9 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
             steps["total"] = n
             report("learn", 0, n)
 
-        def learn_step(n: int, _what: str) -> None:
+        def learn_step(n: int, what: str) -> None:
             steps["done"] += n
-            report("learn", steps["done"], steps["total"])
+            report("learn", steps["done"], steps["total"], what)
 
         report("learn", 0, None)  # the bar runs while the rows load and the workers start
         learned = ws.learn(("kick",), feature_sets=list(feature_sets), models=list(learn_models),

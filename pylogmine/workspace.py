@@ -79,27 +79,30 @@ class Workspace:
 
     # -- sequence counting -----------------------------------------------------------------------
     def mine(self, min_support: int, gap: int = 0, max_len: int = 3, team: str | None = None,
-             occurrences: bool = False, closed: bool = False) -> "pd.DataFrame":
+             occurrences: bool = False, closed: bool = False, progress: Any = None) -> "pd.DataFrame":
         """Count the generalised patterns of the action_symbol sequences (thesis ch. 7-8.1; pylogmine.sequences).
 
         The run is stored in the tables pattern_run and pattern; the frame is its patterns, most frequent first.
+        `progress(stage, done, total)` hears of each stage (pylogmine.progress; mine_connection lists them).
         """
         from .sequences.counting import MiningParams
         from .sequences.from_database import mine_connection
 
         params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
-        return mine_connection(self.con, self.domain, params, team=team).patterns
+        return mine_connection(self.con, self.domain, params, team=team, progress=progress).patterns
 
     # -- summaries -------------------------------------------------------------------------------
-    def summarize(self, team: str, length: int, k: int | None = None, **options: Any) -> "pd.DataFrame":
+    def summarize(self, team: str, length: int, k: int | None = None, progress: Any = None,
+                  **options: Any) -> "pd.DataFrame":
         """Choose a summary of a team's action windows (thesis ch. 8-10; pylogmine.summary).
 
         Stored in summary_run / summary_element / summary_tuple (``select * from summary_measure``); the
         frame is the summary, one row per tuple in the order chosen, with its measures in ``frame.attrs``.
+        `progress(stage, done, total)` hears of each stage (pylogmine.progress; summarize_connection lists them).
         """
         from .summary.windows import summarize_connection
 
-        result = summarize_connection(self.con, self.domain, team, length, k=k, **options)
+        result = summarize_connection(self.con, self.domain, team, length, k=k, progress=progress, **options)
         frame = result.summary
         frame.attrs.update(result.report())
         return frame

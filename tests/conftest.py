@@ -121,6 +121,16 @@ def synthetic_league_db(synthetic_league, tmp_path_factory: pytest.TempPathFacto
     return path
 
 
+@pytest.fixture()
+def league_db(synthetic_league_db: Path, tmp_path: Path) -> Path:
+    """A private copy of the generated league's database, for a test that writes to it."""
+    import shutil
+
+    path = tmp_path / "league.duckdb"
+    shutil.copy(synthetic_league_db, path)
+    return path
+
+
 @pytest.fixture(scope="session")
 def full_match_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A database holding the first full match (rcg ULG6 + rcl), ingested once per test session.

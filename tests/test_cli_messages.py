@@ -50,14 +50,6 @@ def digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-@pytest.fixture()
-def league_db(synthetic_league_db: Path, tmp_path: Path) -> Path:
-    """A private copy of the generated league's database."""
-    path = tmp_path / "league.duckdb"
-    shutil.copy(synthetic_league_db, path)
-    return path
-
-
 # -- plain text ---------------------------------------------------------------------------------------------------
 
 def test_markup_in_paths_and_results_prints_as_it_is(tmp_path: Path) -> None:

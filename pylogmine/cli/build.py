@@ -7,7 +7,8 @@ from typing import TYPE_CHECKING, Iterable, Optional
 
 import typer
 
-from .app import app, console, err_console, fail, open_workspace
+from .app import app, console, fail, open_workspace
+from .progress import stage_bars
 
 if TYPE_CHECKING:
     from ..build import BuildReport
@@ -16,21 +17,12 @@ if TYPE_CHECKING:
 
 def build_with_progress(ws: "Workspace", names: Iterable[str] | None = None,
                         log_ids: Iterable[str] | None = None) -> "BuildReport":
-    """Build with one progress bar per stage (creating the views, then each stored table's matches)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
+    """Build with one progress bar per stage: creating the views, then each view's matches, then the commits."""
     from ..errors import DomainError, ViewError
+    from ..progress import BUILD, prefixed
 
-    with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err_console, transient=False, disable=not err_console.is_terminal) as progress:
-        bars: dict[str, int] = {}
-
-        def on_progress(stage: str, done: int, total: int) -> None:
-            if stage not in bars:
-                title = "create views" if stage == "views" else f"build {stage}"
-                bars[stage] = progress.add_task(title, total=total)
-            progress.update(bars[stage], completed=done, total=total)
-
+    with stage_bars() as bar:
+        on_progress = prefixed(bar, BUILD)
         try:
             return ws.build(names, progress=on_progress, log_ids=log_ids)
         except (DomainError, ViewError) as error:

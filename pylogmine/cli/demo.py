@@ -38,26 +38,32 @@ def demo(
         TextColumn,
         TimeElapsedColumn,
     )
+    from rich.table import Column
 
     from ..pipeline import STAGES, run_demo
 
     if cycles % 2:
         cycles += 1
     class StageSpinner(SpinnerColumn):
-        """Turns while a stage runs (between two counts a step can take seconds: a match's dataset views), so
-        the display shows the demo is working; blank before the stage starts, a tick once it is done."""
+        """Turns while a stage runs, so the display shows the demo is working even in a step that reports seldom;
+        blank before the stage starts, a tick once it is done."""
 
         def render(self, task):  # type: ignore[no-untyped-def]
             return "" if not task.started else super().render(task)
 
     with Progress(StageSpinner(finished_text="[green]✓"), TextColumn("{task.description:<40}"), BarColumn(),
-                  MofNCompleteColumn(), TimeElapsedColumn(), console=err_console, transient=False) as progress:
-        bars = {s: progress.add_task(STAGE_TITLES[s], total=None, start=False) for s in STAGES}
+                  MofNCompleteColumn(), TimeElapsedColumn(),
+                  TextColumn("{task.fields[step]}", markup=False, style="dim",
+                             table_column=Column(no_wrap=True, overflow="ellipsis")),  # cut, never a second line
+                  console=err_console, transient=False) as progress:
+        bars = {s: progress.add_task(STAGE_TITLES[s], total=None, start=False, step="") for s in STAGES}
 
-        def on_progress(stage: str, done: int, total: int | None) -> None:
+        def on_progress(stage: str, done: float, total: int | None, step: str) -> None:
+            """The stage's bar, and what moved inside it (a view of the build, a team's greedy pick) beside it
+            until the stage is done."""
             bar = bars[stage]
             progress.start_task(bar)
-            progress.update(bar, completed=done, total=total)
+            progress.update(bar, completed=done, total=total, step="" if done == total else step)
 
         result = run_demo(out, matches=matches, seed=seed, cycles=cycles, n_teams=teams, progress=on_progress)
 

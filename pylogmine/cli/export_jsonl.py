@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .app import app, err_console, fail, open_workspace, out_folder, print_plain
+from .app import app, fail, open_workspace, out_folder, print_plain
 
 
 @app.command("export-jsonl")
@@ -18,15 +18,10 @@ def export_jsonl(
     plain: bool = typer.Option(False, "--plain", help="write .jsonl instead of .jsonl.gz"),
 ) -> None:
     """Write each match as one JSON object per line (TimeStamp, RecordType, fields)."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-    )
+    from rich.markup import escape
 
     from ..ingest.jsonl import export_jsonl as export
+    from .progress import bars
 
     out_folder(out)
     with open_workspace(db, writes=False) as ws:
@@ -35,12 +30,11 @@ def export_jsonl(
             logs = [(i, s) for i, s in logs if i in match or s in match]
             if not logs:
                 raise fail(f"no match {', '.join(match)} in {db}")
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=err_console, transient=True) as progress:
+        with bars(transient=True) as progress:
             bar = progress.add_task("export-jsonl", total=len(logs))
             for log_id, stem in logs:
                 path = out / f"{stem}.jsonl{'' if plain else '.gz'}"
-                progress.update(bar, description=f"writing {path.name}")
+                progress.update(bar, description=escape(f"writing {path.name}"))
                 n = export(ws.con, log_id, path)
                 progress.advance(bar)
                 print_plain(f"{path}: {n:,} records")

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Optional
 import typer
 
 from ..errors import PylogmineError
-from .app import app, check_database, err_console, open_workspace, print_plain
+from .app import app, check_database, open_workspace, print_plain
 
 if TYPE_CHECKING:
     from ..ingest import IngestResult
@@ -26,17 +26,14 @@ def ingest(
     domain: Optional[Path] = typer.Option(None, "--domain", help="domain file the build uses (default: robocup)"),
 ) -> None:
     """Load match logs, one transaction per match, then build the views for the new matches."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     from ..ingest.load import group_by_match
+    from .progress import bars
 
     check_database(db)
     matches = group_by_match(files)  # every file is checked (exists, kind, pairing) before any is loaded
     with open_workspace(db, must_exist=False, domain=domain) as ws:
         results: list[IngestResult] = []
-        with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=err_console, transient=False,
-                      disable=not err_console.is_terminal) as progress:  # bars on a terminal only
+        with bars() as progress:
             bar = progress.add_task("ingest", total=len(matches))
             for group in matches.values():  # one match at a time, so the bar moves
                 try:

@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from .app import app, fail, print_plain
+from .progress import stage_bars
 
 
 @app.command()
@@ -49,7 +50,8 @@ def mine(
                 raise fail("--team selects players of a database; file mode has none")
             from ..sequences.from_files import mine_files
 
-            result = mine_files(sequences, taxonomy, params, threads=threads)
+            with stage_bars() as on_progress:
+                result = mine_files(sequences, taxonomy, params, threads=threads, progress=on_progress)
             result.write(out)
             stats = result.stats
             where = str(out)
@@ -59,7 +61,8 @@ def mine(
             assert db is not None
             if not db.exists():
                 raise fail(f"{db}: no such database")
-            run = mine_database(db, params, team=team, threads=threads)
+            with stage_bars() as on_progress:
+                run = mine_database(db, params, team=team, threads=threads, progress=on_progress)
             stats = run.stats
             where = f"{db}: table pattern, run_id {run.run_id}"
             if out is not None:

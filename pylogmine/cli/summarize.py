@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from .app import app, choices, fail
+from .progress import stage_bars
 
 Method = choices("Method", ("greedy", "knapsack", "exact"))
 Cost = choices("Cost", ("unit", "length", "specific"))
@@ -96,11 +97,13 @@ def summarize(
 
         if not db.exists():
             raise fail(f"{db}: no such database")
-        result = windows.summarize_team(db, team=team, length=length, log_id=log, **options)
+        with stage_bars() as on_progress:
+            result = windows.summarize_team(db, team=team, length=length, log_id=log, progress=on_progress, **options)
     else:
         assert sequences is not None and taxonomy is not None
         try:
-            result = api.summarize_files(sequences, taxonomy, length=length, **options)
+            with stage_bars() as on_progress:
+                result = api.summarize_files(sequences, taxonomy, length=length, progress=on_progress, **options)
         except OSError as error:
             raise fail(f"{error.filename or sequences}: {error.strerror or error}")
     if out is not None:

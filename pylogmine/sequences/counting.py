@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import duckdb
 
 from ..errors import OptionError
+from ..progress import Progress, Steps, tracking
 
 #: A row's sequence set is a block of WORDS 64-bit words (columns b0..), i.e. 64 * WORDS consecutive sequences.
 #: Wider blocks mean fewer rows per pattern (the aggregates' cost is per row) but more bytes per row.
@@ -78,6 +79,19 @@ class MiningStats:
     @property
     def n_patterns(self) -> int:
         return sum(self.patterns_by_length.values())
+
+
+#: Progress stages of a count: loading the input tables (file and database mode), PatternCounter.run's own, and
+#: turning the packed patterns back into text
+LOAD = "load into DuckDB"
+PREPARE = "prepare counting"
+CLOSED = "closed patterns"
+DECODE = "decode patterns"
+
+
+def length_stage(k: int) -> str:
+    """The progress stage counting the patterns of length k."""
+    return f"count length {k}"
 
 
 #: The most ground k-tuples (with their gaps) one level may start from, estimated before any is made: one row each,
@@ -169,8 +183,13 @@ class PatternCounter:
         return "sum(" + " + ".join(f"bit_count(b{i})" for i in range(self.words)) + ")"
 
     # -- steps ---------------------------------------------------------------------------------------------------
-    def run(self) -> MiningStats:
-        """Count every level; return the sizes. The caller reads `_mine_result`."""
+    def run(self, progress: Progress | None = None) -> MiningStats:
+        """Count every level; return the sizes. The caller reads `_mine_result`.
+
+        `progress` (pylogmine.progress) hears of "prepare counting" (the item counts and the windows, 6 queries),
+        "count length k" for k = 2..max_len (k + 1 queries: the ground tuples, one generalisation per position, the
+        supports; a length ends at once when the one before it found nothing) and "closed patterns" with --closed.
+        """
         started = time.perf_counter()
         con = self.con
         p = self.params
@@ -180,15 +199,39 @@ class PatternCounter:
         self.stats.n_sequences, self.stats.n_items = int(n_seq), int(n_items)
         p = self.params = bounded(p, int(n_items), int(longest))
         kt = self.key_type
+        totals: dict[str, int | None] = {PREPARE: 6, **{length_stage(k): k + 1 for k in range(2, p.max_len + 1)}}
+        if p.closed:
+            totals[CLOSED] = 1
+        steps = Steps(con, progress, totals)
 
+        with tracking(con, progress):
+            self._prepare(steps)
+            con.execute(f"create or replace temp table _mine_result (key {kt}, length integer, support ubigint)")
+            for k in range(2, p.max_len + 1):
+                found = self._level(k, steps)
+                self.stats.patterns_by_length[k] = found
+                if found == 0:  # apriori: no longer pattern can be frequent
+                    for rest in range(k + 1, p.max_len + 1):
+                        steps.finish(length_stage(rest))
+                    break
+            if p.closed:
+                self._keep_closed(steps)
+                self.stats.patterns_by_length = {
+                    int(k): int(n)
+                    for k, n in con.execute("select length, count(*) from _mine_result group by length").fetchall()
+                }
+        self.stats.seconds = time.perf_counter() - started
+        return self.stats
+
+    def _prepare(self, steps: Steps) -> None:
+        """The frequent items, their lifted classes and one row of windows per position (stage PREPARE)."""
+        con, p, kt = self.con, self.params, self.key_type
         # Longest sequences first, so the patterns they share fall into few bitmap words.
-        con.execute(
-            """
+        steps.run(PREPARE, """
             create or replace temp table _mine_rank as
             select sid, (row_number() over (order by count(*) desc, sid) - 1)::uinteger as rid
             from _mine_seq group by sid
-            """
-        )
+            """)
         if p.occurrences:
             item_counts = "select a.ancestor as key, count(*) as support from _mine_seq as s " \
                           "join _mine_anc as a on a.item = s.item group by a.ancestor"
@@ -196,23 +239,21 @@ class PatternCounter:
             item_counts = "select ancestor as key, count(*) as support from (select distinct s.sid, a.ancestor " \
                           "from (select distinct sid, item from _mine_seq) as s join _mine_anc as a " \
                           "on a.item = s.item) group by ancestor"
-        con.execute(
+        steps.run(
+            PREPARE,
             f"create or replace temp table _mine_f1 as select key::{kt} as key, support from ({item_counts}) "
             f"where support >= {p.min_support}"
         )
-        con.execute(
-            f"""
+        steps.run(PREPARE, f"""
             create or replace temp table _mine_fanc as
             select a.item::{kt} as item, a.ancestor::{kt} as ancestor
             from _mine_anc as a semi join _mine_f1 as f on f.key = a.ancestor
-            """
-        )
+            """)
         self.stats.frequent_items = con.execute("select count(*) from _mine_f1").fetchone()[0]
         # An item whose frequent ancestors all lie above one of them, m (F(item) = F(m), m in F(item)), matches
         # exactly the frequent items m matches, so the windows carry m instead: the fine leaves of the taxonomy
         # (a turn by 37 degrees) become the class they are counted under, and far fewer distinct keys are grouped.
-        con.execute(
-            """
+        steps.run(PREPARE, """
             create or replace temp table _mine_lift as
             with n_freq as (select item, count(*) as n from _mine_fanc group by item)
             select a.item, min(a.ancestor) as lifted
@@ -221,15 +262,13 @@ class PatternCounter:
             join n_freq as nm on nm.item = a.ancestor and nm.n = ni.n
             group by a.item
             having count(*) = 1
-            """
-        )
+            """)
 
         # One row per position with the items 1..D positions later; items without a frequent ancestor are NULL
         # (they still take their place, so the gaps stay right, but no pattern can use them).
         span = (p.max_len - 1) * (p.gap + 1)
         leads = ",\n".join(f"lead(item, {d}) over w as i{d}" for d in range(1, span + 1))
-        con.execute(
-            f"""
+        steps.run(PREPARE, f"""
             create or replace temp table _mine_win as
             select r.rid, item as i0{',' if leads else ''}
             {leads}
@@ -241,24 +280,8 @@ class PatternCounter:
             ) as t
             join _mine_rank as r on r.sid = t.sid
             window w as (partition by t.sid order by t.pos)
-            """
-        )
-        con.execute("delete from _mine_win where i0 is null")
-
-        con.execute(f"create or replace temp table _mine_result (key {kt}, length integer, support ubigint)")
-        for k in range(2, p.max_len + 1):
-            found = self._level(k)
-            self.stats.patterns_by_length[k] = found
-            if found == 0:
-                break
-        if p.closed:
-            self._keep_closed()
-            self.stats.patterns_by_length = {
-                int(k): int(n)
-                for k, n in con.execute("select length, count(*) from _mine_result group by length").fetchall()
-            }
-        self.stats.seconds = time.perf_counter() - started
-        return self.stats
+            """)
+        steps.run(PREPARE, "delete from _mine_win where i0 is null")
 
     def _ground(self, k: int) -> str:
         """The ground k-tuples with gaps <= gamma, packed, one union branch per gap vector."""
@@ -333,14 +356,16 @@ class PatternCounter:
         )
         return f"select key, {aggregate} from ({expanded}) group by all"
 
-    def _level(self, k: int) -> int:
+    def _level(self, k: int, steps: Steps) -> int:
         con = self.con
-        con.execute(f"create or replace temp table _mine_cur as {self._ground(k)}")
+        stage = length_stage(k)
+        steps.run(stage, f"create or replace temp table _mine_cur as {self._ground(k)}")
         for j in range(k, 1, -1):
-            con.execute(f"create or replace temp table _mine_next as {self._generalise('_mine_cur', k, j)}")
+            steps.run(stage, f"create or replace temp table _mine_next as {self._generalise('_mine_cur', k, j)}")
             con.execute("drop table _mine_cur")
             con.execute("alter table _mine_next rename to _mine_cur")
-        con.execute(
+        steps.run(
+            stage,
             f"""
             create or replace temp table _mine_f{k} as
             select key, {self._total()}::ubigint as support
@@ -353,14 +378,15 @@ class PatternCounter:
         con.execute(f"insert into _mine_result select key, {k}, support from _mine_f{k}")
         return con.execute(f"select count(*) from _mine_f{k}").fetchone()[0]
 
-    def _keep_closed(self) -> None:
+    def _keep_closed(self, steps: Steps) -> None:
         """Drop a pattern when replacing one of its items by a child gives a pattern with the same support.
 
         A descendant further down with the same support implies a child on its path with the same support
         (supports only shrink downwards), so children are enough.
         """
         kt = self.key_type
-        self.con.execute(
+        steps.run(
+            CLOSED,
             f"""
             create or replace temp table _mine_result as
             with positions as (

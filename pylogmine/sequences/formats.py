@@ -22,10 +22,14 @@ from typing import Hashable, Iterable, Iterator, TypeVar
 import numpy as np
 
 from ..errors import InputError
+from ..progress import Progress, report
 
 Node = TypeVar("Node", bound=Hashable)
 
 _GZIP_MAGIC = b"\x1f\x8b"
+#: The progress stages of reading a .seq file (lines read) and a .tax file (one step)
+READ_SEQUENCES = "read sequences"
+READ_TAXONOMY = "read taxonomy"
 #: Whitespace that may not appear inside an item (checked per line before the slower per-item test).
 _OTHER_SPACE = "\t\r\x0b\x0c\x85\xa0\u2028\u2029"
 
@@ -48,13 +52,17 @@ def _read_text(path: Path) -> str:
         raise InputError(f"{path}:{line}: not UTF-8 text ({error.reason})") from error
 
 
-def _lines(path: Path) -> Iterator[tuple[int, str]]:
-    """(1-based line number, line without its end of line); a final newline does not make an empty last line."""
-    text = _read_text(path)
-    lines = text.split("\n")
+def _line_list(path: Path) -> list[str]:
+    """The file's lines, ends of line kept as in the text; a final newline does not make an empty last line."""
+    lines = _read_text(path).split("\n")
     if lines and lines[-1] == "":
         lines.pop()
-    for number, line in enumerate(lines, 1):
+    return lines
+
+
+def _lines(path: Path, lines: list[str] | None = None) -> Iterator[tuple[int, str]]:
+    """(1-based line number, line without its end of line), of the file or of its `lines` read already."""
+    for number, line in enumerate(_line_list(path) if lines is None else lines, 1):
         yield number, line[:-1] if line.endswith("\r") else line
 
 
@@ -102,10 +110,18 @@ class EncodedTaxonomy:
     parent: np.ndarray
 
 
-def sequence_lines(path: str | Path) -> Iterator[tuple[int, list[str]]]:
-    """(line number, items) per line of a .seq file; an empty line is an empty sequence (no items)."""
+def sequence_lines(path: str | Path, progress: Progress | None = None) -> Iterator[tuple[int, list[str]]]:
+    """(line number, items) per line of a .seq file; an empty line is an empty sequence (no items).
+
+    `progress` hears of READ_SEQUENCES: lines read of the file's lines, about every hundredth."""
     path = Path(path)
-    for number, line in _lines(path):
+    lines = _line_list(path)
+    total = len(lines)
+    every = max(1, total // 100)
+    report(progress, READ_SEQUENCES, 0, total)
+    for number, line in _lines(path, lines):
+        if number % every == 0:
+            report(progress, READ_SEQUENCES, number, total)
         if not line:
             yield number, []
             continue
@@ -113,9 +129,10 @@ def sequence_lines(path: str | Path) -> Iterator[tuple[int, list[str]]]:
         if "" in tokens or any(ch in line for ch in _OTHER_SPACE):
             _check_items(path, number, line, tokens)
         yield number, tokens
+    report(progress, READ_SEQUENCES, total, total)
 
 
-def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences:
+def read_sequences(path: str | Path, vocabulary: Vocabulary, progress: Progress | None = None) -> EncodedSequences:
     """Read a .seq file; every line is one sequence (an empty line is an empty sequence)."""
     path = Path(path)
     sids: list[int] = []
@@ -123,7 +140,7 @@ def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences
     items: list[int] = []
     lookup = vocabulary.id
     n = 0
-    for number, tokens in sequence_lines(path):
+    for number, tokens in sequence_lines(path, progress):
         n += 1
         ids = [lookup(t) for t in tokens]
         items.extend(ids)
@@ -139,9 +156,9 @@ def read_sequences(path: str | Path, vocabulary: Vocabulary) -> EncodedSequences
     )
 
 
-def read_sequence_items(path: str | Path) -> list[list[str]]:
+def read_sequence_items(path: str | Path, progress: Progress | None = None) -> list[list[str]]:
     """Every non-empty sequence of a .seq file as its items (the summaries' D; an empty line has no window)."""
-    found = [tokens for _, tokens in sequence_lines(path) if tokens]
+    found = [tokens for _, tokens in sequence_lines(path, progress) if tokens]
     if not found:
         raise InputError(f"{path}: no sequences (the file has no items)")
     return found

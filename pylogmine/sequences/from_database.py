@@ -23,11 +23,15 @@ import pandas as pd
 
 from .. import db
 from ..build import create_views
-from .counting import MiningParams, MiningStats, PatternCounter
+from ..progress import BUILD, Progress, Steps, prefixed, tracking
+from .counting import LOAD, MiningParams, MiningStats, PatternCounter
 from .formats import InputError, find_cycle, open_text_out, write_patterns
 from .session import closure_sql, render_with, tuned
 
 SEQUENCE_VIEWS = ["action_symbol", "taxonomy_edge", "taxonomy_closure"]
+#: Progress stages of database mode, besides the counting's own (pylogmine.sequences.counting)
+SELECT = "select sequences"
+STORE = "store patterns"
 
 
 @dataclass
@@ -52,11 +56,18 @@ class Exported:
     n_edges: int
 
 
-def _select(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | None) -> None:
-    """Materialise the selected sequences and their taxonomy as temporary tables (_mine_selected, _mine_tax_edge)."""
-    create_views(con, domain, SEQUENCE_VIEWS)
+def _select(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | None,
+            progress: Progress | None = None) -> None:
+    """Materialise the selected sequences and their taxonomy as temporary tables (_mine_selected, _mine_tax_edge).
+
+    `progress` hears of SELECT (3 steps: the views, the sequences, the taxonomy) and, when the views are not built
+    yet, of the build's stages as "build <stage>"."""
+    steps = Steps(con, progress, {SELECT: 3})
+    create_views(con, domain, SEQUENCE_VIEWS, progress=prefixed(progress, BUILD))
+    steps.advance(SELECT)
     min_length = int(domain.symbols_sql.min_sequence_length)
-    con.execute(
+    steps.run(
+        SELECT,
         f"""
         create or replace temp table _mine_selected as
         select
@@ -75,13 +86,13 @@ def _select(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | 
             + (f"; teams: {', '.join(map(str, teams))}" if teams else " (ingest an rcl first)")
         )
     edges = render_with("taxonomy_edge", domain, {"action_symbol": "_mine_selected"})
-    con.execute(f"create or replace temp table _mine_tax_edge as {edges}")
+    steps.run(SELECT, f"create or replace temp table _mine_tax_edge as {edges}")
 
 
-def _load(con: duckdb.DuckDBPyConnection) -> int:
-    """The engine's integer tables from the selection; return the number of nodes."""
-    con.execute(
-        """
+def _load(con: duckdb.DuckDBPyConnection, progress: Progress | None = None) -> int:
+    """The engine's integer tables from the selection; return the number of nodes (stage LOAD, 4 tables)."""
+    steps = Steps(con, progress, {LOAD: 4})
+    steps.run(LOAD, """
         create or replace temp table _mine_node as
         select (row_number() over (order by name))::uinteger as id, name
         from (
@@ -89,24 +100,19 @@ def _load(con: duckdb.DuckDBPyConnection) -> int:
             union select child from _mine_tax_edge
             union select parent from _mine_tax_edge
         )
-        """
-    )
-    con.execute(
-        """
+        """)
+    steps.run(LOAD, """
         create or replace temp table _mine_seq as
         select s.sid, (s.seq_no - 1)::uinteger as pos, n.id as item
         from _mine_selected as s join _mine_node as n on n.name = s.symbol
-        """
-    )
-    con.execute(
-        """
+        """)
+    steps.run(LOAD, """
         create or replace temp table _mine_edge as
         select c.id as child, p.id as parent
         from _mine_tax_edge as e
         join _mine_node as c on c.name = e.child
         join _mine_node as p on p.name = e.parent
-        """
-    )
+        """)
     cycle = find_cycle(con.execute("select child, parent from _mine_edge").fetchall())
     if cycle is not None:
         names = dict(con.execute("select id, name from _mine_node").fetchall())
@@ -114,8 +120,7 @@ def _load(con: duckdb.DuckDBPyConnection) -> int:
             "the domain's levels make the taxonomy cyclic (two levels give the same label?): "
             + " -> ".join(names[i] for i in cycle)
         )
-    con.execute(
-        f"""
+    steps.run(LOAD, f"""
         create or replace temp table _mine_anc as
         select i.id as item, a.id as ancestor
         from ({closure_sql('_mine_tax_edge')}) as c
@@ -123,13 +128,12 @@ def _load(con: duckdb.DuckDBPyConnection) -> int:
         join _mine_node as a on a.name = c.ancestor
         union
         select id, id from _mine_node
-        """
-    )
+        """)
     return con.execute("select count(*) from _mine_node").fetchone()[0]
 
 
 def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: MiningParams, team: str | None,
-           stats: MiningStats) -> int:
+           stats: MiningStats, steps: Steps) -> int:
     """Write the run and its decoded patterns (`_mine_decoded`) in one transaction; return the run id."""
     con.execute("begin transaction")
     try:
@@ -140,8 +144,7 @@ def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: Minin
              stats.n_sequences, stats.n_items, stats.n_nodes, stats.n_patterns, stats.seconds,
              str(domain.path)],
         )
-        con.execute(
-            f"""
+        steps.run(STORE, f"""
             insert into pattern
             with slot as (
                 select pattern, unnest(items) as name, generate_subscripts(items, 1) as slot
@@ -154,8 +157,7 @@ def _store(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], params: Minin
             )
             select {run_id}, d.pattern, d.items, d.length, d.support, v.levels
             from _mine_decoded as d join levelled as v on v.pattern = d.pattern
-            """
-        )
+            """)
         con.execute("commit")
     except Exception:
         con.execute("rollback")
@@ -169,42 +171,44 @@ def mine_connection(
     params: MiningParams,
     team: str | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
 ) -> DatabaseRun:
-    """Count the selected sequences; store the run in pattern_run and its patterns in pattern."""
+    """Count the selected sequences; store the run in pattern_run and its patterns in pattern.
+
+    `progress(stage, done, total)` (pylogmine.progress) hears of SELECT, LOAD, the counting's stages
+    (PatternCounter.run) and STORE (the items' levels, the decoded patterns, the stored rows, reading them back)."""
     params.check()
     started = time.perf_counter()
-    with tuned(con, threads):
-        _select(con, domain, team)
-        n_nodes = _load(con)
+    with tuned(con, threads), tracking(con, progress):
+        _select(con, domain, team, progress)
+        n_nodes = _load(con, progress)
         counter = PatternCounter(con, n_nodes, params)
-        stats = counter.run()
-        con.execute(
-            f"""
+        stats = counter.run(progress)
+        steps = Steps(con, progress, {STORE: 4})
+        steps.run(STORE, f"""
             create or replace temp table _mine_level as
             select c.ancestor as name, min(c.distance)::integer as level
             from ({closure_sql('_mine_tax_edge')}) as c
             semi join _mine_selected as s on s.symbol = c.item
             group by c.ancestor
-            """
-        )
-        con.execute(f"create or replace temp table _mine_decoded as {counter.decoded()}")
+            """)
+        steps.run(STORE, f"create or replace temp table _mine_decoded as {counter.decoded()}")
         stats.seconds = time.perf_counter() - started
-        run_id = _store(con, domain, params, team, stats)
-    patterns = con.execute(
-        "select pattern, length, support, items, levels from pattern where run_id = ? order by support desc, pattern",
-        [run_id],
-    ).df()
+        run_id = _store(con, domain, params, team, stats, steps)
+        with steps.step(STORE):
+            patterns = con.execute("select pattern, length, support, items, levels from pattern where run_id = ? "
+                                   "order by support desc, pattern", [run_id]).df()
     return DatabaseRun(run_id, stats, patterns)
 
 
 def mine_database(path: str | Path, params: MiningParams, team: str | None = None,
-                  threads: int | None = None) -> DatabaseRun:
+                  threads: int | None = None, progress: Progress | None = None) -> DatabaseRun:
     """`pylogmine mine --db`: open the database with its default domain and count."""
     from ..domain import load_domain
 
     con = db.connect(path)
     try:
-        return mine_connection(con, load_domain(), params, team=team, threads=threads)
+        return mine_connection(con, load_domain(), params, team=team, threads=threads, progress=progress)
     finally:
         con.close()
 

@@ -13,8 +13,9 @@ from typing import TYPE_CHECKING
 import duckdb
 import numpy as np
 
-from .counting import MiningParams, MiningStats, PatternCounter
-from .formats import Vocabulary, read_sequences, read_taxonomy, write_patterns
+from ..progress import Progress, Steps, tracking
+from .counting import DECODE, LOAD, MiningParams, MiningStats, PatternCounter
+from .formats import READ_TAXONOMY, Vocabulary, read_sequences, read_taxonomy, write_patterns
 from .session import closure_sql, mining_connection
 
 if TYPE_CHECKING:
@@ -44,30 +45,33 @@ class MiningOutput:
         return write_patterns(((pattern, support) for pattern, _, support in self.rows), out)
 
 
-def load_files(con: duckdb.DuckDBPyConnection, sequences: str | Path, taxonomy: str | Path) -> tuple[int, int]:
-    """Fill the engine's input tables from the two files; return (number of nodes, number of sequences)."""
+def load_files(con: duckdb.DuckDBPyConnection, sequences: str | Path, taxonomy: str | Path,
+               progress: Progress | None = None) -> tuple[int, int]:
+    """Fill the engine's input tables from the two files; return (number of nodes, number of sequences).
+
+    `progress` hears of READ_SEQUENCES (lines), READ_TAXONOMY (one step) and LOAD (the engine's 4 tables)."""
     vocabulary = Vocabulary()
-    seqs = read_sequences(sequences, vocabulary)
+    seqs = read_sequences(sequences, vocabulary, progress)
+    steps = Steps(con, progress, {READ_TAXONOMY: 1, LOAD: 4})
     tax = read_taxonomy(taxonomy, vocabulary)
+    steps.advance(READ_TAXONOMY)
     nodes = {"id": np.arange(1, len(vocabulary.ids) + 1, dtype=np.uint32),
              "name": np.asarray(vocabulary.names, dtype=object)}
     for name, columns in (("_seq_arrays", {"sid": seqs.sid, "pos": seqs.pos, "item": seqs.item}),
                           ("_edge_arrays", {"child": tax.child, "parent": tax.parent}),
                           ("_node_arrays", nodes)):
         con.register(name, columns)
-    con.execute("create or replace temp table _mine_seq as select sid, pos, item from _seq_arrays")
-    con.execute("create or replace temp table _mine_edge as select child, parent from _edge_arrays")
-    con.execute("create or replace temp table _mine_node as select id, name::varchar as name from _node_arrays")
+    steps.run(LOAD, "create or replace temp table _mine_seq as select sid, pos, item from _seq_arrays")
+    steps.run(LOAD, "create or replace temp table _mine_edge as select child, parent from _edge_arrays")
+    steps.run(LOAD, "create or replace temp table _mine_node as select id, name::varchar as name from _node_arrays")
     for name in ("_seq_arrays", "_edge_arrays", "_node_arrays"):
         con.unregister(name)
-    con.execute(
-        f"""
+    steps.run(LOAD, f"""
         create or replace temp table _mine_anc as
         select item, ancestor from ({closure_sql('_mine_edge')})
         union
         select id, id from _mine_node
-        """
-    )
+        """)
     return len(vocabulary.ids), seqs.n_sequences
 
 
@@ -76,16 +80,21 @@ def mine_files(
     taxonomy: str | Path,
     params: MiningParams,
     threads: int | None = None,
+    progress: Progress | None = None,
 ) -> MiningOutput:
-    """Count every frequent generalised pattern of a .seq file over a .tax taxonomy."""
+    """Count every frequent generalised pattern of a .seq file over a .tax taxonomy.
+
+    `progress(stage, done, total)` (pylogmine.progress) hears of reading and loading the files (load_files),
+    the counting's stages (PatternCounter.run) and DECODE (the patterns as text, sorted)."""
     params.check()
-    with mining_connection(threads=threads) as con:
-        n_nodes, n_sequences = load_files(con, sequences, taxonomy)
+    with mining_connection(threads=threads) as con, tracking(con, progress):
+        n_nodes, n_sequences = load_files(con, sequences, taxonomy, progress)
         counter = PatternCounter(con, n_nodes, params)
-        stats = counter.run()
+        stats = counter.run(progress)
         # empty lines are sequences too, though they have no rows in _mine_seq
         stats.n_sequences = n_sequences
-        rows = con.execute(
-            f"select pattern, length, support from ({counter.decoded()}) order by support desc, pattern"
+        decode = Steps(con, progress, {DECODE: 1})
+        rows = decode.run(
+            DECODE, f"select pattern, length, support from ({counter.decoded()}) order by support desc, pattern"
         ).fetchall()
     return MiningOutput(rows, stats)

@@ -29,7 +29,8 @@ import duckdb
 import numpy as np
 
 from ..errors import InputError, OptionError
-from .select import GREEDY_BOUND, Selection, exact_gain
+from ..progress import Progress, Steps
+from .select import CHOOSE, GREEDY_BOUND, Selection, exact_gain
 
 #: The memory one search may hold, so that it ends with a message instead of growing until the kernel kills it
 #: (windows of 100 items on one match grew past 15 GB): a covered element kept costs PAIR_BYTES (its row and its
@@ -39,6 +40,12 @@ MAX_BYTES = 2_000_000_000
 MAX_ROOTS = 1_000_000
 PAIR_BYTES = 16
 ENTRY_BYTES = 250
+#: Progress stages of the integrated top-K, besides CHOOSE (one step a pick): the patterns counted on demand are
+#: reported every COUNT_EVERY, of a total nobody knows before the K picks are made
+POSTINGS = "read posting lists"
+ROOTS = "count most general patterns"
+ON_DEMAND = "count patterns on demand"
+COUNT_EVERY = 10_000
 
 
 @dataclass
@@ -59,7 +66,7 @@ class _Lattice:
     #: above this many bytes the posting lists stay sorted arrays instead of one boolean row per list
     MASK_BYTES = 400_000_000
 
-    def __init__(self, con: duckdb.DuckDBPyConnection, run_id: int) -> None:
+    def __init__(self, con: duckdb.DuckDBPyConnection, run_id: int, steps: Steps) -> None:
         con.execute(
             "create or replace temp table lattice_ground as select row_number() over (order by seq) - 1 as row, "
             "seq, freq, length from summary_ground_count where run_id = ?",
@@ -73,7 +80,8 @@ class _Lattice:
         self.length = lengths.pop()
         self.freq = ground["freq"].astype(np.int64)
         self.n = int(self.freq.sum())
-        post = con.execute(
+        post = steps.run(
+            POSTINGS,
             """
             select p.pos, p.node, list(g.row order by g.row) as rows
             from internal.summary_posting as p
@@ -148,8 +156,8 @@ class _Lattice:
         return sorted(found)
 
 
-def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
-                      min_freq: int = 1) -> tuple[Selection, list[str], list[int], CountingStats]:
+def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int, min_freq: int = 1,
+                      progress: Progress | None = None) -> tuple[Selection, list[str], list[int], CountingStats]:
     """Top-K summary of a run by lazy greedy over the pattern lattice, counting patterns only on demand.
 
     An uncounted specialisation waits with its parent's *residual* as bound: the part of the parent's
@@ -157,9 +165,12 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
     pattern below the parent (psi_1 <= Freq) and only shrinks as the summary grows. Counting it is one
     restriction of the parent's covered rows at the one position that changed.
 
-    Returns the selection, the chosen patterns and their frequencies, and how much counting it did."""
+    Returns the selection, the chosen patterns and their frequencies, and how much counting it did.
+    `progress` (pylogmine.progress) hears of POSTINGS (one query), ROOTS (the most general patterns counted, about
+    every hundredth), ON_DEMAND (every pattern counted, total None) and CHOOSE (the K picks; it ends early when
+    fewer patterns cover anything)."""
     start = time.perf_counter()
-    lat = _Lattice(con, run_id)
+    lat = _Lattice(con, run_id, Steps(con, progress, {POSTINGS: 1}))
     stats = CountingStats()
     stats.extra["load_seconds"] = time.perf_counter() - start
     cur = np.zeros(len(lat.freq))
@@ -170,9 +181,13 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
     heap: list = []
     # entries: (-gain bound, -frequency bound, pattern text, tick, kind, pattern, round evaluated or parent)
     UNCOUNTED, COUNTED = 0, 1
+    roots = lat.root_patterns()
+    steps = Steps(con, progress, {ROOTS: len(roots), ON_DEMAND: None, CHOOSE: k})
 
     def evaluate(pattern: tuple[str, ...], rows: np.ndarray) -> bool:
         stats.patterns_counted += 1
+        if stats.patterns_counted % COUNT_EVERY == 0:
+            steps.advance(ON_DEMAND, COUNT_EVERY)
         if stats.pairs * PAIR_BYTES + stats.heap_pushes * (ENTRY_BYTES + 8 * lat.length) > MAX_BYTES:
             raise InputError(
                 f"the top-{k} search over windows of {lat.length} items stopped at its memory bound "
@@ -224,11 +239,15 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
                         push_counted(spec, len(chosen))
                         push_children(spec)
 
-    for pattern in lat.root_patterns():
+    every = max(1, len(roots) // 100)
+    for i, pattern in enumerate(roots, 1):
         seen.add(pattern)
         if evaluate(pattern, lat.count(pattern)):
             push_counted(pattern, 0)
             push_children(pattern)
+        if i % every == 0:
+            steps.advance(ROOTS, every)
+    steps.finish(ROOTS)
 
     chosen: list[tuple[str, ...]] = []
     gains: list[float] = []
@@ -245,6 +264,9 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int,
         np.maximum.at(cur, rows, weights)
         chosen.append(pattern)
         gains.append(-entry[0])
+        steps.advance(CHOOSE)
+    steps.finish(ON_DEMAND, stats.patterns_counted)
+    steps.finish(CHOOSE)
     stats.seconds = time.perf_counter() - start
     patterns = [" ".join(p) for p in chosen]
     freqs = [counted[p][2] for p in chosen]

@@ -36,7 +36,7 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -44,6 +44,12 @@ import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
 
 from ..errors import RunError
+from ..progress import Progress, Steps, clocked
+
+#: The progress stages of choosing a summary: one step a tuple chosen (a knapsack: a summary tried), and the MILP's
+#: seconds of its time limit
+CHOOSE = "choose tuples"
+EXACT = "MILP (s of its time limit)"
 
 GREEDY_BOUND = 1.0 - 1.0 / math.e
 MODIFIED_GREEDY_BOUND = (1.0 - 1.0 / math.e) / 2.0
@@ -169,9 +175,11 @@ def _lazy_greedy(
     ratio: bool = False,
     target: float | None = None,
     seed: Sequence[int] = (),
+    on_pick: Callable[[], None] | None = None,
 ) -> tuple[list[int], list[float], float]:
     """Accelerated greedy: a candidate's last gain bounds its next one (submodularity), so most are never
-    re-evaluated. ``ratio`` ranks by gain / cost (knapsack); ``target`` truncates the function (cover)."""
+    re-evaluated. ``ratio`` ranks by gain / cost (knapsack); ``target`` truncates the function (cover);
+    ``on_pick`` is called after each candidate chosen (a progress step)."""
     served = _Served(cands)
     costs = cands.costs
     chosen: list[int] = []
@@ -215,19 +223,27 @@ def _lazy_greedy(
         gains.append(g)
         spent += costs[j]
         value += g
+        if on_pick is not None:
+            on_pick()
     return chosen, gains, value
 
 
-def greedy(cands: Candidates, k: int) -> Selection:
-    """Top-K summary by lazy greedy; accuracy >= (1 - 1/e) x optimum."""
+def greedy(cands: Candidates, k: int, progress: Progress | None = None) -> Selection:
+    """Top-K summary by lazy greedy; accuracy >= (1 - 1/e) x optimum. `progress` hears of CHOOSE: the K picks."""
     start = time.perf_counter()
-    chosen, gains, value = _lazy_greedy(cands, max_items=k)
+    steps = Steps(None, progress, {CHOOSE: k})
+    chosen, gains, value = _lazy_greedy(cands, max_items=k, on_pick=lambda: steps.advance(CHOOSE))
+    steps.finish(CHOOSE)
     return Selection("greedy", chosen, gains, value, cands.n, GREEDY_BOUND,
                      seconds=time.perf_counter() - start)
 
 
-def knapsack(cands: Candidates, budget: float, enumeration: int | str = "auto") -> Selection:
-    """Maximise accuracy with sum of costs <= budget (see the module docstring for the bounds)."""
+def knapsack(cands: Candidates, budget: float, enumeration: int | str = "auto",
+             progress: Progress | None = None) -> Selection:
+    """Maximise accuracy with sum of costs <= budget (see the module docstring for the bounds).
+
+    `progress` hears of CHOOSE: one step per summary tried (the cost-benefit greedy, the best single tuple) and per
+    seed of the enumeration looked at."""
     start = time.perf_counter()
     costs = cands.costs
     if enumeration == "auto":
@@ -235,14 +251,23 @@ def knapsack(cands: Candidates, budget: float, enumeration: int | str = "auto") 
     enumeration = int(enumeration)
     feasible = [j for j in range(cands.size) if costs[j] <= budget + 1e-12]
     best: tuple[float, list[int], list[float]] = (0.0, [], [])
+    n = len(feasible)
+    seeds = n + math.comb(n, 2) + math.comb(n, 3) if enumeration >= 3 else n if enumeration >= 1 else 0
+    steps = Steps(None, progress, {CHOOSE: 2 + seeds})
 
     def consider(chosen: list[int], gains: list[float], value: float) -> None:
         nonlocal best
         if value > best[0] + 1e-12:
             best = (value, chosen, gains)
 
+    def looked_at(seeds: Iterable[tuple[int, ...]]) -> Iterator[tuple[int, ...]]:
+        for seed in seeds:
+            yield seed
+            steps.advance(CHOOSE)
+
     chosen, gains, value = _lazy_greedy(cands, budget=budget, ratio=True)
     consider(chosen, gains, value)
+    steps.advance(CHOOSE)
     if feasible:
         served = _Served(cands)
         bounds = served.all_gains()
@@ -250,20 +275,22 @@ def knapsack(cands: Candidates, budget: float, enumeration: int | str = "auto") 
         near = [i for i in feasible if bounds[i] >= top * (1 - 1e-6)]  # the exact best is among these
         j = max(near, key=lambda i: (served.gain(i), -i))
         consider([j], [served.gain(j)], served.gain(j))
+    steps.advance(CHOOSE)
     if enumeration >= 3:
         for size in (1, 2):
-            for seed in itertools.combinations(feasible, size):
+            for seed in looked_at(itertools.combinations(feasible, size)):
                 if costs[list(seed)].sum() <= budget + 1e-12:
                     consider(list(seed), [], cands.value(seed))
-        for seed in itertools.combinations(feasible, 3):
+        for seed in looked_at(itertools.combinations(feasible, 3)):
             if costs[list(seed)].sum() <= budget + 1e-12:
                 consider(*_lazy_greedy(cands, budget=budget, ratio=True, seed=seed))
         guarantee = GREEDY_BOUND
     else:
         if enumeration >= 1:
-            for j in feasible:
+            for (j,) in looked_at((j,) for j in feasible):
                 consider(*_lazy_greedy(cands, budget=budget, ratio=True, seed=(j,)))
         guarantee = MODIFIED_GREEDY_BOUND
+    steps.finish(CHOOSE)
     value, chosen, gains = best
     if len(gains) != len(chosen):  # a directly evaluated seed: recompute the gains in order
         gains = _gains_in_order(cands, chosen)
@@ -280,11 +307,15 @@ def _gains_in_order(cands: Candidates, chosen: Sequence[int]) -> list[float]:
     return gains
 
 
-def cover(cands: Candidates, min_accuracy: float) -> Selection:
-    """Minimal Accuracy Summary by greedy submodular cover; Wolsey's factor is in ``guarantee``."""
+def cover(cands: Candidates, min_accuracy: float, progress: Progress | None = None) -> Selection:
+    """Minimal Accuracy Summary by greedy submodular cover; Wolsey's factor is in ``guarantee``.
+
+    `progress` hears of CHOOSE: the picks, of a total not known until the target is reached."""
     start = time.perf_counter()
     target = min_accuracy * cands.n
-    chosen, gains, value = _lazy_greedy(cands, target=target - 1e-9 * cands.n)
+    steps = Steps(None, progress, {CHOOSE: None})
+    chosen, gains, value = _lazy_greedy(cands, target=target - 1e-9 * cands.n, on_pick=lambda: steps.advance(CHOOSE))
+    steps.finish(CHOOSE)
     reached = value >= target - 1e-9 * cands.n
     factor = None
     if reached and chosen:
@@ -364,9 +395,11 @@ def exact(
     k: int | None = None,
     budget: float | None = None,
     time_limit: float = 60.0,
+    progress: Progress | None = None,
 ) -> Selection:
     """The optimum summary by MILP (HiGHS through scipy.optimize.milp). With a time limit it returns the
     best summary found and the best upper bound known as ``optimum`` (``optimum_is_exact`` False).
+    HiGHS reports nothing while it runs: `progress` hears of EXACT, the seconds it ran of its time limit.
 
     For the cardinality version the MILP only sees the candidates that can beat the greedy summary:
     a candidate whose Lagrangian bound when forced in (:func:`lagrangian_bound`, from the greedy's
@@ -402,8 +435,9 @@ def exact(
     c = np.concatenate([np.zeros(n_x), -vals])
     integrality = np.concatenate([np.ones(n_x), np.zeros(n_y)])
     remaining = max(1.0, time_limit - (time.perf_counter() - start))
-    res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
-               options={"time_limit": remaining, "mip_rel_gap": 1e-9, "disp": False})
+    with clocked(progress, EXACT, remaining):
+        res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
+                   options={"time_limit": remaining, "mip_rel_gap": 1e-9, "disp": False})
     if res.x is None and not incumbent:
         raise RunError(f"MILP found no solution: {res.message}")
     chosen = [int(keep[j]) for j in range(n_x) if res.x[j] > 0.5] if res.x is not None else []
@@ -426,9 +460,11 @@ def exact(
     return sel
 
 
-def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0) -> Selection:
+def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0,
+                progress: Progress | None = None) -> Selection:
     """The smallest summary with accuracy >= min_accuracy, by MILP (for small instances). Stopped by the
-    time limit, ``chosen`` is the best summary known and ``optimum`` HiGHS' lower bound on the size."""
+    time limit, ``chosen`` is the best summary known and ``optimum`` HiGHS' lower bound on the size.
+    `progress` hears of EXACT, as in :func:`exact`."""
     start = time.perf_counter()
     n_x, n_y, assign, link, vals = _facility_model(cands)
     served = sp.csr_matrix(np.concatenate([np.zeros(n_x), vals])[None, :])
@@ -440,8 +476,9 @@ def exact_cover(cands: Candidates, min_accuracy: float, time_limit: float = 60.0
     ]
     c = np.concatenate([np.ones(n_x), np.zeros(n_y)])
     integrality = np.concatenate([np.ones(n_x), np.zeros(n_y)])
-    res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
-               options={"time_limit": time_limit, "disp": False})
+    with clocked(progress, EXACT, time_limit):
+        res = milp(c, constraints=constraints, integrality=integrality, bounds=Bounds(0, 1),
+                   options={"time_limit": time_limit, "disp": False})
     lower = getattr(res, "mip_dual_bound", None)
     lower = None if lower is None or not np.isfinite(lower) else lower
     if res.x is None:

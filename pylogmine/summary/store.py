@@ -22,11 +22,15 @@ import scipy.sparse as sp
 
 from .. import db, views
 from ..errors import InputError, NotFoundError, OptionError
+from ..progress import Progress, Steps
 from ..sequences import formats
 from ..sequences.session import private_connection
 from .select import Candidates
 
 STAGE = "summary"
+#: Progress stages: estimating a run's work, and computing its candidates (4 queries)
+CHECK = "check the work"
+CANDIDATES = "candidates"
 
 
 def summary_view_names() -> list[str]:
@@ -60,9 +64,9 @@ def create_summary_views(con: duckdb.DuckDBPyConnection, domain: dict[str, Any] 
     return order
 
 
-def read_sequences(path: str | Path) -> list[str]:
+def read_sequences(path: str | Path, progress: Progress | None = None) -> list[str]:
     """D's lines: one sequence per line, items separated by single spaces (formats.sequence_lines' rules)."""
-    return [" ".join(items) for items in formats.read_sequence_items(path)]
+    return [" ".join(items) for items in formats.read_sequence_items(path, progress)]
 
 
 def read_taxonomy(path: str | Path) -> list[tuple[str, str]]:
@@ -158,12 +162,15 @@ MAX_POSTING_ROWS = 30_000_000
 MAX_GENERALISATIONS = 30_000_000
 
 
-def check_work(con: duckdb.DuckDBPyConnection, run_id: int, generalisations: bool) -> None:
+def check_work(con: duckdb.DuckDBPyConnection, run_id: int, generalisations: bool,
+               progress: Progress | None = None) -> None:
     """Estimate a run's work from D and the closure (one linear pass) and refuse it, with what to change, when too big.
 
     The posting lists bound every measure; enumerating candidates (`generalisations`) is a product per element.
+    `progress` hears of CHECK (one query).
     """
-    posting, general, n_ground, length = con.execute(
+    posting, general, n_ground, length = Steps(con, progress, {CHECK: 1}).run(
+        CHECK,
         """
         with anc as (select item, count(*) as n from taxonomy_closure group by item),
         ground as (select seq, length from summary_ground_count where run_id = ?),
@@ -253,18 +260,23 @@ def candidates(
     limit: int | None = None,
     min_freq: int = 1,
     cost: str = "unit",
+    progress: Progress | None = None,
 ) -> Candidates:
     """Candidate tuples (s, Freq(s, D)) for a run: every generalisation of D's elements with
-    Freq >= min_freq, the ``limit`` most frequent (ties by pattern), with their weight matrix."""
+    Freq >= min_freq, the ``limit`` most frequent (ties by pattern), with their weight matrix.
+    `progress` hears of CANDIDATES (4 queries)."""
     limit_sql = "" if limit is None else f"limit {int(limit)}"
+    steps = Steps(con, progress, {CANDIDATES: 4})
     # one pass over the generalisations (materialised once), then Freq per pattern, then the weights of
     # the picked patterns only: the same numbers as the summary_candidate_weight view, without its window
-    con.execute(
+    steps.run(
+        CANDIDATES,
         "create or replace temp table candidate_gen as "
         "select seq, freq, pattern, n_leaves from summary_generalisation where run_id = ?",
         [run_id],
     )
-    con.execute(
+    steps.run(
+        CANDIDATES,
         f"""
         create or replace temp table candidate_pick as
         select row_number() over (order by freq desc, pattern) - 1 as col, pattern, freq, n_leaves
@@ -279,7 +291,8 @@ def candidates(
         """,
         [min_freq],
     )
-    con.execute(
+    steps.run(
+        CANDIDATES,
         "create or replace temp table candidate_weight as "
         "select g.seq, p.col, internal.psi_1_correct(g.freq, p.freq / p.n_leaves) as weight "
         "from candidate_gen as g inner join candidate_pick as p using (pattern)"
@@ -290,7 +303,8 @@ def candidates(
     ).fetchnumpy()
     n = int(ground["freq"].sum())
     con.register("ground_order", pd.DataFrame({"seq": ground["seq"], "row": np.arange(len(ground["seq"]))}))
-    triples = con.execute(
+    triples = steps.run(
+        CANDIDATES,
         """
         select g.row, w.col, w.weight
         from candidate_weight as w

@@ -18,18 +18,28 @@ import duckdb
 from .. import db
 from ..build import create_views
 from ..errors import NotFoundError
+from ..progress import BUILD, Progress, Steps, prefixed, tracking
 from ..sequences.session import close_private
 from . import api, store
 
+#: The progress stages of collecting D from the database (prepare_run) and copying it to a private database
+WINDOWS = "select windows"
+PRIVATE = "copy D to a private database"
+
 
 def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
-                log_id: str | None = None) -> int:
-    """Create the summary views in the database, register a run and fill its D from the team's windows."""
-    create_views(con, domain, store.summary_view_names())
+                log_id: str | None = None, progress: Progress | None = None) -> int:
+    """Create the summary views in the database, register a run and fill its D from the team's windows.
+
+    `progress` hears of WINDOWS (2 steps: the views, the windows) and, when views are not built yet, of the
+    build's stages as "build <stage>"."""
+    steps = Steps(con, progress, {WINDOWS: 2})
+    create_views(con, domain, store.summary_view_names(), progress=prefixed(progress, BUILD))
+    steps.advance(WINDOWS)
     run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
-    con.execute(
-        "insert into summary_element select run_id, seq from summary_action_window where run_id = ?", [run_id]
-    )
+    with tracking(con, progress):
+        steps.run(WINDOWS, "insert into summary_element select run_id, seq from summary_action_window "
+                  "where run_id = ?", [run_id])
     n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
     if n == 0:
         teams = con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
@@ -42,10 +52,15 @@ def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: st
 
 
 def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
-                         log_id: str | None = None, **options: Any) -> api.SummaryResult:
-    """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple)."""
+                         log_id: str | None = None, progress: Progress | None = None,
+                         **options: Any) -> api.SummaryResult:
+    """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple).
+
+    `progress(stage, done, total)` (pylogmine.progress) hears of WINDOWS (prepare_run), PRIVATE (one step), then
+    of api.summarize_run's stages."""
     api.check_options(**{k: options.get(k) for k in ("k", "budget", "min_accuracy", "time_limit")})
-    run_id = prepare_run(con, domain, team, length, log_id)
+    run_id = prepare_run(con, domain, team, length, log_id, progress)
+    copy = Steps(None, progress, {PRIVATE: 1})
     try:
         elements = [s for (s,) in con.execute(
             "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
@@ -53,7 +68,8 @@ def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
         mem = store.closure_connection(closure)
         try:
             mem_run = store.new_run(mem, elements, length=length)
-            result = api.summarize_run(mem, mem_run, **options)
+            copy.advance(PRIVATE)
+            result = api.summarize_run(mem, mem_run, progress=progress, **options)
         finally:
             close_private(mem)
     except BaseException:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
@@ -74,13 +90,14 @@ def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
 
 
 def summarize_team(db_path: str | Path, team: str, length: int, log_id: str | None = None,
-                   domain: str | Path | None = None, **options: Any) -> api.SummaryResult:
+                   domain: str | Path | None = None, progress: Progress | None = None,
+                   **options: Any) -> api.SummaryResult:
     """:func:`summarize_connection` on a database file."""
     from ..domain import load_domain
 
     chosen = load_domain(domain)
     con = db.connect(db_path)
     try:
-        return summarize_connection(con, chosen, team, length, log_id, **options)
+        return summarize_connection(con, chosen, team, length, log_id, progress=progress, **options)
     finally:
         con.close()
