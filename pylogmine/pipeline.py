@@ -232,12 +232,10 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
         for team, ranges in planted.items():  # the classes that hold every value the generator draws
             result.macros[team] = [macro_classes(ws.domain, ranges)]
         # 2. strict ingest (no lenient mode): the generated logs must load like real ones
-        report("ingest", 0, matches)
-        for i, m in enumerate(result.matches):
-            for r in ws.ingest([m.rcg, m.rcl]):
-                for table, n in r.rows.items():
-                    result.rows[table] = result.rows.get(table, 0) + n
-            report("ingest", i + 1, matches)
+        report("ingest", 0, None)
+        for r in ws.ingest([f for m in result.matches for f in (m.rcg, m.rcl)], progress=folded("ingest")):
+            for table, n in r.rows.items():
+                result.rows[table] = result.rows.get(table, 0) + n
         lap("ingest")
         # 3. every view of the domain, each view's matches and commits on one bar
         report("views", 0, None)

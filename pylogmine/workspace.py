@@ -69,13 +69,14 @@ class Workspace:
 
     # -- ingest ----------------------------------------------------------------------------------
     def ingest(self, paths: Iterable[str | Path] | str | Path, replace: bool = False,
-               lenient: bool = False) -> list["IngestResult"]:
-        """Load match files (.rcg/.rcl/.jsonl, plain or .gz), one transaction per match."""
+               lenient: bool = False, progress: Any = None) -> list["IngestResult"]:
+        """Load match files (.rcg/.rcl/.jsonl, plain or .gz), one transaction per match; `progress(stage, done,
+        total)` hears of the matches read, parsed and written (pylogmine.ingest.load.PHASES)."""
         from .ingest import ingest_paths
 
         if isinstance(paths, (str, Path)):
             paths = [paths]
-        return ingest_paths(self.con, [Path(p) for p in paths], replace=replace, lenient=lenient)
+        return ingest_paths(self.con, [Path(p) for p in paths], replace=replace, lenient=lenient, progress=progress)
 
     # -- sequence counting -----------------------------------------------------------------------
     def mine(self, min_support: int, gap: int = 0, max_len: int = 3, team: str | None = None,

@@ -5,8 +5,8 @@
 - `mine` (file mode) and `summarize` (file mode, every method) report their real stages, each first at 0 of its
   total, never backwards, ending at its total: the lines read, one step per query of a pattern length, one step
   per greedy pick, the patterns counted on demand;
-- a build reports one stage per view computed (matches, a stored table's half computed and half stored) and its
-  commits;
+- ingest reports each match read, parsed and written; a build one stage per view computed (matches, a stored
+  table's half computed and half stored) and its commits;
 - the commands draw bars on stderr when it is a terminal (a pseudo-terminal here), and print nothing extra when it
   is not (a pipe): `mine`, `summarize` (also with --json), `build`, and `ingest` of a JSONL match.
 """
@@ -176,6 +176,23 @@ def test_the_other_methods_report_candidates_picks_and_the_milp(files) -> None:
     assert "choose tuples" not in seen.stages() and 1 <= seen.check()["MILP (s of its time limit)"] <= 5
 
 
+# -- ingest ------------------------------------------------------------------------------------------------------
+
+def test_ingest_reports_each_match_read_parsed_and_written(synthetic_league, tmp_path: Path) -> None:
+    import pylogmine
+
+    paths = [f for m in synthetic_league for f in (m.rcg, m.rcl)]
+    with pylogmine.open(tmp_path / "a.duckdb") as ws:
+        seen = Recorder()
+        assert [r.status for r in ws.ingest(paths, progress=seen)] == ["loaded", "loaded"]
+        assert seen.stages() == ["read match files", "parse and check", "write matches"]
+        assert seen.check() == dict.fromkeys(seen.stages(), 2)
+        assert [s for s, d, _t in seen.calls if d] == ["read match files", "parse and check", "write matches"] * 2
+        again = Recorder()  # the same files: found by their hash, every phase of each match done at once
+        assert [r.status for r in ws.ingest(paths, progress=again)] == ["already loaded"] * 2
+        assert again.check() == dict.fromkeys(seen.stages(), 2)
+
+
 # -- build -------------------------------------------------------------------------------------------------------
 
 def test_a_build_reports_each_view_of_each_match_and_the_commits(league_db: Path) -> None:
@@ -278,7 +295,9 @@ def test_jsonl_ingest_draws_its_bar_on_a_terminal(synthetic_league_db: Path, tmp
         export_jsonl(con, log_id, path)
     code, out, shown = in_terminal("ingest", str(path), "--db", str(tmp_path / "a.duckdb"), "--no-build")
     assert code == 0, shown
-    assert re.search(r"ingest\s+━+\s+1/1", re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", shown)), shown
+    plain = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", shown)
+    for title in ("read match files", "parse and check", "write matches"):
+        assert re.search(title + r"\s+━+\s+1/1", plain), (title, plain)
     assert "match loaded" in out
     run = piped("ingest", str(path), "--db", str(tmp_path / "b.duckdb"), "--no-build")
     assert run.returncode == 0 and "\x1b" not in run.stderr

@@ -27,26 +27,27 @@ def ingest(
 ) -> None:
     """Load match logs, one transaction per match, then build the views for the new matches."""
     from ..ingest.load import group_by_match
-    from .progress import bars
+    from .progress import stage_bars
 
     check_database(db)
     matches = group_by_match(files)  # every file is checked (exists, kind, pairing) before any is loaded
     with open_workspace(db, must_exist=False, domain=domain) as ws:
         results: list[IngestResult] = []
-        with bars() as progress:
-            bar = progress.add_task("ingest", total=len(matches))
-            for group in matches.values():  # one match at a time, so the bar moves
+        with stage_bars() as on_progress:  # a bar per phase (read, parse, write), counting matches
+            for i, group in enumerate(matches.values()):  # one match at a time, so each line prints when it loaded
+
+                def this_match(stage: str, done: float, _total: int | None, before: int = i) -> None:
+                    on_progress(stage, before + done, len(matches))
+
                 try:
-                    loaded = ws.ingest(list(group.values()), replace=replace, lenient=lenient)
+                    loaded = ws.ingest(list(group.values()), replace=replace, lenient=lenient, progress=this_match)
                 except PylogmineError as error:  # the matches before this one stay loaded: say which
-                    progress.stop()
                     if not results:
                         raise
                     raise PylogmineError(f"{error} (loaded before it: {', '.join(r.stem for r in results)})") from error
                 for r in loaded:
                     _report(r)
                 results += loaded
-                progress.advance(bar)
         if no_build:
             print_plain(f"views not built: run `pylogmine build --db {db}`", stderr=True)
             return

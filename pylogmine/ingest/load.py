@@ -21,6 +21,7 @@ import duckdb
 
 from .. import db
 from ..errors import IngestError, PylogmineError
+from ..progress import Progress, Steps
 from .checks import Column, read_schema
 from .jsonl import parse_jsonl
 from .rcg import parse_rcg
@@ -37,6 +38,9 @@ from .source import (
 )
 
 TABLES = ["log", "player_type", "env_state", "agent_state", "agent_action", "referee_event", "team_event"]
+#: A match's progress stages (each counts matches): its files read, parsed and checked, written (committed)
+READ, PARSE, WRITE = "read match files", "parse and check", "write matches"
+PHASES = (READ, PARSE, WRITE)
 
 
 
@@ -92,18 +96,23 @@ def group_by_match(paths: list[Path]) -> dict[str, dict[str, Path]]:
 
 
 def ingest_paths(con: duckdb.DuckDBPyConnection, paths: list[Path], replace: bool = False,
-                 lenient: bool = False) -> list[IngestResult]:
-    """Load every match of `paths`, one transaction each; a refusal says which matches were loaded before it."""
+                 lenient: bool = False, progress: Progress | None = None) -> list[IngestResult]:
+    """Load every match of `paths`, one transaction each; a refusal says which matches were loaded before it.
+
+    `progress(stage, done, total)` (pylogmine.progress) hears of READ, PARSE and WRITE, each counting matches (a
+    match already loaded counts as done at once)."""
     groups = group_by_match(paths)
     for files in groups.values():
         if "jsonl" in files and len(files) > 1:
             raise LogFormatError(files["jsonl"], None, "a .jsonl match cannot be paired with rcg/rcl files")
     schema = read_schema(con, TABLES)
     results: list[IngestResult] = []
+    steps = Steps(con, progress, dict.fromkeys(PHASES, len(groups)))
     with ThreadPoolExecutor(2) as pool:  # a match's two files are read, then parsed, side by side
         for stem, files in groups.items():
             try:
-                results.append(ingest_match(con, pool, schema, stem, files, replace=replace, lenient=lenient))
+                results.append(ingest_match(con, pool, schema, stem, files, replace=replace, lenient=lenient,
+                                            steps=steps))
             except KeyboardInterrupt:
                 raise IngestInterrupted(f"interrupted: nothing of match {stem} was written{_before(results)}") from None
             except PylogmineError as error:
@@ -160,21 +169,27 @@ def match_id(sources: dict[str, SourceText]) -> str:
 
 
 def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schema: dict[str, list[Column]],
-                 stem: str, files: dict[str, Path], replace: bool = False, lenient: bool = False) -> IngestResult:
-    """Load one match (an rcg, an rcl, both, or a JSONL file) in one transaction, using the pool's two threads."""
+                 stem: str, files: dict[str, Path], replace: bool = False, lenient: bool = False,
+                 steps: Steps | None = None) -> IngestResult:
+    """Load one match (an rcg, an rcl, both, or a JSONL file) in one transaction, using the pool's two threads;
+    a step of each of `steps`' PHASES."""
+    steps = steps or Steps(con, None, dict.fromkeys(PHASES, 1))
     kinds = sorted(files)
     stored = dict(zip(kinds, pool.map(lambda k: read_file(files[k]), kinds)))
     hashes = dict(zip(kinds, pool.map(lambda k: file_hash(stored[k]), kinds)))  # zlib, blake2b free the GIL
     missing = [k for k in ("rcg", "rcl") if k not in files and "jsonl" not in files]
     known = _loaded_from(con, hashes)
     if known is not None and not replace:  # the very files loaded before: no need to read their text
+        _skip(steps)
         return IngestResult(stem, known, "already loaded", [str(p) for p in files.values()], missing)
     sources = dict(zip(kinds, pool.map(lambda k: read_source(files[k], lenient, stored.pop(k)), kinds)))
+    steps.advance(READ)
     log_id = match_id(sources)
     result = IngestResult(stem, log_id, "loaded", [str(p) for p in files.values()], missing)
     if con.execute("select count(*) from log where log_id = ?", [log_id]).fetchone()[0]:
         if not replace:
             result.status = "already loaded"
+            _skip(steps, READ)
             return result
         result.status = "replaced"
     # the same match loaded before from other files (say its rcl alone): one match, one log row
@@ -191,7 +206,8 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schem
         for kind in kinds:
             con.execute(f"attach ':memory:' as {stage(kind)}")
         try:
-            parsed = _parse_and_write(con, pool, schema, log_id, stem, files, sources, hashes, lenient, old_ids)
+            parsed = _parse_and_write(con, pool, schema, log_id, stem, files, sources, hashes, lenient, old_ids,
+                                      steps)
         finally:
             for kind in kinds:
                 con.execute(f"detach {stage(kind)}")
@@ -201,6 +217,13 @@ def ingest_match(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schem
     for table in TABLES:
         result.rows[table] = con.execute(f"select count(*) from {table} where log_id = ?", [log_id]).fetchone()[0]
     return result
+
+
+def _skip(steps: Steps, *done: str) -> None:
+    """A match found already loaded: what is left of its phases is done at once."""
+    for phase in PHASES:
+        if phase not in done:
+            steps.advance(phase)
 
 
 def _settle(jobs: dict[str, Future], cursors: list[duckdb.DuckDBPyConnection]) -> None:
@@ -219,7 +242,7 @@ def _settle(jobs: dict[str, Future], cursors: list[duckdb.DuckDBPyConnection]) -
 
 def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, schema: dict[str, list[Column]],
                      log_id: str, stem: str, files: dict[str, Path], sources: dict[str, SourceText],
-                     hashes: dict[str, str], lenient: bool, old_ids: list[str]) -> dict[str, Parsed]:
+                     hashes: dict[str, str], lenient: bool, old_ids: list[str], steps: Steps) -> dict[str, Parsed]:
     """Parse on the pool's two threads while this one writes what is ready, all in one transaction: the
     rcg's rows are written while the rcl is parsed (the rcg's team line names the teams).
 
@@ -245,6 +268,7 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, s
                 first.write(con, log_id, *first.teams)
                 written.add(first.kind)
             parsed = {k: job.result() for k, job in jobs.items()}
+            steps.advance(PARSE)
             check_pair(files, sources, parsed)
             team_l, team_r = _teams(stem, parsed)
             _insert_log(con, log_id, stem, files, parsed, team_l, team_r)
@@ -252,7 +276,7 @@ def _parse_and_write(con: duckdb.DuckDBPyConnection, pool: ThreadPoolExecutor, s
             for kind, info in parsed.items():
                 if kind not in written:
                     info.write(con, log_id, team_l, team_r)
-            con.execute("commit")
+            steps.run(WRITE, "commit")
         except BaseException:  # an interrupt too: nothing of the match stays
             con.execute("rollback")
             raise
