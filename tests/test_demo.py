@@ -1,4 +1,4 @@
-"""`pylogmine demo` on its default league recovers what the generator planted (issue 8's checks).
+"""`pylogmine demo` on its default league recovers what the generator planted.
 
 - fast-forward labels realise the planted intent for >= 95% of kicks;
 - the power team's kick power (P1) is learned with R^2 >= 0.9 from state + beliefs, clearly above state alone;
@@ -7,8 +7,8 @@
 - the command itself runs, writes demo.duckdb and report.html, and prints the three commands to try next;
 - the report a person opens first has its pictures on the page, the commands behind each part, a symbol legend
   read from the database's taxonomy, and no text cut off (checked in headless Chromium when it is installed);
-- the progress display advances per match while the dataset views are computed, and starts the learning bar
-  before the rows load.
+- the progress display advances with each view of each match while the build runs (and names it), with each
+  pattern length and greedy pick, and starts the learning bar before the rows load.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-PROGRESS: list[tuple[str, int, int | None]] = []
+PROGRESS: list[tuple[str, float, int | None, str]] = []
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def demo(tmp_path_factory: pytest.TempPathFactory):
 
     PROGRESS.clear()
     return run_demo(tmp_path_factory.mktemp("demo"), matches=2, seed=0,
-                    progress=lambda stage, done, total: PROGRESS.append((stage, done, total)))
+                    progress=lambda stage, done, total, step: PROGRESS.append((stage, done, total, step)))
 
 
 def _screenshots():
@@ -136,18 +136,23 @@ def test_learning_report_explains_each_team_s_best_model(demo) -> None:
     assert demo.commands["learn"] in html
 
 
-def test_progress_advances_per_match_and_starts_learning_before_the_load(demo) -> None:
+def test_progress_advances_per_view_and_starts_learning_before_the_load(demo) -> None:
     from pylogmine.pipeline import STAGES
 
-    assert [s for s in dict.fromkeys(stage for stage, _d, _t in PROGRESS)] == list(STAGES)
-    views = [(d, t) for stage, d, t in PROGRESS if stage == "views"]
+    assert [s for s in dict.fromkeys(stage for stage, _d, _t, _s in PROGRESS)] == list(STAGES)
+    views = [(d, t) for stage, d, t, _s in PROGRESS if stage == "views"]
     # one bar for the whole build: it starts empty, only moves forward, and ends full
     assert views[0] == (0, None) and views[-1][0] == views[-1][1] > 0
     assert all(a[0] <= b[0] for a, b in zip(views[1:], views[2:]))
-    learn = [(d, t) for stage, d, t in PROGRESS if stage == "learn"]
+    # ... and it moves with each view of each match, named beside it, and with each commit
+    named = {step.split(" ")[0] for stage, _d, _t, step in PROGRESS if stage == "views"}
+    assert {"perception", "world_model", "agent_view", "belief", "kick_dataset", "commit"} <= named
+    for stage, inner in (("mine", "count length 3"), ("summarize", "choose tuples")):
+        assert any(inner in step for s, _d, _t, step in PROGRESS if s == stage), stage
+    learn = [(d, t) for stage, d, t, _s in PROGRESS if stage == "learn"]
     assert learn[0] == (0, None) and learn[-1][0] == learn[-1][1] == len(learn) - 2
     for stage in STAGES:
-        done, total = [(d, t) for s, d, t in PROGRESS if s == stage][-1]
+        done, total = [(d, t) for s, d, t, _s in PROGRESS if s == stage][-1]
         assert total is not None and done == total, stage
 
 
