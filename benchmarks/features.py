@@ -1,82 +1,146 @@
 """The build of one full match: the stored tables (agent_view, belief, the datasets, the goal tables, action_symbol)
 and the views they read, as `pylogmine ingest` ends and `pylogmine build` does it.
 
-    python benchmarks/features.py [--match STEM] [--repeat N]
+    python benchmarks/features.py [--match STEM] [--repeat N] [--json]
 
 Ingests the match into a fresh database (timed apart), then builds it from scratch `--repeat` times (each time in
-a copy of the ingested file) and prints per stored table its rows, the whole build's wall seconds,
-process CPU seconds (all DuckDB threads), the growth of peak RSS, the stored MB of the database file, and the load
-average and a fixed CPU loop beside them, so figures from days with other load compare.
+a copy of the ingested file). Each build is a step of benchmarks/harness.py (wall and CPU seconds of all DuckDB
+threads, peak RSS, load average, beside the reference loop, so figures from days with other load compare); per
+stored table it prints its rows, the CPU and wall seconds of its part of the build (from the previous table's end
+to its own, so the views it alone needs, such as perception for agent_view, count with it) and the MB it occupies
+in the database file. Results go to benchmarks/results/features.json.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-
-import argparse
-import os
-import resource
+import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+from typing import Any
 
-import pylogmine
+import duckdb
 
-DEFAULT_MATCH = ROOT.parent / "shared" / "data" / "robocup" / "full" / "20261212192240-HELIOS_base_2-vs-HeliosB_1"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from harness import FULL_MATCH, Run, cpu_seconds, match_files, parser  # noqa: E402
+
+import pylogmine  # noqa: E402
+from pylogmine.build import _TEMP, build  # noqa: E402
+
+#: DuckDB's block size: a table's stored MB is its blocks (pragma storage_info) times this
+BLOCK_BYTES = 262144
+TARGETS = "targets: <= 28 s CPU (1.5x the chain before the world model), then <= 5 s CPU and <= 3 s wall; " \
+          "< 150 MB stored per real match"
 
 
-def reference_loop() -> float:
-    """Seconds for a fixed pure-Python loop in a fresh process (the yardstick for the host's speed)."""
-    code = "import time; t = time.perf_counter(); sum(i * i for i in range(10**7)); print(time.perf_counter() - t)"
-    return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+class TimedConnection:
+    """The build's connection, with every statement timed: a one-match build computes each relation it needs as a
+    temp table (`create ... temp table "__build_<name>"`) and copies a stored table's rows in (`insert into
+    <name>`), so the statements say which relation the seconds went to; the commits (where DuckDB writes the rows)
+    and all other statements (creating the relations, the catalog queries) are counted apart."""
+
+    _COMPUTE = re.compile(r'^create or replace temp table "' + re.escape(_TEMP) + r'(\w+)"')
+    _STORE = re.compile(r"^insert into (?:\w+\.)?(\w+) by name")
+
+    def __init__(self, con: duckdb.DuckDBPyConnection) -> None:
+        self._con = con
+        #: relation -> {"compute": [cpu, wall], "store": [cpu, wall]}
+        self.spent: dict[str, dict[str, list[float]]] = {}
+
+    def execute(self, sql: str, *args: Any) -> Any:
+        found = self._COMPUTE.match(sql) or self._STORE.match(sql)
+        if found is not None:
+            name, part = found.group(1), "compute" if found.re is self._COMPUTE else "store"
+        elif sql.startswith("commit"):
+            name, part = "(commits)", "store"
+        else:
+            name, part = "(other statements)", "compute"
+        wall, cpu = time.perf_counter(), cpu_seconds()
+        result = self._con.execute(sql, *args)
+        figures = self.spent.setdefault(name, {}).setdefault(part, [0.0, 0.0])
+        figures[0] += cpu_seconds() - cpu
+        figures[1] += time.perf_counter() - wall
+        return result
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._con, name)
 
 
-def peak_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+def stored_mb(con, name: str) -> float:
+    """MB of the database file's blocks that hold the table's rows."""
+    blocks = con.execute(
+        f"""
+        select count(distinct b) from (
+            select block_id as b from pragma_storage_info('{name}') where persistent
+            union all
+            select unnest(additional_block_ids) from pragma_storage_info('{name}') where persistent
+        )
+        """).fetchone()[0]
+    return blocks * BLOCK_BYTES / 1e6
+
+
+def print_relations(relations: dict[str, dict[str, Any]]) -> None:
+    """Stored tables first (their own query and the copy into the table), then the views only the build computes."""
+    print(f"  {'stored table':18s} {'rows':>9s} {'CPU s':>7s} {'wall s':>7s} {'(store':>7s} {'CPU s)':>7s} {'MB':>7s}")
+    for name, r in relations.items():
+        if r["stored"]:
+            cpu = r.get("compute_cpu", 0.0) + r.get("store_cpu", 0.0)
+            wall = r.get("compute_wall", 0.0) + r.get("store_wall", 0.0)
+            print(f"  {name:18s} {r['rows']:>9,} {cpu:7.2f} {wall:7.2f} {'':>7s} {r.get('store_cpu', 0.0):7.2f} "
+                  f"{r['mb']:7.1f}")
+    print(f"  {'view (not stored)':18s} {'':>9s} {'CPU s':>7s} {'wall s':>7s}")
+    for name, r in relations.items():
+        if not r["stored"]:
+            cpu = r.get("compute_cpu", 0.0) + r.get("store_cpu", 0.0)
+            wall = r.get("compute_wall", 0.0) + r.get("store_wall", 0.0)
+            print(f"  {name:18s} {'':>9s} {cpu:7.2f} {wall:7.2f}")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--match", type=Path, default=DEFAULT_MATCH, help="match file stem (.rcg.gz and .rcl.gz)")
-    parser.add_argument("--repeat", type=int, default=1, help="build this many times from scratch, report the best")
-    args = parser.parse_args()
-    loop = reference_loop()
+    p = parser(__doc__)
+    p.add_argument("--match", type=Path, default=FULL_MATCH, help="match file stem (.rcg.gz and .rcl.gz)")
+    p.add_argument("--repeat", type=int, default=1, help="build this many times from scratch, report the best")
+    args = p.parse_args()
+    run = Run("features")
     with tempfile.TemporaryDirectory() as tmp:
         raw = Path(tmp) / "raw.duckdb"
         with pylogmine.open(raw) as ws:
-            start, cpu = time.perf_counter(), time.process_time()
-            ws.ingest([args.match.with_suffix(".rcg.gz"), args.match.with_suffix(".rcl.gz")])
-            print(f"ingest {args.match.name}: {time.perf_counter() - start:.2f} s wall, "
-                  f"{time.process_time() - cpu:.2f} s cpu (not counted)")
-            ws.con.execute("checkpoint")
+            with run.measure(f"ingest {args.match.name} (not counted)"):
+                ws.ingest(match_files(args.match))
+                ws.con.execute("checkpoint")
         raw_mb = raw.stat().st_size / 1e6
-        best = None
-        for run in range(args.repeat):
-            path = Path(tmp) / f"built{run}.duckdb"
+        for number in range(args.repeat):
+            path = Path(tmp) / f"built{number}.duckdb"
             shutil.copy(raw, path)
             with pylogmine.open(path) as ws:
                 ws.domain  # the domain file is read and checked before the clock starts
-                rss = peak_mb()
-                start, cpu, load = time.perf_counter(), time.process_time(), os.getloadavg()[0]
-                report = ws.build()
-                ws.con.execute("checkpoint")
-                wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-                grown = peak_mb() - rss
-                stored = {name: ws.con.execute(f"select count(*) from {name}").fetchone()[0] for name in report.matches}
-            mb = path.stat().st_size / 1e6
-            print(f"\nrun {run + 1}: {wall:.2f} s wall, {cpu:.2f} s cpu, peak RSS +{grown:.0f} MB (now {peak_mb():.0f}), "
-                  f"load average {load:.2f}; database {raw_mb:.0f} MB raw -> {mb:.0f} MB built "
-                  f"(+{mb - raw_mb:.0f} MB of stored tables)")
-            for name, rows in stored.items():
-                print(f"  {name:16s} {rows:>9,} rows")
-            best = (wall, cpu, mb - raw_mb) if best is None else min(best, (wall, cpu, mb - raw_mb))
-    print(f"\nbest build of one full match: {best[0]:.2f} s wall, {best[1]:.2f} s cpu, +{best[2]:.0f} MB stored; "
-          f"reference loop {loop:.2f} s (build = {best[0] / loop:.1f}x it); targets (issue of performance): "
-          "<= 3 s wall, <= 5 s cpu, < 150 MB stored per real match")
+                timed = TimedConnection(ws.con)
+                with run.measure(f"build {number + 1}") as step:
+                    report = build(timed, ws.domain)
+                    checkpoint = time.perf_counter(), cpu_seconds()
+                    ws.con.execute("checkpoint")
+                    timed.spent["(checkpoint)"] = {"store": [cpu_seconds() - checkpoint[1],
+                                                             time.perf_counter() - checkpoint[0]]}
+                relations = {}
+                for name, parts in timed.spent.items():
+                    stored = name in report.matches
+                    rows = ws.con.execute(f"select count(*) from {name}").fetchone()[0] if stored else None
+                    relations[name] = {"stored": stored, "rows": rows, "mb": stored_mb(ws.con, name) if stored else 0.0,
+                                       **{f"{part}_{what}": round(figures[i], 3) for part, figures in parts.items()
+                                          for i, what in enumerate(("cpu", "wall"))}}
+            built_mb = path.stat().st_size / 1e6
+            step.extra.update(raw_mb=round(raw_mb, 1), stored_mb=round(built_mb - raw_mb, 1), relations=relations)
+            print(f"  database {raw_mb:.0f} MB raw -> {built_mb:.0f} MB built (+{built_mb - raw_mb:.0f} MB)")
+            print_relations(relations)
+    builds = [s for s in run.steps if s.label.startswith("build")]
+    best = min(builds, key=lambda s: s.cpu)
+    print(f"\nbest build of one full match: {best.wall:.2f} s wall, {best.cpu:.2f} s CPU, "
+          f"+{best.extra['stored_mb']:.0f} MB stored, peak RSS {best.rss_mb:.0f} MB; "
+          f"reference loop {run.reference:.2f} s; {TARGETS}")
+    run.save(as_json=args.json)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """What every benchmark shares: where the data is, how a step is measured, and where the figures go.
 
 The machine is shared and its speed drifts, so a wall time alone does not compare across days. Each measured step
-records wall and CPU seconds, the peak RSS, and the load average while it ran; each run also times a fixed CPU loop
+records wall and CPU seconds, the peak RSS (of the process so far, and on Linux of the step alone), and the load
+average while it ran; each run also times a fixed CPU loop
 in the same process (`reference_loop`), and a figure divided by that loop is what compares between runs.
 Results are printed and written as JSON to benchmarks/results/<script>.json, from which README tables are made.
 """
@@ -39,7 +40,8 @@ def reference_loop() -> float:
     return time.perf_counter() - start
 
 
-def _cpu() -> float:
+def cpu_seconds() -> float:
+    """User and system CPU seconds of this process (all its threads) and its waited-for children."""
     own = resource.getrusage(resource.RUSAGE_SELF)
     kids = resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
@@ -51,14 +53,42 @@ def _peak_rss_mb() -> float:
     return max(own, kids) / 1024
 
 
+_STATUS = Path("/proc/self/status")
+
+
+#: the process's peak RSS before the last reset of the kernel's record (so "peak so far" survives the reset)
+_peak_before_reset = 0.0
+
+
+def _reset_step_peak() -> bool:
+    """Restart the kernel's record of this process's peak RSS (Linux: clear_refs 5); False where it cannot."""
+    global _peak_before_reset
+    _peak_before_reset = max(_peak_before_reset, _peak_rss_mb())
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+        return True
+    except OSError:
+        return False
+
+
+def _step_peak_mb() -> float:
+    """This process's peak RSS since the last reset (VmHWM), MB."""
+    for line in _STATUS.read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return 0.0
+
+
 @dataclass
 class Step:
-    """One measured step: wall and CPU seconds, peak RSS so far (MB), 1-minute load average at its end."""
+    """One measured step: wall and CPU seconds, peak RSS so far and of this step alone (MB; 0 where the platform
+    cannot say), 1-minute load average at its end."""
 
     label: str
     wall: float = 0.0
     cpu: float = 0.0
     rss_mb: float = 0.0
+    step_rss_mb: float = 0.0
     load: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -74,15 +104,18 @@ class Run:
     @contextmanager
     def measure(self, label: str, **extra: Any) -> Iterator[Step]:
         step = Step(label, extra=dict(extra))
-        wall, cpu = time.perf_counter(), _cpu()
+        own_peak = _reset_step_peak()
+        wall, cpu = time.perf_counter(), cpu_seconds()
         yield step
         step.wall = time.perf_counter() - wall
-        step.cpu = _cpu() - cpu
-        step.rss_mb = _peak_rss_mb()
+        step.cpu = cpu_seconds() - cpu
+        step.rss_mb = max(_peak_before_reset, _peak_rss_mb())
+        step.step_rss_mb = _step_peak_mb() if own_peak else 0.0
         step.load = os.getloadavg()[0]
         self.steps.append(step)
         details = "".join(f", {k} {v}" for k, v in step.extra.items())
-        print(f"{label}: {step.wall:.2f} s wall, {step.cpu:.2f} s CPU, peak RSS {step.rss_mb:.0f} MB, "
+        alone = f" ({step.step_rss_mb:.0f} MB in this step)" if own_peak else ""
+        print(f"{label}: {step.wall:.2f} s wall, {step.cpu:.2f} s CPU, peak RSS {step.rss_mb:.0f} MB{alone}, "
               f"load {step.load:.1f} ({step.wall / self.reference:.1f}x the reference loop){details}", flush=True)
 
     def save(self, as_json: bool = False) -> Path:
