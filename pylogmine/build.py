@@ -3,8 +3,8 @@
 A `view` is created as a view. A `table, incremental by log_id` is stored rows under the view's own name, so
 `select * from kick_dataset` in the duckdb shell reads them; it is filled one match at a time (the match's
 raw rows in, that match's rows out), so a build's memory does not grow with the league. Within one match each
-view the tables need is computed once, as a temp table the next ones read (perception feeds agent_view and
-belief_context), and the match's rows of every stale table are replaced in one transaction.
+view the tables need is computed once, as a temp table the next ones read (executed_action feeds action_target and
+action_symbol), and the match's rows of every stale table are replaced in one transaction.
 
 What is fresh is recorded the way SQLMesh fingerprints models: `rendered_view` holds per relation the hash of
 its rendered SQL, a fingerprint of that SQL and the fingerprints of everything it reads, the domain's hash and
@@ -30,10 +30,11 @@ from .errors import ViewError
 from .ingest.load import TABLES as RAW_TABLES
 from .views import MAIN, RenderedView, _statement, check, render_all
 
-#: The chain the learning flow reads, in dependency order (`pylogmine features` and benchmarks/features.py).
+#: The chain the learning flow reads, in dependency order (`pylogmine features`).
 FEATURE_VIEWS: tuple[str, ...] = (
     "see_event",
     "perception",
+    "sighting",
     "world_model",
     "agent_view",
     "belief_context",

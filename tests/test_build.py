@@ -91,11 +91,14 @@ def test_duckdb_cli_reads_the_built_relations(cli_db: Path, tmp_path: Path) -> N
     assert run.returncode == 0, run.stderr
     got = {name: int(n) for name, n in (line.split(",") for line in run.stdout.split())}
     assert got == expected
-    kinds = dict(duckdb.connect(str(cli_db), read_only=True).execute(
-        "select table_name, comment from duckdb_tables() where table_name in ('kick_dataset', 'kick_outcome')"
-    ).fetchall())
-    assert set(kinds) == {"kick_dataset", "kick_outcome"}  # stored, under the names the README documents
-    assert kinds["kick_outcome"].startswith("one row per executed kick")
+    with duckdb.connect(str(cli_db), read_only=True) as con:  # under the names the README documents
+        stored = dict(con.execute("select table_name, comment from duckdb_tables() "
+                                  "where table_name in ('kick_dataset', 'kick_outcome')").fetchall())
+        computed = dict(con.execute("select view_name, comment from duckdb_views() "
+                                    "where view_name in ('kick_dataset', 'kick_outcome')").fetchall())
+    assert set(stored) == {"kick_outcome"} and set(computed) == {"kick_dataset"}  # S_t is too wide to store
+    assert stored["kick_outcome"].startswith("one row per executed kick")
+    assert computed["kick_dataset"].startswith("one row per executed kick: the agent's S_t")
 
 
 def test_learn_runs_every_requested_feature_set(cli_db: Path, tmp_path: Path) -> None:
@@ -156,7 +159,7 @@ def test_reingest_replace_and_a_removed_match_keep_the_rows_consistent(cli_db: P
                             "where b.ingested_at <> l.ingested_at").fetchone()[0]
         assert stale == 0
     found = assert_equal_to_scratch(db, tmp_path)
-    assert found["kick_outcome"][0] > 177 and found["agent_view"][0] == (1149 * 22 + 343 * 11)
+    assert found["kick_outcome"][0] > 177 and found["belief"][0] == (1149 * 22 + 343 * 11)
 
 
 def test_a_changed_domain_file_changes_the_views_after_build(cli_db: Path, tmp_path: Path) -> None:

@@ -148,10 +148,11 @@ def test_macro_becomes_a_session_function() -> None:
     assert "macro" in refused("create or replace macro twice(x) as 2 * x", "trino")
 
 
-#: what Trino cannot be given faithfully, and why (Spark takes every view)
+#: what Trino cannot be given faithfully, and why (Spark takes every view); the datasets run the agent_view chain
 TRINO_REFUSES = {
     "psi_1_correct": "a DuckDB macro",
     "agent_view": "untyped key-value",
+    **{f"{action}_dataset": "untyped key-value" for action in ("dash", "kick", "tackle", "turn", "turn_neck")},
     "agent_view_oracle": "untyped key-value",
     "belief_context": "untyped key-value",
     "belief_context_oracle": "descending with NULLs last",

@@ -17,6 +17,8 @@ import duckdb
 import pytest
 
 import pylogmine
+from pylogmine.build import build
+from pylogmine.domain import load_domain
 
 SYNCH = {"narrow": 1, "normal": 2, "wide": 3}
 
@@ -112,6 +114,8 @@ def async_con(full_match_db: Path, tmp_path_factory: pytest.TempPathFactory):
     shutil.copy(full_match_db, path)
     con = duckdb.connect(str(path))
     con.execute("update log set protocol_r = 15")
+    # see_event as a plain view over the edited log (the stored table keeps the rows built before the edit)
+    build(con, load_domain(), ["see_event"], plain=True)
     yield con
     con.close()
 

@@ -19,7 +19,7 @@ from pylogmine.domain import load_domain
 from pylogmine.errors import ViewError
 
 MINE = [
-    "see_event", "perception", "world_model", "agent_view", "belief_context", "belief", "agent_view_oracle",
+    "see_event", "perception", "sighting", "world_model", "agent_view", "belief_context", "belief", "agent_view_oracle",
     "belief_context_oracle", "belief_oracle", "action_target", "decision_state",
     "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset",
 ]
@@ -52,11 +52,9 @@ def test_views_exist_in_the_ingested_database(full_match_db: Path) -> None:
         tables = {r[0] for r in con.execute("select table_name from duckdb_tables()").fetchall()}
         kept = dict(con.execute("select name, kind from rendered_view").fetchall())
     assert set(MINE) <= have | tables and set(MINE) <= set(kept)
-    # the header of each file decides: the heavy chain is stored, the rest are views
-    # (one blueprint, sql/datasets/{action}_dataset.sql, keeps every action's dataset as a table)
-    assert {n for n in MINE if kept[n] == "table"} == {"agent_view", "belief", "action_target", "kick_dataset",
-                                                      "dash_dataset", "turn_dataset", "turn_neck_dataset",
-                                                      "tackle_dataset"}
+    # the header of each file decides: what is costly to compute and small to keep is stored (the visuals, the
+    # sightings, B_t, the targets), the wide S_t and the datasets that repeat it are views
+    assert {n for n in MINE if kept[n] == "table"} == {"see_event", "sighting", "belief", "action_target"}
     assert all((n in tables) == (kept[n] == "table") for n in MINE)
 
 
@@ -194,7 +192,7 @@ def test_features_command_stores_the_chain_in_a_schema(full_match_db: Path, tmp_
         tables = dict(con.execute(
             "select table_name, estimated_size from duckdb_tables() where schema_name = 'features'"
         ).fetchall())
-        assert set(tables) == {"see_event", "perception", "world_model", "belief_context", "belief"}
+        assert set(tables) == {"see_event", "sighting", "belief_context", "belief"}
         assert con.execute("select count(*) from features.features.belief").fetchone()[0] == 6569 * 22
         same = con.execute(
             "select count(*) from (select * from features.features.belief where cycle = 300 except "

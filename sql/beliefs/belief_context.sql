@@ -1,15 +1,18 @@
 -- belief_context: one row per connected player per show: the columns belief predicates of the domain file may use (own state, the believed ball, the nearest believed agents, offside reference, landmarks), all in the player's own frame and from its world model only.
 {#- The column names are listed in belief_context.columns.toml (plus the landmark columns); a test checks this
-    view has each, so a predicate that validates also runs. Everything about other objects comes from world_model:
-    the ball where the agent last saw it, the players whose team it knew at their last sighting where it last saw
-    them (markings, the offside reference and who is nearest the ball are computed among those). The omniscient
-    version of the same columns is belief_context_oracle. #}
+    view has each, so a predicate that validates also runs. Everything about other objects comes from the world model
+    (the believed lists of sql/macros/world_model.sql, which world_model unnests): the ball where the agent last saw
+    it, the players whose team it knew at their last sighting where it last saw them (markings, the offside reference
+    and who is nearest the ball are computed among those). The omniscient version of the same columns is
+    belief_context_oracle. #}
+{%- import 'macros/world_model.sql' as wm %}
 with
 
 own_frame as (select * from {{ ref('own_frame') }}),
 player_type as (select * from {{ ref('player_type') }}),
 match_param as (select * from {{ ref('match_param') }}),
-world_model as (select * from {{ ref('world_model') }}),
+sighting as (select * from {{ ref('sighting') }}),
+agent_state as (select * from {{ ref('agent_state') }}),
 
 own as (
     select
@@ -21,50 +24,52 @@ own as (
     left join player_type as t on t.log_id = o.log_id and t.id = o.player_type
 ),
 
-believed_ball as (
+{{ wm.believed(domain, 'own_frame') }},
+
+-- the believed ball, and the believed players of each team whose team the agent knew and where it saw them
+believed as (
     select
-        log_id,
-        cycle,
-        stopped,
-        observer_side as side,
-        observer_unum as unum,
-        seen as ball_visible,
-        x as ball_x,
-        y as ball_y,
-        vx as ball_vx,
-        vy as ball_vy,
-    from world_model
-    where object_kind = 'ball'
+        *,
+        list_filter(objects, lambda o: o.k = 0)[1] as ball,
+        list_filter(objects, lambda o: o.k > 0 and o.team_known and {{ wm.column(domain, 'o', 'x') }} is not null)
+            as players,
+    from wm_latest
 ),
 
--- the believed players of each team, nearest first
+-- the teammates nearest first
 believed_players as (
     select
         log_id,
         cycle,
         stopped,
-        observer_side as side,
-        observer_unum as unum,
-        list_sort(list(struct_pack(d := distance, x := x, y := y)) filter (where object_kind = 'teammate'))
-            as teammates,
-        list(struct_pack(x := x, y := y)) filter (where object_kind = 'opponent') as opponents,
-        min(distance) filter (where object_kind = 'opponent') as nearest_opponent_dist,
-        min(distance) filter (where object_kind = 'teammate') as nearest_teammate_dist,
-        list_sort(list(x) filter (where object_kind = 'opponent'), 'DESC')[2] as second_last_opponent_x,
-    from world_model
-    where object_kind in ('teammate', 'opponent') and team_known and x is not null
-    group by log_id, cycle, stopped, observer_side, observer_unum
+        side,
+        unum,
+        -- the believed ball counts only where the agent also believes in a player (what this view has always given:
+        -- its ball and players were joined on a key the rows without players lack)
+        {%- for name in ['seen', 'x', 'y', 'vx', 'vy'] %}
+        case when len(players) > 0 then {{ wm.column(domain, 'ball', name) }} end
+            as ball_{{ 'visible' if name == 'seen' else name }},
+        {%- endfor %}
+        list_sort(list_transform(list_filter(players, lambda o: {{ wm.is_teammate('o') }}), lambda o: struct_pack(
+            d := {{ wm.column(domain, 'o', 'distance') }},
+            x := {{ wm.column(domain, 'o', 'x') }},
+            y := {{ wm.column(domain, 'o', 'y') }}
+        ))) as teammates,
+        list_transform(list_filter(players, lambda o: not {{ wm.is_teammate('o') }}), lambda o: struct_pack(
+            d := {{ wm.column(domain, 'o', 'distance') }},
+            x := {{ wm.column(domain, 'o', 'x') }},
+            y := {{ wm.column(domain, 'o', 'y') }}
+        )) as opponents,
+    from believed
 ),
 
 -- each believed teammate's distance to its nearest believed opponent: how closely it is marked
 marked as (
     select
         p.*,
-        b.ball_visible,
-        b.ball_x,
-        b.ball_y,
-        b.ball_vx,
-        b.ball_vy,
+        list_min(list_transform(p.opponents, lambda o: o.d)) as nearest_opponent_dist,
+        p.teammates[1].d as nearest_teammate_dist,
+        list_sort(list_transform(p.opponents, lambda o: o.x), 'DESC')[2] as second_last_opponent_x,
         list_transform(
             coalesce(p.teammates, []),
             lambda t: coalesce(list_min(list_transform(
@@ -72,13 +77,12 @@ marked as (
             )), 1.0e9)
         ) as marking,
         list_min(list_transform(
-            coalesce(p.teammates, []), lambda t: sqrt(power(b.ball_x - t.x, 2) + power(b.ball_y - t.y, 2))
+            coalesce(p.teammates, []), lambda t: sqrt(power(p.ball_x - t.x, 2) + power(p.ball_y - t.y, 2))
         )) as teammate_ball_dist,
         list_min(list_transform(
-            coalesce(p.opponents, []), lambda o: sqrt(power(b.ball_x - o.x, 2) + power(b.ball_y - o.y, 2))
+            coalesce(p.opponents, []), lambda o: sqrt(power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2))
         )) as opponent_ball_dist,
-    from believed_ball as b
-    full outer join believed_players as p using (log_id, cycle, stopped, side, unum)
+    from believed_players as p
 ),
 
 final as (

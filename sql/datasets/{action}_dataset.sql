@@ -1,8 +1,10 @@
 -- {{ action }}_dataset: one row per executed {{ action }}: the agent's S_t (agent_view) and B_t (belief) at the show it decided on, with its parameters ({% for p in spec.params %}{{ p.name }} {{ p.get('meaning', p.name) | comment }}{{ ', ' if not loop.last }}{% endfor %}) raw, mirrored and cyclic.
--- build: table, incremental by log_id
 {#- A blueprint: one view per [actions.<name>] table that has a learning table, named <name>_dataset (the view names
     the learning flow reads); `action` is the name and `spec` the table. A new action in the domain file gets its
-    dataset view without a new SQL file. #}
+    dataset view without a new SQL file. A view: its S_t columns come from the agent_view chain run on the dataset's
+    own decision shows only (sql/macros/agent_view.sql), and B_t and the targets from the stored belief and
+    action_target, so a dataset costs one pass over its own rows and nothing stored. #}
+{%- import 'macros/agent_view.sql' as agent_view %}
 -- COLUMN NAMING CONTRACT (the learning flow depends on it; every *_dataset view follows it):
 -- identity   log_id, cycle, stopped (the show the agent decided on: a command logged at (T, s) is decided on show
 --            (T, s) and executed into the next show, exec_cycle / exec_stopped), side, unum, team, is_goalie,
@@ -21,15 +23,28 @@
 with
 
 action_target as (select * from {{ ref('action_target') }}),
-agent_view as (select * from {{ ref('agent_view') }}),
 belief as (select * from {{ ref('belief') }}),
+own_frame as (select * from {{ ref('own_frame') }}),
+sighting as (select * from {{ ref('sighting') }}),
+see_event as (select * from {{ ref('see_event') }}),
+match_param as (select * from {{ ref('match_param') }}),
+agent_state as (select * from {{ ref('agent_state') }}),
 
 targets as (select {{ domain.compiled.target_columns[action] }} from action_target where action = {{ action | literal }}),
+
+-- the shows the action was decided on, for the agent_view chain
+decided as (
+    select *
+    from own_frame
+    semi join targets using (log_id, cycle, stopped, side, unum)
+),
+
+{{ agent_view.chain(domain, 'decided') }},
 
 final as (
     select *
     from targets
-    inner join agent_view using (log_id, cycle, stopped, side, unum)
+    inner join av_final using (log_id, cycle, stopped, side, unum)
     inner join belief using (log_id, cycle, stopped, side, unum)
 )
 

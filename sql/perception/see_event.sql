@@ -1,4 +1,5 @@
 -- see_event: one row per observer (a connected player: side, unum) and simulation step (cycle, stopped: a show, or a before-kick-off step the rcl witnesses) at which the server sent it a visual message, with the view in force and how many visuals the step carried.
+-- build: table, incremental by log_id
 {#- The server's rule (rcssserver Player::change_view, Player::synch_see, VisualSenderPlayerV1::sendVisual): each
     player has a send counter that starts at 0 when it connects. At every call the counter goes up by one; when it
     reaches the send interval a visual goes out and the counter restarts at 0. A view change sets the interval and

@@ -1,0 +1,183 @@
+{#- The agent's world model as one row per observer and show with a list of the objects it remembers, shared by
+    world_model (one row per object: the list unnested), belief_context and agent_view (which read the list):
+        {% import 'macros/world_model.sql' as wm %}
+        {{ wm.believed(domain, 'keys') }}
+    after import CTEs named sighting, match_param and agent_state; `keys` is a CTE of own_frame rows (log_id, cycle,
+    stopped, side, unum, x, y, face: the shows to say it at; a dataset passes only its decision shows). The CTEs it
+    adds are prefixed wm_; the last, wm_latest, has the key's columns, own_x, own_y, own_face and `objects`, one
+    struct per object of world_model's rows at that show (k, cycle and stopped of the last sighting, distance (the
+    reported one), x, y, vx, vy, team_known, unum_known as then); `wm.column(domain, 'o', name)` is the world_model
+    column `name` of such an object `o` at the key's show (seen, age, dead reckoning, distance and direction from
+    the observer's position and face there), in a lambda over the list or on an unnested row alike.
+
+    How: what an observer remembers only changes at a show where it saw something, so the lists are made at those
+    shows only (wm_snapshot: every sighting, ball or player, repeated at each such show of the observer until it sees
+    that object again, by the numbers sighting stores; one list aggregate over the ones a key needs) and each key
+    takes its observer's latest one (an ASOF join) and
+    keeps the objects that exist at its show (a player that is not connected is neither sensed nor remembered there,
+    as in perception). Objects are numbered k: 0 the ball, unum for the left team, 32 + unum for the right (unum is
+    1..11, checked at ingest), so the objects present at a show are one bit mask. -#}
+
+{#- whether the player `o` of a believed list is on the observer's team (`side`: the key's column) -#}
+{%- macro is_teammate(o) -%}
+(({{ o }}.k >= 32) = (side = 'r'))
+{%- endmacro %}
+
+{#- A column of world_model for the object `o` (a struct of a wm_latest list) at the key's show; the key's columns
+    cycle, stopped, side, own_x, own_y, own_face (and ball_decay with dead reckoning) are in scope, so it serves in
+    a lambda over the list and on an unnested row alike. -#}
+{%- macro column(domain, o, name) -%}
+{%- set reckoned = domain.perception.world_model.ball_dead_reckoning %}
+{%- if name == 'object_kind' -%}
+(case when {{ o }}.k = 0 then 'ball' when {{ is_teammate(o) }} then 'teammate' else 'opponent' end)
+{%- elif name == 'object_side' -%}
+(case when {{ o }}.k = 0 then null when {{ o }}.k >= 32 then 'r' else 'l' end)
+{%- elif name == 'object_unum' -%}
+(case when {{ o }}.k > 0 then {{ o }}.k % 32 end)
+{%- elif name == 'object_id' -%}
+(case when {{ o }}.k = 0 then 'ball' when {{ o }}.k >= 32 then 'r' || cast({{ o }}.k % 32 as varchar)
+    else 'l' || cast({{ o }}.k as varchar) end)
+{%- elif name == 'seen' -%}
+({{ o }}.cycle = cycle and {{ o }}.stopped = stopped)
+{%- elif name == 'seen_cycle' -%}
+{{ o }}.cycle
+{%- elif name == 'seen_stopped' -%}
+{{ o }}.stopped
+{%- elif name == 'age' -%}
+(cycle - {{ o }}.cycle)
+{%- elif name == 'seen_distance' -%}
+{{ o }}.distance
+{%- elif name in ('x', 'y') and reckoned -%}
+(case when {{ o }}.k = 0 and {{ o }}.v{{ name }} is not null and cycle > {{ o }}.cycle
+    then {{ o }}.{{ name }} + {{ o }}.v{{ name }} * (1 - power(ball_decay, cycle - {{ o }}.cycle)) / (1 - ball_decay)
+    else {{ o }}.{{ name }} end)
+{%- elif name in ('vx', 'vy') and reckoned -%}
+(case when {{ o }}.k = 0 then {{ o }}.{{ name }} * power(ball_decay, cycle - {{ o }}.cycle) else {{ o }}.{{ name }} end)
+{%- elif name == 'speed' -%}
+sqrt({{ column(domain, o, 'vx') }} * {{ column(domain, o, 'vx') }} + {{ column(domain, o, 'vy') }} * {{ column(domain, o, 'vy') }})
+{%- elif name == 'heading' -%}
+(case when {{ column(domain, o, 'vx') }} * {{ column(domain, o, 'vx') }} + {{ column(domain, o, 'vy') }} * {{ column(domain, o, 'vy') }} > 0 then
+    degrees(atan2({{ column(domain, o, 'vy') }}, {{ column(domain, o, 'vx') }}))
+    - 360 * floor((degrees(atan2({{ column(domain, o, 'vy') }}, {{ column(domain, o, 'vx') }})) + 180) / 360)
+end)
+{%- elif name == 'distance' -%}
+sqrt(power({{ column(domain, o, 'x') }} - own_x, 2) + power({{ column(domain, o, 'y') }} - own_y, 2))
+{%- elif name == 'direction' -%}
+(degrees(atan2({{ column(domain, o, 'y') }} - own_y, {{ column(domain, o, 'x') }} - own_x)) - own_face
+    - 360 * floor((degrees(atan2({{ column(domain, o, 'y') }} - own_y, {{ column(domain, o, 'x') }} - own_x)) - own_face + 180) / 360))
+{%- else -%}
+{{ o }}.{{ name }}
+{%- endif -%}
+{%- endmacro %}
+
+{%- macro believed(domain, keys) -%}
+{%- set wm = domain.perception.world_model %}
+-- the ball and player sightings, each object numbered k and each show as one number
+wm_sight as (
+    select
+        log_id,
+        observer_side,
+        observer_unum,
+        sighting_no,
+        next_sighting_no,
+        cycle,
+        stopped,
+        cast(cycle as bigint) * 1000000 + stopped as show_key,
+        case when object_kind = 'ball' then 0 when object_side = 'l' then object_unum else 32 + object_unum end as k,
+        reported_distance,
+        seen_x,
+        seen_y,
+        seen_vx,
+        seen_vy,
+        team_known,
+        unum_known,
+    from sighting
+    where sighting_no is not null
+),
+
+-- per observer, its shows with a sighting (their sighting_no)
+wm_shows as (
+    select distinct log_id, observer_side, observer_unum, show_key, sighting_no as j,
+    from wm_sight
+),
+
+-- each key's latest snapshot: its observer's last show with a sighting at or before it (NULL before the first)
+wm_at as (
+    select k.log_id, k.cycle, k.stopped, k.side, k.unum, k.x, k.y, k.face, h.j,
+    from {{ keys }} as k
+    asof left join wm_shows as h
+        on h.log_id = k.log_id
+        and h.observer_side = k.side
+        and h.observer_unum = k.unum
+        and cast(k.cycle as bigint) * 1000000 + k.stopped >= h.show_key
+),
+
+-- at each show j of an observer that a key needs: every object it has seen, as last seen
+wm_snapshot as (
+    select
+        log_id,
+        observer_side,
+        observer_unum,
+        unnest(range(sighting_no, next_sighting_no)) as j,
+        struct_pack(
+            k := k,
+            cycle := cycle,
+            stopped := stopped,
+            distance := reported_distance,
+            x := seen_x,
+            y := seen_y,
+            vx := seen_vx,
+            vy := seen_vy,
+            team_known := team_known,
+            unum_known := unum_known
+        ) as sighting,
+    from wm_sight
+),
+
+wm_snapshots as (
+    select log_id, observer_side, observer_unum, j, list(sighting) as objects,
+    from wm_snapshot
+    semi join (select distinct log_id, side as observer_side, unum as observer_unum, j from wm_at) as needed
+        using (log_id, observer_side, observer_unum, j)
+    group by log_id, observer_side, observer_unum, j
+),
+
+-- the players connected at each show (bit k), and the ball (bit 0), which every show has
+wm_present as (
+    select log_id, cycle, stopped, bit_or(1::bigint << (case side when 'l' then unum else 32 + unum end)) | 1 as mask,
+    from agent_state
+    where is_alive
+    group by log_id, cycle, stopped
+),
+
+-- each key with the objects of its snapshot that exist at its show, and what the columns of world_model need
+wm_latest as (
+    select
+        a.log_id,
+        a.cycle,
+        a.stopped,
+        a.side,
+        a.unum,
+        a.x as own_x,
+        a.y as own_y,
+        a.face as own_face,
+        {%- if wm.ball_dead_reckoning %}
+        m.ball_decay,
+        {%- endif %}
+        coalesce(list_filter(s.objects, lambda o: (p.mask >> o.k) & 1 = 1), []) as objects,
+    from wm_at as a
+    {%- if wm.ball_dead_reckoning %}
+    inner join match_param as m
+        on m.log_id = a.log_id
+    {%- endif %}
+    left join wm_snapshots as s
+        on s.log_id = a.log_id
+        and s.observer_side = a.side
+        and s.observer_unum = a.unum
+        and s.j = a.j
+    left join wm_present as p
+        on p.log_id = a.log_id
+        and p.cycle = a.cycle
+        and p.stopped = a.stopped
+)
+{%- endmacro %}
