@@ -92,7 +92,7 @@ def _live_descendants_cpu() -> float:
     return total / _TICK
 
 
-def _cpu() -> float:
+def cpu_seconds() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF)
     kids = resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime + _live_descendants_cpu()
@@ -174,10 +174,10 @@ class Run:
         """Time the block (the step's `extra` may be filled inside it); peak RSS is this process's or a finished
         child's, whichever is larger, so far."""
         step = Step(label, extra=dict(extra))
-        wall, cpu = time.perf_counter(), _cpu()
+        wall, cpu = time.perf_counter(), cpu_seconds()
         yield step
         step.wall = time.perf_counter() - wall
-        step.cpu = _cpu() - cpu
+        step.cpu = cpu_seconds() - cpu
         step.rss_mb = _peak_rss_mb()
         self._done(step)
 
