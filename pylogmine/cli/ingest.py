@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Optional
 import typer
 
 from ..errors import PylogmineError
-from .app import app, check_database, err_console, open_workspace, print_plain
+from .app import app, check_database, open_workspace, print_plain
 
 if TYPE_CHECKING:
     from ..ingest import IngestResult
@@ -26,30 +26,28 @@ def ingest(
     domain: Optional[Path] = typer.Option(None, "--domain", help="domain file the build uses (default: robocup)"),
 ) -> None:
     """Load match logs, one transaction per match, then build the views for the new matches."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     from ..ingest.load import group_by_match
+    from .progress import stage_bars
 
     check_database(db)
     matches = group_by_match(files)  # every file is checked (exists, kind, pairing) before any is loaded
     with open_workspace(db, must_exist=False, domain=domain) as ws:
         results: list[IngestResult] = []
-        with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=err_console, transient=False,
-                      disable=not err_console.is_terminal) as progress:  # bars on a terminal only
-            bar = progress.add_task("ingest", total=len(matches))
-            for group in matches.values():  # one match at a time, so the bar moves
+        with stage_bars() as on_progress:  # a bar per phase (read, parse, write), counting matches
+            for i, group in enumerate(matches.values()):  # one match at a time, so each line prints when it loaded
+
+                def this_match(stage: str, done: float, _total: int | None, before: int = i) -> None:
+                    on_progress(stage, before + done, len(matches))
+
                 try:
-                    loaded = ws.ingest(list(group.values()), replace=replace, lenient=lenient)
+                    loaded = ws.ingest(list(group.values()), replace=replace, lenient=lenient, progress=this_match)
                 except PylogmineError as error:  # the matches before this one stay loaded: say which
-                    progress.stop()
                     if not results:
                         raise
                     raise PylogmineError(f"{error} (loaded before it: {', '.join(r.stem for r in results)})") from error
                 for r in loaded:
                     _report(r)
                 results += loaded
-                progress.advance(bar)
         if no_build:
             print_plain(f"views not built: run `pylogmine build --db {db}`", stderr=True)
             return

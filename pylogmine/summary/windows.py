@@ -19,8 +19,13 @@ import duckdb
 from .. import db
 from ..build import create_views
 from ..errors import NotFoundError
+from ..progress import BUILD, Progress, Steps, prefixed, tracking
 from ..sequences.session import close_private, render_with
 from . import api, store
+
+#: The progress stages of collecting D from the database (prepare_run) and copying it to a private database
+WINDOWS = "select windows"
+PRIVATE = "copy D to a private database"
 
 
 def _no_windows(con: duckdb.DuckDBPyConnection, team: str, length: int) -> NotFoundError:
@@ -32,13 +37,18 @@ def _no_windows(con: duckdb.DuckDBPyConnection, team: str, length: int) -> NotFo
 
 
 def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
-                log_id: str | None = None) -> int:
-    """Create the summary views in the database, register a run and fill its D from the team's windows."""
-    create_views(con, domain, store.summary_view_names())
+                log_id: str | None = None, progress: Progress | None = None) -> int:
+    """Create the summary views in the database, register a run and fill its D from the team's windows.
+
+    `progress` hears of WINDOWS (2 steps: the views, the windows) and, when views are not built yet, of the
+    build's stages as "build <stage>"."""
+    steps = Steps(con, progress, {WINDOWS: 2})
+    create_views(con, domain, store.summary_view_names(), progress=prefixed(progress, BUILD))
+    steps.advance(WINDOWS)
     run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
-    con.execute(
-        "insert into summary_element select run_id, seq from summary_action_window where run_id = ?", [run_id]
-    )
+    with tracking(con, progress):
+        steps.run(WINDOWS, "insert into summary_element select run_id, seq from summary_action_window "
+                  "where run_id = ?", [run_id])
     n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
     if n == 0:
         error = _no_windows(con, team, length)
@@ -51,7 +61,7 @@ def read_windows(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: s
                  log_id: str | None = None) -> list[str]:
     """The team's windows without registering a run (a read-only database cannot hold one): the SQL of
     summary_action_window over a one-row request in place of summary_run."""
-    create_views(con, domain, store.summary_view_names())
+    create_views(con, domain, store.summary_view_names())  # on a read-only file: checks they are fresh
     con.execute("create or replace temp table _summary_request as select 0 as run_id, ?::varchar as team, "
                 "?::integer as length, ?::varchar as log_id", [team, length, log_id])
     try:
@@ -64,30 +74,37 @@ def read_windows(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: s
     return elements
 
 
-def _choose(con: duckdb.DuckDBPyConnection, elements: list[str], length: int,
-            options: dict[str, Any]) -> api.SummaryResult:
+def _choose(con: duckdb.DuckDBPyConnection, elements: list[str], length: int, options: dict[str, Any],
+            progress: Progress | None = None) -> api.SummaryResult:
     """Count and select in a private in-memory database holding D and the database's taxonomy closure."""
+    copy = Steps(None, progress, {PRIVATE: 1})
     closure = con.execute("select item, ancestor, distance from taxonomy_closure").df()
     mem = store.closure_connection(closure)
     try:
-        return api.summarize_run(mem, store.new_run(mem, elements, length=length), **options)
+        run = store.new_run(mem, elements, length=length)
+        copy.advance(PRIVATE)
+        return api.summarize_run(mem, run, progress=progress, **options)
     finally:
         close_private(mem)
 
 
 def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
-                         log_id: str | None = None, **options: Any) -> api.SummaryResult:
+                         log_id: str | None = None, progress: Progress | None = None,
+                         **options: Any) -> api.SummaryResult:
     """Choose a summary of the team's windows and store it (summary_run / summary_element / summary_tuple); on a
-    database attached read-only the same summary, not stored (run_id None)."""
+    database attached read-only the same summary, not stored (run_id None).
+
+    `progress(stage, done, total)` (pylogmine.progress) hears of WINDOWS (prepare_run), PRIVATE (one step), then
+    of api.summarize_run's stages."""
     api.check_options(**{k: options.get(k) for k in ("k", "budget", "min_accuracy", "time_limit")})
     if db.is_read_only(con):
-        result = _choose(con, read_windows(con, domain, team, length, log_id), length, options)
+        result = _choose(con, read_windows(con, domain, team, length, log_id), length, options, progress)
         return api.SummaryResult(None, result.summary, result.measures, result.selection)
-    run_id = prepare_run(con, domain, team, length, log_id)
+    run_id = prepare_run(con, domain, team, length, log_id, progress)
     try:
         elements = [s for (s,) in con.execute(
             "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
-        result = _choose(con, elements, length, options)
+        result = _choose(con, elements, length, options, progress)
     except BaseException:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
         for table in ("summary_tuple", "summary_element", "summary_run"):
             con.execute(f"delete from {table} where run_id = ?", [run_id])
@@ -106,13 +123,14 @@ def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
 
 
 def summarize_team(db_path: str | Path, team: str, length: int, log_id: str | None = None,
-                   domain: str | Path | None = None, **options: Any) -> api.SummaryResult:
+                   domain: str | Path | None = None, progress: Progress | None = None,
+                   **options: Any) -> api.SummaryResult:
     """:func:`summarize_connection` on a database file."""
     from ..domain import load_domain
 
     chosen = load_domain(domain)
     con = db.connect_reading(db_path)
     try:
-        return summarize_connection(con, chosen, team, length, log_id, **options)
+        return summarize_connection(con, chosen, team, length, log_id, progress=progress, **options)
     finally:
         con.close()

@@ -1,4 +1,5 @@
 -- see_event: one row per observer (a connected player: side, unum) and simulation step (cycle, stopped: a show, or a before-kick-off step the rcl witnesses) at which the server sent it a visual message, with the view in force and how many visuals the step carried.
+-- build: table, incremental by log_id
 {#- The server's rule (rcssserver Player::change_view, Player::synch_see, VisualSenderPlayerV1::sendVisual): each
     player has a send counter that starts at 0 when it connects. At every call the counter goes up by one; when it
     reaches the send interval a visual goes out and the counter restarts at 0. A view change sets the interval and
@@ -249,13 +250,12 @@ lagged_{{ j }} as (
 
 maps_{{ j + 1 }} as (
     select
-        * exclude (earlier) replace (
-            case when earlier is null then m else
-                {%- for s in range(8) %}
-                ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
-                {%- endfor %}
-            end as m
-        ),
+        * exclude (earlier, m),
+        case when earlier is null then m else
+            {%- for s in range(8) %}
+            ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
+            {%- endfor %}
+        end as m,
     from lagged_{{ j }}
 ),
 {%- endfor %}
