@@ -56,11 +56,11 @@ RSS_TARGET_MB = 4096
 #: from run to run): the stage's memory is taken as flat
 MEMORY_NOISE = 1.05
 #: the stages whose data lives in DuckDB: what their peak RSS gains per match is DuckDB's buffer pool filling up
-#: to its memory cap, past which DuckDB evicts and spills to the temp directory instead of growing (under a 2.7 GiB
-#: cap, `--memory-limit 3GB`, the build of 4 full matches stays within about 3 GB at about its uncapped CPU, well
-#: above the cap's 2.7 GiB less than DUCKDB_SLACK_MB); their line stops at the cap plus DUCKDB_SLACK_MB for what
-#: the process holds outside the pool. Summary and learning hold their data in
-#: Python (the windows, the pandas frames of the fitting workers): their line does not stop.
+#: to its memory cap, past which DuckDB evicts and spills to the temp directory instead of growing; their line stops
+#: at the cap plus DUCKDB_SLACK_MB for what the process holds outside the pool. Checked for the build: under a
+#: 954 MB cap (`--memory-limit 1GB`) it built 4 full matches in about 1.1 GB, against 1.3 GB uncapped, at about the
+#: CPU it took uncapped. Summary and learning also hold their data in Python (the windows; the kick frame and the
+#: fitting workers), and learning's process still reached 1.2 GB under that cap: their line does not stop.
 DUCKDB_BOUND = ("ingest", "goal labels", "build", "mining")
 DUCKDB_SLACK_MB = 512
 MB = 2**20
