@@ -1,4 +1,4 @@
-"""Fast-forward goal labels (sql/goals, issue 4): checked on every full match, and one league match with an own goal,
+"""Fast-forward goal labels (sql/goals): checked on every full match, and one league match with an own goal,
 a goal scored by a tackle and a failed (punched) goalie catch, against the log itself.
 
 The expected values come from the raw tables or from the raw lines (cycle numbers looked up with zcat/grep and

@@ -1,4 +1,4 @@
-"""The learning flow on frames built here with the dataset views' column names (issue 7).
+"""The learning flow on frames built here with the dataset views' column names.
 
 The synthetic truth is planted so each check can fail: p1 depends on a belief column and on the goal label, p2 on
 another belief and on a perceived-agent slot, and the goal label is partly predictable from the beliefs.

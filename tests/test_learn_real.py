@@ -1,4 +1,4 @@
-"""The learning flow on a real full match (conftest's full_match_db): the issue's checks, single-match version.
+"""The learning flow on a real full match (conftest's full_match_db): the learning checks, single-match version.
 
 Per team, with the random forest (the best of the three fast models on these logs): on the agent's own S_t and B_t
 the beliefs do not lower kick R^2 beyond noise; on the omniscient views (`oracle`, the inputs this check was first

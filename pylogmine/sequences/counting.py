@@ -43,7 +43,7 @@ WORDS = 4
 
 @dataclass(frozen=True)
 class MiningParams:
-    """What to count: sigma, gamma, lambda, and the two variants of the issue."""
+    """What to count: sigma, gamma, lambda, and the two variants (occurrences instead of sequences, closed only)."""
 
     min_support: int
     gap: int
