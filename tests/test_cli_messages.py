@@ -317,7 +317,8 @@ def test_ctrl_c_is_one_line_exit_130_and_the_database_is_unchanged(tmp_path: Pat
     process = subprocess.Popen(
         [sys.executable, "-m", "pylogmine", "sql", "create table big as select i, sqrt(i) as s from "
          "range(1000000000000) t(i) order by s desc", "--db", str(db)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # a background runner ignores SIGINT
     time.sleep(6)  # past start-up (seconds on a busy machine), inside the query
     process.send_signal(signal.SIGINT)
     _out, err = process.communicate(timeout=60)

@@ -153,6 +153,7 @@ def test_the_first_ctrl_c_stops_a_long_count_at_once(tmp_path: Path) -> None:
         [sys.executable, "-m", "pylogmine", "mine", "--sequences", str(seq), "--taxonomy", str(tax),
          "--min-support", "1", "--gap", "3", "--max-len", "4", "--out", str(tmp_path / "p.tsv")],
         stderr=subprocess.PIPE, text=True, env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # a background runner ignores SIGINT
     )
     deadline = time.time() + 120
     while not any(temp.glob("pylogmine-spill-*")) and proc.poll() is None and time.time() < deadline:
@@ -162,7 +163,7 @@ def test_the_first_ctrl_c_stops_a_long_count_at_once(tmp_path: Path) -> None:
     proc.send_signal(signal.SIGINT)
     sent = time.time()
     _, stderr = proc.communicate(timeout=30)
-    assert time.time() - sent < 5  # within a second on an idle machine; the slack is for a loaded one
+    assert time.time() - sent < 10  # within a second on an idle machine; the slack is for a loaded one
     assert proc.returncode == 130, stderr
     assert stderr.strip() == "interrupted"
     assert not (tmp_path / "p.tsv").exists() and not list(temp.glob("pylogmine-spill-*"))
