@@ -20,7 +20,7 @@ import subprocess
 import sys
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
@@ -104,13 +104,54 @@ def _peak_rss_mb() -> float:
     return max(own, kids) / 1024
 
 
-def _watch(sample: Callable[[int], int], pid: int, stop: threading.Event, step: Step) -> None:
-    """Keep the largest of `sample(pid)` (bytes) in step.extra["tree RSS MB"] until `stop` is set."""
+def tree_rss(pid: int) -> tuple[int, int]:
+    """Resident bytes of a process and of all its descendants together, from /proc (Linux): the kernel's peak RSS
+    is one process's, a worker pool's memory is the sum."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    parent = int(f.read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+            children.setdefault(parent, []).append(int(entry))
+    own, others, stack = 0, 0, [pid]
+    while stack:
+        p = stack.pop()
+        try:
+            with open(f"/proc/{p}/status") as f:
+                rss = next((int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS")), 0)
+        except OSError:
+            rss = 0
+        own, others = (rss, others) if p == pid else (own, others + rss)
+        stack += children.get(p, [])
+    return own, others
+
+
+def _watch(sample: Callable[[int], int], pid: int, stop: threading.Event, into: Callable[[], Step]) -> None:
+    """Keep the largest of `sample(pid)` (bytes) in into().extra["tree RSS MB"] until `stop` is set."""
     while True:
         mb = round(sample(pid) / 2**20)
+        step = into()
         step.extra["tree RSS MB"] = max(step.extra.get("tree RSS MB", 0), mb)
         if stop.wait(0.2):
             return
+
+
+@contextmanager
+def sampling(sample: Callable[[int], int], pid: int, into: Callable[[], Step]) -> Iterator[None]:
+    """Call `sample(pid)` (bytes, e.g. the sum of `tree_rss(pid)`) every 0.2 s while the block runs, keeping the
+    largest in extra["tree RSS MB"] of the step `into()` returns: the step being measured at that moment, so one
+    sampler can follow a run through several steps."""
+    stop = threading.Event()
+    watcher = threading.Thread(target=_watch, args=(sample, pid, stop, into), daemon=True)
+    watcher.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        watcher.join()
 
 
 def _format(value: Any) -> str:
@@ -199,14 +240,8 @@ class Run:
                 before()
             start = time.perf_counter()
             proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-            stop = threading.Event()
-            watcher = threading.Thread(target=_watch, args=(sample, proc.pid, stop, step), daemon=True)
-            if sample is not None:
-                watcher.start()
-            stderr = proc.stderr.read() if proc.stderr else ""
-            stop.set()
-            if sample is not None:
-                watcher.join()
+            with sampling(sample, proc.pid, lambda: step) if sample is not None else nullcontext():
+                stderr = proc.stderr.read() if proc.stderr else ""
             _, status, usage = os.wait4(proc.pid, 0)
             wall = time.perf_counter() - start
             proc.returncode = os.waitstatus_to_exitcode(status)

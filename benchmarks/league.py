@@ -38,8 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from demo import tree_rss
-from harness import Run, cli, parser
+from harness import Run, cli, parser, tree_rss
 from readme import kept_table
 
 DEFAULT_MATCHES = (1, 4, 16)

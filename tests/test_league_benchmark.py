@@ -8,6 +8,7 @@ import importlib.util
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -133,3 +134,18 @@ def test_a_commands_process_tree_is_sampled_while_it_runs() -> None:
     assert step.extra["tree RSS MB"] >= 80
     assert 40 <= step.rss_mb < 80
     assert step.wall >= 1.0
+
+
+def test_one_sampler_follows_the_step_being_measured() -> None:
+    # benchmarks/demo.py samples its own process tree once and credits each sample to the stage running then
+    harness = sys.modules[league.Run.__module__]
+    first, second = harness.Step("first"), harness.Step("second")
+    now = {"step": first, "bytes": 30 * 2**20}
+    with harness.sampling(lambda pid: now["bytes"], os.getpid(), lambda: now["step"]):
+        time.sleep(0.5)
+        now.update(step=second, bytes=10 * 2**20)
+        time.sleep(0.5)
+    assert first.extra["tree RSS MB"] == 30
+    assert second.extra["tree RSS MB"] == 10
+    own, workers = league.tree_rss(os.getpid())
+    assert own > 0 and workers >= 0
