@@ -140,6 +140,9 @@ class _PortableDialect(Dialect):
             return renamed
         if isinstance(node, exp.Anonymous) and str(node.name).lower() == "list_position":
             return self._list_position(node, view)
+        if isinstance(node, exp.Anonymous) and str(node.name).lower() in ("list_grade_up", "grade_up"):
+            raise self.refuse(view, "list_grade_up (no grade-up function: not yet written as a sort of "
+                                    "(value, position) structs)")
         if isinstance(node, exp.Bracket):
             return self._subscript(node, view)
         if isinstance(node, exp.ArraySlice):

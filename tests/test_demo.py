@@ -145,8 +145,14 @@ def test_progress_advances_per_view_and_starts_learning_before_the_load(demo) ->
     assert views[0] == (0, None) and views[-1][0] == views[-1][1] > 0
     assert all(a[0] <= b[0] for a, b in zip(views[1:], views[2:]))
     # ... and it moves with each view of each match, named beside it, and with each commit
+    from pylogmine.build import plan
+    from pylogmine.domain import load_domain
+
     named = {step.split(" ")[0] for stage, _d, _t, step in PROGRESS if stage == "views"}
-    assert {"perception", "world_model", "agent_view", "belief", "kick_dataset", "commit"} <= named
+    built = plan(load_domain())
+    stored = {v.name for v in built.views if built.kind(v) == "table"}
+    assert {"see_event", "sighting", "belief", "kick_outcome"} <= stored
+    assert stored | {"commit"} <= named
     for stage, inner in (("mine", "count length 3"), ("summarize", "choose tuples")):
         assert any(inner in step for s, _d, _t, step in PROGRESS if s == stage), stage
     learn = [(d, t) for stage, d, t, _s in PROGRESS if stage == "learn"]

@@ -163,6 +163,11 @@ def test_error_raises_on_every_engine() -> None:
     assert " ".join(to_dialect("select error('too many steps')", "trino").split()) == "SELECT FAIL('too many steps')"
 
 
+def test_grade_up_is_refused() -> None:
+    assert "list_grade_up" in refused("select list_grade_up([3, 1, 2])")
+    assert "list_grade_up" in refused("select list_grade_up([3, 1, 2])", "trino")
+
+
 def test_star_replace_is_refused_and_star_exclude_kept() -> None:
     assert "* replace" in refused("select * replace (x + 1 as x) from t")
     assert " ".join(spark("select * exclude (x) from t").split()) == "SELECT * EXCEPT (x) FROM t"
@@ -203,8 +208,10 @@ TRINO_REFUSES = {
     "summary_tuple_leaf_count": "product",
     "world_model": "untyped key-value",
 }
-#: views the Spark dialect refuses (none today: a view that cannot be written faithfully is named here)
-SPARK_REFUSES: dict[str, str] = {}
+#: views the Spark dialect refuses: a view that cannot be written faithfully is named here (agent_view and the
+#: datasets, which run its chain on their decision shows, order the believed players with list_grade_up)
+SPARK_REFUSES: dict[str, str] = {name: "list_grade_up" for name in (
+    "agent_view", "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset")}
 
 #: what must never reach Spark: DuckDB-only syntax or a function Spark reads differently
 UNSAFE_IN_SPARK = {

@@ -24,9 +24,10 @@ MINE = [
     "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset",
 ]
 
-# what Spark cannot run, refused in one line: see_event's forward ASOF (the first step after a command)
+# what Spark cannot run, refused in one line: the agent_view chain orders believed players with list_grade_up
 SPARK_REFUSES = {
-    "see_event": r"^view see_event cannot be written for spark: the ASOF condition .*only l\.k >= r\.k",
+    name: rf"^view {name} cannot be written for spark: list_grade_up"
+    for name in ("agent_view", "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset")
 }
 
 
@@ -42,7 +43,7 @@ def test_view_parses_in_every_dialect_and_follows_the_conventions(name: str) -> 
         with pytest.raises(ViewError, match=SPARK_REFUSES[name]):
             to_dialect(rendered.sql, "spark", name)
         return
-    assert to_dialect(rendered.sql, "spark").strip()  # Trino's refusals: tests/test_dialects.py
+    assert to_dialect(rendered.sql, "spark", name).strip()  # Trino's refusals: tests/test_dialects.py
     assert "ROUND_EVEN" not in to_dialect(rendered.sql, "spark").upper()
 
 
