@@ -75,8 +75,8 @@ def caption(record: dict[str, Any], steps: bool) -> str:
 def steps_table(record: dict[str, Any]) -> list[str]:
     """One row per measured step: wall, CPU, peak RSS, load, x ref, then what else the steps recorded."""
     extras: list[str] = []
-    for step in record["steps"]:
-        extras += [k for k in step["extra"] if k not in extras]
+    for step in record["steps"]:  # nested details (a dict per relation, say) stay in the results file
+        extras += [k for k, v in step["extra"].items() if k not in extras and not isinstance(v, (dict, list))]
     header = ["step", *(h for h, _, _ in STEP_COLUMNS), "x ref", *extras]
     rows = [[_cell(step["label"]), *(_cell(step[key], spec) for _, key, spec in STEP_COLUMNS),
              _cell(step["wall"] / record["reference_loop_s"], ".2f"),
