@@ -66,10 +66,13 @@ def test_render_command_prints_the_sql() -> None:
     assert run.stdout.startswith("-- perception: one row per observer")
     assert "round_even(" in run.stdout
     spark = subprocess.run(
-        [sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
+        [sys.executable, "-m", "pylogmine", "render", "action_target", "--dialect", "spark"],
         capture_output=True, text=True, check=True,
     )
     assert "p2_mirror" in spark.stdout and "SELECT" in spark.stdout
+    refused = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
+                             capture_output=True, text=True)
+    assert refused.returncode == 1 and refused.stderr.count("\n") == 1 and "list_grade_up" in refused.stderr
     bad = subprocess.run([sys.executable, "-m", "pylogmine", "render", "no_such_view"], capture_output=True, text=True)
     assert bad.returncode == 1 and "no view named" in bad.stderr
 
