@@ -98,6 +98,15 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime + _live_descendants_cpu()
 
 
+def _hwm_mb(pid: int | str) -> float:
+    """A live process's peak resident memory (VmHWM, MB) since its last exec; 0 when it is gone."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            return next((int(line.split()[1]) / 1024 for line in f if line.startswith("VmHWM")), 0.0)
+    except OSError:
+        return 0.0
+
+
 def _peak_rss_mb() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
@@ -227,7 +236,8 @@ class Run:
                 sample: Callable[[int], int] | None = None, **extra: Any) -> tuple[Step, str]:
         """Run a command `repeat` times (output discarded; `before`, untimed, ahead of each run, e.g. to remove the
         database the last run wrote): the fastest run's wall and CPU seconds, the largest peak RSS of the command's
-        own process (never below this process's own at the fork, which the child's count starts from), and the last
+        own process (the kernel's figure, or the one sampled while it ran when the kernel's starts from this process's
+        peak at the spawn), and the last
         run's stderr. `relative_to` names earlier steps whose wall time this one's is
         divided by (`{"x cat": cat}` adds extra["x cat"]). `sample(pid)`, called every 0.2 s while the command
         runs, gives bytes (e.g. the resident memory of its whole process tree, which the kernel's peak of one
@@ -239,8 +249,11 @@ class Run:
             if before is not None:
                 before()
             start = time.perf_counter()
+            inherited = _hwm_mb("self")
             proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-            with sampling(sample, proc.pid, lambda: step) if sample is not None else nullcontext():
+            own = Step("the command's own peak")
+            with sampling(sample, proc.pid, lambda: step) if sample is not None else nullcontext(), \
+                    sampling(lambda pid: int(_hwm_mb(pid) * 2**20), proc.pid, lambda: own):
                 stderr = proc.stderr.read() if proc.stderr else ""
             _, status, usage = os.wait4(proc.pid, 0)
             wall = time.perf_counter() - start
@@ -249,7 +262,10 @@ class Run:
                 raise SystemExit(f"{shlex.join(args)} failed ({proc.returncode}):\n{stderr[-2000:]}")
             if wall < step.wall:
                 step.wall, step.cpu = wall, usage.ru_utime + usage.ru_stime
-            step.rss_mb = max(step.rss_mb, usage.ru_maxrss / 1024)
+            # the kernel's figure starts from this process's own peak when the child is spawned with vfork, so
+            # it is the child's only when it is larger; otherwise the child's own peak as sampled while it ran
+            exact = usage.ru_maxrss / 1024
+            step.rss_mb = max(step.rss_mb, exact if exact > inherited * 1.01 else own.extra["tree RSS MB"])
         for name, other in (relative_to or {}).items():
             step.extra[name] = round(step.wall / other.wall, 1)
         return self._done(step), stderr.strip()

@@ -139,6 +139,17 @@ def test_a_commands_process_tree_is_sampled_while_it_runs() -> None:
     assert step.wall >= 1.0
 
 
+def test_a_commands_peak_is_its_own_after_this_process_grew() -> None:
+    # a child spawned with vfork starts the kernel's peak from its parent's: the 8 GB a long test run reached
+    # was once credited to a command holding 40 MB
+    ballast = bytearray(400 * MiB)
+    ballast[::4096] = b"x" * len(ballast[::4096])
+    del ballast
+    holder = "import time; b = bytearray(40 * 2**20); b[::4096] = b'x' * len(b[::4096]); time.sleep(0.6)"
+    step, _ = league.Run("test").command("one holder", [sys.executable, "-c", holder])
+    assert 40 <= step.rss_mb < 80
+
+
 def test_one_sampler_follows_the_step_being_measured() -> None:
     # benchmarks/demo.py samples its own process tree once and credits each sample to the stage running then
     harness = sys.modules[league.Run.__module__]
