@@ -271,7 +271,7 @@ def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterabl
     report = BuildReport(names=[v.name for v in built.views])
     with tracking(con, progress):  # DuckDB measures each query for the caller's bars and prints none itself
         foreign = _foreign(con, built)
-        _create(con, built, report, progress, foreign)
+        _create(con, built, report, progress, foreign, domain)
         tables = [v for v in built.views if built.kind(v) == "table" and v.name not in foreign]
         if tables:
             _fill(con, built, tables, report, progress, None if log_ids is None else set(log_ids))
@@ -292,8 +292,12 @@ def _foreign(con: duckdb.DuckDBPyConnection, built: Plan) -> set[str]:
 
 
 def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, progress: Optional[Progress],
-            foreign: set[str]) -> None:
-    """One transaction: (re)create every relation whose fingerprint changed, and forget removed matches."""
+            foreign: set[str], domain: Any) -> None:
+    """One transaction: (re)create every relation whose fingerprint changed, forget removed matches, and keep
+    the domain they were rendered from (a checked Domain; a plain mapping is a test's, kept nowhere)."""
+    from .domain import Domain
+    from .domain.stored import record_domain
+
     relations, records = _relations(con), _records(con)
     dhash, version = built.domain_hash, _package_version()
     from importlib.metadata import version as installed
@@ -344,6 +348,8 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
                 con.execute(f"delete from {view.qualified} where log_id not in (select log_id from log)")
                 con.execute("delete from built_log where name = ? and log_id not in (select log_id from log)",
                             [view.name])
+        if isinstance(domain, Domain):
+            record_domain(con, domain)
         con.execute("commit")
     except BaseException:
         con.execute("rollback")

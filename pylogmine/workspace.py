@@ -33,11 +33,12 @@ class Workspace:
     @property
     def domain(self) -> dict[str, Any]:
         """The checked domain file, read at first use: ingest needs none, and checking every expression
-        with sqlglot costs a tenth of a second of every command."""
+        with sqlglot costs a tenth of a second of every command. Without one named, the domain the database was
+        last built from (pylogmine.domain.stored), else the shipped default."""
         if self._domain is None:
-            from .domain import load_domain
+            from .domain.stored import database_domain
 
-            self._domain = load_domain(self._domain_file)
+            self._domain = database_domain(self.con, self._domain_file)
         return self._domain
 
     # -- SQL -------------------------------------------------------------------------------------

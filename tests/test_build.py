@@ -181,6 +181,32 @@ def test_a_changed_domain_file_changes_the_views_after_build(short_match_db: Pat
     assert_equal_to_scratch(db, tmp_path, domain)
 
 
+def test_the_database_remembers_the_domain_file_it_was_built_from(short_match_db: Path, tmp_path: Path) -> None:
+    db = tmp_path / "domain.duckdb"
+    shutil.copy(short_match_db, db)
+    edited = tmp_path / "mine.toml"
+    edited.write_text(domain_path().read_text().replace('label = "dribble"', 'label = "keep"'))
+    assert pylogmine_cli("build", "--db", str(db), "--domain", str(edited)).returncode == 0
+    edited.unlink()  # its content is kept in the database: commands without --domain use it
+    info = pylogmine_cli("info", "--db", str(db))
+    assert info.returncode == 0, info.stderr
+    assert "views built and current" in info.stdout and f"domain file: {edited}" in info.stdout
+    labels = "select label, count(*) from kick_outcome group by all order by all"
+    run = pylogmine_cli("sql", "--db", str(db), "--json", labels)
+    assert run.returncode == 0, run.stderr
+    kept = {row["label"]: row["count_star()"] for row in json.loads(run.stdout)}
+    assert kept.get("keep", 0) > 0 and "dribble" not in kept
+    with pylogmine.open(db) as ws:
+        assert ws.domain.path == edited and build.status(ws.con, ws.domain)[0].state == "fresh"
+    back = pylogmine_cli("build", "--db", str(db), "--domain", "robocup")
+    assert back.returncode == 0, back.stderr
+    info = pylogmine_cli("info", "--db", str(db), "--json")
+    assert json.loads(info.stdout)["domain"] == str(domain_path())
+    run = pylogmine_cli("sql", "--db", str(db), "--json", labels)
+    shipped = {row["label"]: row["count_star()"] for row in json.loads(run.stdout)}
+    assert shipped["dribble"] == kept["keep"] and "keep" not in shipped
+
+
 def test_summary_views_read_the_built_action_symbols(cli_db: Path, tmp_path: Path) -> None:
     """The recursive summary views once failed over the action_symbol view (an AsOf join inside a recursive CTE);
     over the stored table each of them answers, and summary_measure agrees with what the command printed."""

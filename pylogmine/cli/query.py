@@ -32,6 +32,7 @@ def info(
     tables = [t for t in TABLES if t != "log"]
     with open_workspace(db, writes=False, domain=domain) as ws:
         states = _view_states(ws)
+        domain_file = str(ws.domain.path)
         counts = ", ".join(f"(select count(*) from {t} where log_id = l.log_id) as {t}" for t in tables)
         frame = ws.sql(
             f"""
@@ -51,7 +52,8 @@ def info(
         matches = [{**{k: _plain(row[k]) for k in frame.columns if k not in tables},
                     "rows": {t: int(row[t]) for t in tables}} for _, row in frame.iterrows()]
         relations = [{"name": s.name, "schema": s.schema, "kind": s.kind, "state": s.state} for s in states]
-        print(json.dumps({"database": str(db), "matches": matches, "views": relations}, indent=2))
+        print(json.dumps({"database": str(db), "domain": domain_file, "matches": matches,
+                          "views": relations}, indent=2))
         return
     table = Table(title=Text(f"{db}: {len(frame)} matches"), caption=Text("rows: " + " / ".join(tables)))
     for column in ("id", "teams", "score", "cycles", "files", "rows"):
@@ -68,6 +70,7 @@ def info(
     console.print(table)
     if views:
         console.print(_relations_table(raw, states))
+    print_plain(f"domain file: {domain_file}")
     bad = [s for s in states if s.state != "fresh"]
     if bad:
         listed = ", ".join(f"{s.name} ({s.state})" for s in bad)

@@ -219,11 +219,11 @@ def mine_connection(
 def mine_database(path: str | Path, params: MiningParams, team: str | None = None,
                   threads: int | None = None, progress: Progress | None = None) -> DatabaseRun:
     """`pylogmine mine --db`: open the database with its default domain and count (read-only: not stored)."""
-    from ..domain import load_domain
+    from ..domain.stored import database_domain
 
     con = db.connect_reading(path)
     try:
-        return mine_connection(con, load_domain(), params, team=team, threads=threads, progress=progress)
+        return mine_connection(con, database_domain(con), params, team=team, threads=threads, progress=progress)
     finally:
         con.close()
 
@@ -252,10 +252,10 @@ def export_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], pr
 
 def export_database(path: str | Path, prefix: str | Path, team: str | None = None) -> Exported:
     """`pylogmine export-sequences` (it only reads: a database this process may not write is opened read-only)."""
-    from ..domain import load_domain
+    from ..domain.stored import database_domain
 
     con = db.connect_reading(path)
     try:
-        return export_connection(con, load_domain(), prefix, team=team)
+        return export_connection(con, database_domain(con), prefix, team=team)
     finally:
         con.close()

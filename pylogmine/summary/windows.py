@@ -126,11 +126,11 @@ def summarize_team(db_path: str | Path, team: str, length: int, log_id: str | No
                    domain: str | Path | None = None, progress: Progress | None = None,
                    **options: Any) -> api.SummaryResult:
     """:func:`summarize_connection` on a database file."""
-    from ..domain import load_domain
+    from ..domain.stored import database_domain
 
-    chosen = load_domain(domain)
     con = db.connect_reading(db_path)
     try:
+        chosen = database_domain(con, domain)
         return summarize_connection(con, chosen, team, length, log_id, progress=progress, **options)
     finally:
         con.close()
