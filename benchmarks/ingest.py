@@ -59,27 +59,39 @@ def match_case(run: Run, stem: Path, work: Path, repeat: int) -> None:
           f"({step.wall:.2f} s)")
 
 
+def text_mb(files: list[Path]) -> float:
+    """The files' text, uncompressed, in MB: the JSONL of a match is several times its rcg and rcl."""
+    return round(sum(len(gzip.decompress(f.read_bytes())) for f in files) / 1e6, 1)
+
+
 def jsonl_case(run: Run, stem: Path, repeat: int) -> None:
     """JSONL ingest of one match against the rcg+rcl ingest of the same match (target: within 2x), and the
     re-ingest of the JSONL file, answered from the file hash (target: well under a second)."""
     pair = match_files(stem)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        run.command("setup: ingest rcg+rcl", [*cli(), "ingest", *pair, "--db", work / "src.duckdb"])
+        run.command("setup: ingest rcg+rcl", ingest_command(pair, work / "src.duckdb", build=False))
         run.command("setup: export-jsonl", [*cli(), "export-jsonl", "--db", work / "src.duckdb", "--out", work])
         jsonl = work / f"{stem.name}.jsonl.gz"
         db = work / "bench.duckdb"
         fresh = partial(db.unlink, missing_ok=True)
-        best = {label: run.command(f"{label} ingest (whole CLI call, with its build)",
-                                   [*cli(), "ingest", *files, "--db", db], repeat=repeat, before=fresh)[0]
+        best = {label: run.command(f"{label}: ingest alone, gz", ingest_command(files, db, build=False),
+                                   repeat=repeat, before=fresh, MB=text_mb(files))[0]
                 for label, files in (("rcg+rcl", pair), ("jsonl", [jsonl]))}
-        again, _ = run.command("already loaded (jsonl again)", [*cli(), "ingest", jsonl, "--db", db], repeat=repeat)
+        again, _ = run.command("jsonl again: already loaded", ingest_command([jsonl], db, build=False),
+                               repeat=repeat)
         start, _ = run.command("CLI start-up (import pylogmine.cli)", [sys.executable, "-c", "import pylogmine.cli"],
                                repeat=repeat)
-    print(f"jsonl / rcg+rcl: {best['jsonl'].wall / best['rcg+rcl'].wall:.2f}x wall, "
-          f"{best['jsonl'].cpu / best['rcg+rcl'].cpu:.2f}x CPU (target <= 2x)")
+    wall, cpu = best["jsonl"].wall / best["rcg+rcl"].wall, best["jsonl"].cpu / best["rcg+rcl"].cpu
+    print(f"jsonl / rcg+rcl: {wall:.2f}x wall, {cpu:.2f}x CPU (target <= 2x)")
     print(f"already loaded (jsonl again): {again.wall:.2f} s wall, of which {start.wall:.2f} s is the CLI start-up "
           f"(target well under 1 s)")
+    run.table("targets", [("target", ""), ("limit", ""), ("measured", ""), ("met", "")], [
+        ["JSONL ingest / rcg+rcl ingest of the same match (CPU)", "2x", f"{cpu:.2f}x", "yes" if cpu <= 2 else "no"],
+        ["JSONL ingest / rcg+rcl ingest of the same match (wall)", "2x", f"{wall:.2f}x", "yes" if wall <= 2 else "no"],
+        ["JSONL again: already loaded, whole CLI call", "1 s", f"{again.wall:.2f} s",
+         "yes" if again.wall < 1 else "no"],
+    ])
 
 
 def main() -> None:
