@@ -14,7 +14,7 @@ from pathlib import Path
 import duckdb
 
 from ..resources import domains_dir
-from .load import build_domain, load_domain
+from . import load
 from .model import Domain
 
 
@@ -23,8 +23,18 @@ def _shipped_name(domain: Domain) -> str | None:
     return path.stem if path.parent.resolve() == domains_dir().resolve() else None
 
 
+def _kept(con: duckdb.DuckDBPyConnection) -> bool:
+    """Whether the database has the table (a connection a caller opened without pylogmine's migrations may not)."""
+    return con.execute(
+        "select count(*) from duckdb_tables() where database_name = current_database() and schema_name = 'main' "
+        "and table_name = 'build_domain'"
+    ).fetchone()[0] > 0
+
+
 def record_domain(con: duckdb.DuckDBPyConnection, domain: Domain) -> None:
     """Keep `domain` as the one the database's views are rendered from (inside the build's transaction)."""
+    if not _kept(con):
+        return
     con.execute("delete from build_domain")
     con.execute(
         "insert into build_domain values (?, ?, ?, ?, now())",
@@ -35,21 +45,18 @@ def record_domain(con: duckdb.DuckDBPyConnection, domain: Domain) -> None:
 
 def stored_domain(con: duckdb.DuckDBPyConnection) -> Domain | None:
     """The domain the database was last built from, or None when it was never built (or predates the table)."""
-    try:
-        row = con.execute("select shipped, path, sha256, sections from build_domain").fetchone()
-    except duckdb.CatalogException:
-        return None
+    row = con.execute("select shipped, path, sha256, sections from build_domain").fetchone() if _kept(con) else None
     if row is None:
         return None
     shipped, path, sha256, sections = row
     if shipped is not None:
-        return load_domain(shipped)
-    return build_domain(json.loads(sections), Path(path), sha256)
+        return load.load_domain(shipped)
+    return load.build_domain(json.loads(sections), Path(path), sha256)
 
 
 def database_domain(con: duckdb.DuckDBPyConnection, domain: str | Path | Domain | None = None) -> Domain:
     """The domain a command on this database uses: the one asked for, else the one it was built from, else
     the shipped default."""
     if domain is not None:
-        return load_domain(domain)
-    return stored_domain(con) or load_domain()
+        return load.load_domain(domain)
+    return stored_domain(con) or load.load_domain()
