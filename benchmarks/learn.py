@@ -17,6 +17,7 @@ import argparse
 import json
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import duckdb
 import pandas as pd
@@ -55,11 +56,23 @@ def database(run: Run, name: str, rcgs: list[Path], cache: Path) -> Path:
     return path
 
 
-def keep_frame(run: Run, name: str, frame: pd.DataFrame, index: str, number: str = ".3f") -> None:
-    """A DataFrame as a results table: its index as the first (text) column, every other column as `number`."""
-    rows = [[key, *(None if pd.isna(v) else float(v) for v in values)]
+def keep_frame(run: Run, name: str, frame: pd.DataFrame, index: str, number: str = ".3f",
+               formats: dict[str, str] | None = None) -> None:
+    """A DataFrame as a results table: its index as the first (text) column, every other column in its format in
+    `formats` (a text column: ''), else as the number `number`."""
+    formats = {str(c): (formats or {}).get(str(c), number) for c in frame.columns}
+    rows = [[key, *(_value(v, formats[str(c)]) for c, v in zip(frame.columns, values))]
             for key, values in zip(frame.index.astype(str), frame.to_numpy())]
-    run.table(name, [(index, ""), *((str(c), number) for c in frame.columns)], rows)
+    run.table(name, [(index, ""), *formats.items()], rows)
+
+
+def _value(value: Any, spec: str) -> Any:
+    """A table cell: text as it is, a number as a float (an int for a ',' column), a missing one as None."""
+    if spec == "":
+        return str(value)
+    if pd.isna(value):
+        return None
+    return int(value) if spec == "," else float(value)
 
 
 def failures(records: list[dict]) -> None:
@@ -68,20 +81,51 @@ def failures(records: list[dict]) -> None:
             print(f"  {r['team']} {r['feature_set']} {r['model']}: {r['status']}: {r.get('error')}")
 
 
+#: the fast flow's wall time over its floor that the project aims at: the pool keeps every worker busy from the
+#: end of the load to the last fit, so what is left is the clustering, the AUTO classifiers and the hand-overs
+FLOOR_TARGET = 1.15
+
+
+def flow_floor(fit_seconds: float, workers: int, load_seconds: float) -> float:
+    """The least wall time the flow could take: its fits' seconds shared by the workers (one process fits in this
+    one when there are none), after loading the dataset, which the fits wait for."""
+    return fit_seconds / max(workers, 1) + load_seconds
+
+
+def timing_row(feature_sets: int, fits: int, workers: int, wall: float, cpu: float, fit_seconds: float,
+               load_seconds: float) -> list[Any]:
+    """The fast flow's `timing` table row: the flow's wall and CPU seconds beside its floor and the ratio."""
+    floor = flow_floor(fit_seconds, workers, load_seconds)
+    ratio = wall / floor
+    return [feature_sets, fits, workers, wall, cpu, load_seconds, fit_seconds, floor, ratio,
+            f"<= {FLOOR_TARGET}", ratio <= FLOOR_TARGET]
+
+
+TIMING_COLUMNS = [("feature sets", ","), ("fits", ","), ("workers", ","), ("wall s", ".1f"), ("CPU s", ".1f"),
+                  ("load s", ".1f"), ("fits s summed", ".1f"), ("floor s", ".1f"), ("wall / floor", ".2f"),
+                  ("target", ""), ("met", "")]
+
+
 def fast(run: Run, cache: Path, feature_sets: list[str] | None, workers: int | None) -> None:
     db = database(run, "full2", FULL, cache)
     domain = load_domain()
     with duckdb.connect(str(db)) as con:
-        config = load_config(domain)
-        with run.measure("kick dataset view (2 full matches), loaded"):
+        config = load_config(domain, workers=workers)
+        with run.measure("kick dataset view (2 full matches), loaded") as load:
             load_dataset(con, config.action("kick"), config)  # warm: the view's cost, reported apart
         with run.measure("fast flow, kick (the load, clustering, execution states included)") as step:
             result = run_learning(con, domain, ["kick"], feature_sets=feature_sets, models="fast", workers=workers)
             fits = pd.DataFrame(result.timings)
-            step.extra.update(teams=int(fits["team"].nunique()), records=len(result.records),
-                              feature_sets=len(set(fits["feature_set"])),
-                              fit_seconds_summed=round(float(fits["seconds"].sum()), 1))
-    best = best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2")
+            sets = list(dict.fromkeys(fits["feature_set"]))
+            step.extra.update(teams=int(fits["team"].nunique()), records=len(result.records), feature_sets=len(sets))
+    row = timing_row(len(sets), len(fits), WorkerPool(config.workers).workers, step.wall, step.cpu,
+                     float(fits["seconds"].sum()), load.wall)
+    run.table("timing", TIMING_COLUMNS, [row])
+    print(f"fast flow: {step.wall:.1f} s wall, {step.cpu:.1f} s CPU; floor {row[7]:.1f} s ({row[6]:.1f} s of fits "
+          f"/ {row[2]} workers + the {load.wall:.1f} s load); wall / floor {row[8]:.2f} (target <= {FLOOR_TARGET}: "
+          f"{'met' if row[10] else 'NOT met'})")
+    best = (best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2")
+            .reindex(index=sets))
     print(best.round(3))
     keep_frame(run, "r2", best, "feature set")
     failures(result.records)
@@ -100,14 +144,29 @@ def sweep(run: Run, cache: Path, budget: float | None, matches: int) -> None:
             evaluate_groups(groups(frame), spec, config, ["S"], "all", pool=pool, result=result)
             records = pd.DataFrame(result.records)
             step.extra.update(estimators=int(records["model"].nunique()), teams=int(records["team"].nunique()))
-    fits = pd.DataFrame(result.timings)
-    table = (records.assign(seconds=fits["seconds"].to_numpy())
-             .pivot_table(index="model", values=["r2", "seconds"], aggfunc={"r2": "median", "seconds": "sum"})
-             .sort_values("r2", ascending=False))
-    with pd.option_context("display.max_rows", 200):
-        print(table.round(3))
-    keep_frame(run, "models", table.rename(columns={"r2": "median r2", "seconds": "seconds summed"}), "model")
+    table = model_table(records, pd.DataFrame(result.timings))
+    with pd.option_context("display.max_rows", 200, "display.width", 200):
+        print(table.round(3).to_string())
+    keep_frame(run, "models", table, "model", formats=MODEL_FORMATS)
     failures(result.records)
+
+
+#: the sweep's table: each column's format
+MODEL_FORMATS = {"teams": ",", "median r2": ".3f", "seconds summed": ".1f", "not ok": ""}
+
+
+def model_table(records: pd.DataFrame, fits: pd.DataFrame) -> pd.DataFrame:
+    """Per estimator, best median R^2 first: the teams it was fitted for, the median of their test R^2 (fits that
+    failed or ran out of time have none), its fits' seconds summed, and how many fits ended other than ok."""
+    table = pd.DataFrame({
+        "teams": records.groupby("model")["team"].nunique(),
+        "median r2": records.groupby("model")["r2"].median() if "r2" in records else float("nan"),
+        "seconds summed": fits.groupby("model")["seconds"].sum(),
+        "not ok": records[records["status"] != "ok"].groupby("model")["status"]
+        .agg(lambda s: ", ".join(f"{status} x{n}" for status, n in s.value_counts().sort_index().items())),
+    })
+    table["not ok"] = table["not ok"].fillna("")
+    return table.sort_values(["median r2", "seconds summed"], ascending=[False, True], na_position="last")
 
 
 def check(run: Run, cache: Path) -> None:

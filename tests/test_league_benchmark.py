@@ -4,38 +4,15 @@ note a run that left out a league size carries (figures made up here; the benchm
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import os
 import sys
 import time
-from pathlib import Path
 
 import pytest
+from benchmark_scripts import load
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _league_script():
-    """benchmarks/league.py as a module; the harness it imports puts the checkout on sys.path and PYTHONPATH for
-    the benchmark's commands, which this test process puts back."""
-    path, env = list(sys.path), os.environ.get("PYTHONPATH")
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        spec = importlib.util.spec_from_file_location("benchmarks_league", ROOT / "benchmarks" / "league.py")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[spec.name] = module  # its dataclasses look their module up there
-        spec.loader.exec_module(module)
-        return module
-    finally:
-        sys.path[:] = path
-        if env is None:
-            os.environ.pop("PYTHONPATH", None)
-        else:
-            os.environ["PYTHONPATH"] = env
-
-
-league = _league_script()
+league = load("league")
 
 MiB = 2**20
 

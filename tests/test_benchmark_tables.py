@@ -1,0 +1,84 @@
+"""The tables benchmarks/learn.py (fast, sweep) and benchmarks/goals.py keep for the README: the fast flow's floor
+and wall / floor ratio, the sweep's per-estimator summary and the goal labels' budget, on figures made up here
+(the benchmarks themselves are not run), and how benchmarks/readme.py prints them."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+from benchmark_scripts import load
+
+learn = load("learn")
+goals = load("goals")
+readme = load("readme")
+
+
+def _rows(run: "learn.Run", name: str) -> list[str]:
+    """The markdown rows readme.py makes of a kept table, the header line first."""
+    return [line for line in readme.kept_table({"script": run.script, "tables": run.tables}, name)
+            if "---" not in line]
+
+
+def test_the_floor_is_the_fits_shared_by_the_workers_after_the_load() -> None:
+    assert learn.flow_floor(120.0, 2, 7.0) == pytest.approx(67.0)
+    assert learn.flow_floor(120.0, 3, 7.0) == pytest.approx(47.0)
+    # no workers: the fits run one after another in the flow's own process
+    assert learn.flow_floor(120.0, 0, 7.0) == pytest.approx(127.0)
+
+
+def test_the_timing_row_says_the_ratio_and_whether_the_target_is_met() -> None:
+    on_target = learn.timing_row(4, 36, 2, wall=72.7, cpu=140.0, fit_seconds=131.4, load_seconds=7.0)
+    assert on_target[7] == pytest.approx(72.7) and on_target[8] == pytest.approx(1.0) and on_target[10] is True
+    over = learn.timing_row(4, 36, 2, wall=90.0, cpu=140.0, fit_seconds=131.4, load_seconds=7.0)
+    assert over[8] == pytest.approx(90.0 / 72.7) and over[10] is False
+    # exactly at the target still meets it
+    assert learn.timing_row(4, 36, 2, 1.15 * 72.7, 140.0, 131.4, 7.0)[10] is True
+    run = learn.Run("learn_fast")
+    run.table("timing", learn.TIMING_COLUMNS, [over])
+    header, row = _rows(run, "timing")
+    assert header == ("| feature sets | fits | workers | wall s | CPU s | load s | fits s summed | floor s | "
+                      "wall / floor | target | met |")
+    assert row == "| 4 | 36 | 2 | 90.0 | 140.0 | 7.0 | 131.4 | 72.7 | 1.24 | <= 1.15 | no |"
+
+
+def _sweep_records() -> tuple[pd.DataFrame, pd.DataFrame]:
+    records = pd.DataFrame([
+        {"team": "A", "model": "RandomForestRegressor", "status": "ok", "r2": 0.30},
+        {"team": "B", "model": "RandomForestRegressor", "status": "ok", "r2": 0.20},
+        {"team": "A", "model": "ExtraTreesRegressor", "status": "ok", "r2": 0.10},
+        {"team": "B", "model": "ExtraTreesRegressor", "status": "ok", "r2": 0.50},
+        {"team": "A", "model": "TheilSenRegressor", "status": "timeout"},
+        {"team": "B", "model": "TheilSenRegressor", "status": "timeout"},
+        {"team": "A", "model": "RadiusNeighborsRegressor", "status": "failed"},
+        {"team": "B", "model": "RadiusNeighborsRegressor", "status": "ok", "r2": float("nan")},
+    ])
+    seconds = [4.0, 3.0, 1.0, 2.0, 60.0, 60.0, 0.5, 0.25]
+    return records, records[["team", "model"]].assign(seconds=seconds)
+
+
+def test_the_sweep_table_ranks_estimators_by_median_r2_and_names_what_did_not_fit() -> None:
+    table = learn.model_table(*_sweep_records())
+    # best median first; estimators with no R^2 last, the quicker first
+    assert list(table.index) == ["ExtraTreesRegressor", "RandomForestRegressor", "RadiusNeighborsRegressor",
+                                 "TheilSenRegressor"]
+    assert table.loc["ExtraTreesRegressor", "median r2"] == pytest.approx(0.30)
+    assert table.loc["RandomForestRegressor", "median r2"] == pytest.approx(0.25)
+    assert table.loc["TheilSenRegressor", "seconds summed"] == pytest.approx(120.0)
+    assert table.loc["TheilSenRegressor", "not ok"] == "timeout x2"
+    assert table.loc["RadiusNeighborsRegressor", "not ok"] == "failed x1"
+    assert table.loc["RandomForestRegressor", "not ok"] == ""
+    run = learn.Run("learn_sweep")
+    learn.keep_frame(run, "models", table, "model", formats=learn.MODEL_FORMATS)
+    assert _rows(run, "models") == [
+        "| model | teams | median r2 | seconds summed | not ok |",
+        "| ExtraTreesRegressor | 2 | 0.300 | 3.0 |  |",
+        "| RandomForestRegressor | 2 | 0.250 | 7.0 |  |",
+        "| RadiusNeighborsRegressor | 2 | - | 0.8 | failed x1 |",
+        "| TheilSenRegressor | 2 | - | 120.0 | timeout x2 |",
+    ]
+
+
+def test_the_goal_budget_says_which_figure_is_within_it() -> None:
+    rows = goals.budget_rows([("build", 4.2), ("read", 5.5), ("exactly", 5.0)])
+    assert rows == [["build", 5.0, 4.2, True], ["read", 5.0, 5.5, False], ["exactly", 5.0, 5.0, True]]
+    assert goals.budget_rows([("build", 4.2)], budget=4.0) == [["build", 4.0, 4.2, False]]
