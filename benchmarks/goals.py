@@ -53,17 +53,17 @@ def main() -> int:
             with run.measure("build the goal relations (every label computed)") as build:
                 ws.build(GOAL_VIEWS)
             for view in GOAL_VIEWS:
-                with run.measure(f"read {view}", kept_as=catalog[view].build.kind) as step:
+                with run.measure(f"read {view}", **{"kept as": catalog[view].build.kind}) as step:
                     step.extra["rows"] = materialise(ws, view)
             with run.measure("read all goal relations, one after another") as total:
                 for view in GOAL_VIEWS:
                     materialise(ws, view)
-    rows = budget_rows([("build the goal relations (s wall)", build.wall),
-                        ("read all goal relations, one after another (s wall)", total.wall)])
-    run.table("budget", [("what", ""), ("budget s", ".0f"), ("measured s", ".2f"), ("within", "")], rows)
+    rows = budget_rows([("build the goal relations", build.wall),
+                        ("read all goal relations, one after another", total.wall)])
+    run.table("budget", [("what", ""), ("budget s", ".0f"), ("wall s", ".2f"), ("within", "")], rows)
     run.save(args.json, args.results)
     for what, limit, wall, within in rows:
-        print(f"{what}: {wall:.2f} ({'within' if within else 'OVER'} the {limit:.0f} s budget)")
+        print(f"{what}: {wall:.2f} s wall ({'within' if within else 'OVER'} the {limit:.0f} s budget)")
     return 0 if all(row[3] for row in rows) else 1
 
 

@@ -8,7 +8,10 @@
 Databases are built once (ingest + views) under --cache (default: the system temp folder) and reused. Loading the
 dataset views (perception and beliefs computed on the fly) is also timed on its own: the flow loads them again, and
 its time in all includes that. CPU time counts the flow's worker processes too. The figures go to
-benchmarks/results/learn_<mode>.json (the check's table too, from which the README's is made).
+benchmarks/results/learn_<mode>.json with the tables the README's are made from: fast keeps `timing` (the flow's
+wall and CPU seconds beside its floor, the fits' seconds summed / the workers + the load, and wall / floor against
+the 1.15 target) and `r2` (best fast model per team and feature set); sweep keeps `models` (per estimator: teams,
+median R^2, seconds, the fits that did not end ok); check keeps `r2` and `clear`.
 """
 
 from __future__ import annotations
@@ -152,7 +155,7 @@ def sweep(run: Run, cache: Path, budget: float | None, matches: int) -> None:
 
 
 #: the sweep's table: each column's format
-MODEL_FORMATS = {"teams": ",", "median r2": ".3f", "seconds summed": ".1f", "not ok": ""}
+MODEL_FORMATS = {"teams": ",", "median r2": ".3g", "seconds summed": ".1f", "not ok": ""}
 
 
 def model_table(records: pd.DataFrame, fits: pd.DataFrame) -> pd.DataFrame:

@@ -51,15 +51,17 @@ def _sweep_records() -> tuple[pd.DataFrame, pd.DataFrame]:
         {"team": "B", "model": "TheilSenRegressor", "status": "timeout"},
         {"team": "A", "model": "RadiusNeighborsRegressor", "status": "failed"},
         {"team": "B", "model": "RadiusNeighborsRegressor", "status": "ok", "r2": float("nan")},
+        {"team": "A", "model": "Lars", "status": "ok", "r2": -7.7e39},
+        {"team": "B", "model": "Lars", "status": "ok", "r2": -1.0},
     ])
-    seconds = [4.0, 3.0, 1.0, 2.0, 60.0, 60.0, 0.5, 0.25]
+    seconds = [4.0, 3.0, 1.0, 2.0, 60.0, 60.0, 0.5, 0.25, 0.1, 0.2]
     return records, records[["team", "model"]].assign(seconds=seconds)
 
 
 def test_the_sweep_table_ranks_estimators_by_median_r2_and_names_what_did_not_fit() -> None:
     table = learn.model_table(*_sweep_records())
     # best median first; estimators with no R^2 last, the quicker first
-    assert list(table.index) == ["ExtraTreesRegressor", "RandomForestRegressor", "RadiusNeighborsRegressor",
+    assert list(table.index) == ["ExtraTreesRegressor", "RandomForestRegressor", "Lars", "RadiusNeighborsRegressor",
                                  "TheilSenRegressor"]
     assert table.loc["ExtraTreesRegressor", "median r2"] == pytest.approx(0.30)
     assert table.loc["RandomForestRegressor", "median r2"] == pytest.approx(0.25)
@@ -71,8 +73,10 @@ def test_the_sweep_table_ranks_estimators_by_median_r2_and_names_what_did_not_fi
     learn.keep_frame(run, "models", table, "model", formats=learn.MODEL_FORMATS)
     assert _rows(run, "models") == [
         "| model | teams | median r2 | seconds summed | not ok |",
-        "| ExtraTreesRegressor | 2 | 0.300 | 3.0 |  |",
-        "| RandomForestRegressor | 2 | 0.250 | 7.0 |  |",
+        "| ExtraTreesRegressor | 2 | 0.3 | 3.0 |  |",
+        "| RandomForestRegressor | 2 | 0.25 | 7.0 |  |",
+        # an estimator that diverged on one team: three digits, however large
+        "| Lars | 2 | -3.85e+39 | 0.3 |  |",
         "| RadiusNeighborsRegressor | 2 | - | 0.8 | failed x1 |",
         "| TheilSenRegressor | 2 | - | 120.0 | timeout x2 |",
     ]
@@ -82,3 +86,23 @@ def test_the_goal_budget_says_which_figure_is_within_it() -> None:
     rows = goals.budget_rows([("build", 4.2), ("read", 5.5), ("exactly", 5.0)])
     assert rows == [["build", 5.0, 4.2, True], ["read", 5.0, 5.5, False], ["exactly", 5.0, 5.0, True]]
     assert goals.budget_rows([("build", 4.2)], budget=4.0) == [["build", 4.0, 4.2, False]]
+
+
+def _step(record: dict, prefix: str) -> dict:
+    (step,) = [s for s in record["steps"] if s["label"].startswith(prefix)]
+    return step
+
+
+def test_the_committed_fast_run_sets_its_flow_step_against_its_floor() -> None:
+    record = readme.load_results()["learn_fast"]
+    (row,) = record["tables"]["timing"]["rows"]
+    flow, load = _step(record, "fast flow"), _step(record, "kick dataset view")
+    assert row == learn.timing_row(row[0], row[1], row[2], flow["wall"], flow["cpu"], row[6], load["wall"])
+    assert row[0] == flow["extra"]["feature_sets"] == len(record["tables"]["r2"]["rows"])
+
+
+def test_the_committed_goal_budget_is_the_build_and_the_reading_steps() -> None:
+    record = readme.load_results()["goals"]
+    build, read = _step(record, "build the goal relations"), _step(record, "read all goal relations")
+    assert [row[2] for row in record["tables"]["budget"]["rows"]] == [build["wall"], read["wall"]]
+    assert [row[3] for row in record["tables"]["budget"]["rows"]] == [build["wall"] <= 5.0, read["wall"] <= 5.0]

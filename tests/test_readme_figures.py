@@ -27,7 +27,8 @@ def test_readme_tables_are_generated_from_the_results_files() -> None:
     results = readme.load_results()
     # the sections whose figures come from a results file: removing a marker must not pass unnoticed
     assert {"ingest", "learn_check", "learn_check:r2", "league:stages", "league:projection",
-            "league:limits", "demo", "demo:waits", "demo:targets"} <= set(readme.blocks(text))
+            "league:limits", "demo", "demo:waits", "demo:targets", "learn_fast", "learn_fast:timing",
+            "learn_fast:r2", "learn_sweep", "learn_sweep:models", "goals", "goals:budget"} <= set(readme.blocks(text))
     regenerated = readme.rewrite(text, results)
     stale = [name for name, old, new in zip(readme.blocks(text), readme.BLOCK.findall(text),
                                             readme.BLOCK.findall(regenerated)) if old != new]
