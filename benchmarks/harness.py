@@ -113,9 +113,8 @@ def _peak_rss_mb() -> float:
     return max(own, kids) / 1024
 
 
-def tree_rss(pid: int) -> tuple[int, int]:
-    """Resident bytes of a process and of all its descendants together, from /proc (Linux): the kernel's peak RSS
-    is one process's, a worker pool's memory is the sum."""
+def _tree(pid: int) -> list[int]:
+    """A process and all its live descendants, from /proc (Linux)."""
     children: dict[int, list[int]] = {}
     for entry in os.listdir("/proc"):
         if entry.isdigit():
@@ -125,17 +124,32 @@ def tree_rss(pid: int) -> tuple[int, int]:
             except OSError:
                 continue
             children.setdefault(parent, []).append(int(entry))
-    own, others, stack = 0, 0, [pid]
+    found, stack = [], [pid]
     while stack:
         p = stack.pop()
+        found.append(p)
+        stack += children.get(p, [])
+    return found
+
+
+def tree_rss(pid: int) -> tuple[int, int]:
+    """Resident bytes of a process and of all its descendants together, from /proc (Linux): the kernel's peak RSS
+    is one process's, a worker pool's memory is the sum."""
+    own, others = 0, 0
+    for p in _tree(pid):
         try:
             with open(f"/proc/{p}/status") as f:
                 rss = next((int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS")), 0)
         except OSError:
             rss = 0
         own, others = (rss, others) if p == pid else (own, others + rss)
-        stack += children.get(p, [])
     return own, others
+
+
+def _tree_hwm_mb(pid: int) -> float:
+    """The largest peak resident memory (VmHWM, MB) of one process of the tree: the kernel's figure for a command
+    and the children it waited for, without what a vforked command inherits from this process."""
+    return max((_hwm_mb(p) for p in _tree(pid)), default=0.0)
 
 
 def _watch(sample: Callable[[int], int], pid: int, stop: threading.Event, into: Callable[[], Step]) -> None:
@@ -236,8 +250,8 @@ class Run:
                 sample: Callable[[int], int] | None = None, **extra: Any) -> tuple[Step, str]:
         """Run a command `repeat` times (output discarded; `before`, untimed, ahead of each run, e.g. to remove the
         database the last run wrote): the fastest run's wall and CPU seconds, the largest peak RSS of the command's
-        own process (the kernel's figure, or the one sampled while it ran when the kernel's starts from this process's
-        peak at the spawn), and the last
+        own process or of one it waited for (the kernel's figure, or the largest VmHWM of its process tree sampled
+        while it ran when the kernel's starts from this process's peak at the spawn), and the last
         run's stderr. `relative_to` names earlier steps whose wall time this one's is
         divided by (`{"x cat": cat}` adds extra["x cat"]). `sample(pid)`, called every 0.2 s while the command
         runs, gives bytes (e.g. the resident memory of its whole process tree, which the kernel's peak of one
@@ -253,7 +267,7 @@ class Run:
             proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
             own = Step("the command's own peak")
             with sampling(sample, proc.pid, lambda: step) if sample is not None else nullcontext(), \
-                    sampling(lambda pid: int(_hwm_mb(pid) * 2**20), proc.pid, lambda: own):
+                    sampling(lambda pid: int(_tree_hwm_mb(pid) * 2**20), proc.pid, lambda: own):
                 stderr = proc.stderr.read() if proc.stderr else ""
             _, status, usage = os.wait4(proc.pid, 0)
             wall = time.perf_counter() - start
@@ -263,7 +277,8 @@ class Run:
             if wall < step.wall:
                 step.wall, step.cpu = wall, usage.ru_utime + usage.ru_stime
             # the kernel's figure starts from this process's own peak when the child is spawned with vfork, so
-            # it is the child's only when it is larger; otherwise the child's own peak as sampled while it ran
+            # it is the child's only when it is larger; otherwise the largest peak of one process of the child's
+            # tree, as sampled while it ran
             exact = usage.ru_maxrss / 1024
             step.rss_mb = max(step.rss_mb, exact if exact > inherited * 1.01 else own.extra["tree RSS MB"])
         for name, other in (relative_to or {}).items():
