@@ -27,6 +27,7 @@ import pandas as pd
 from harness import ROBOCUP, Run, parser
 
 import pylogmine
+import pylogmine.db
 from pylogmine.domain import load_domain
 from pylogmine.learn import evaluate_groups, load_config
 from pylogmine.learn.data import groups, load_dataset
@@ -44,10 +45,12 @@ CLEAR = 0.03
 
 
 def database(run: Run, name: str, rcgs: list[Path], cache: Path) -> Path:
-    """Ingest the matches (rcg + rcl) and create the views, once; later runs reuse the file."""
+    """Ingest the matches (rcg + rcl) and create the views, once; later runs reuse the file, migrated to this
+    checkout's schema first (the flows connect to it without pylogmine.open, which would migrate it)."""
     path = cache / f"{name}.duckdb"
     if path.exists():
         print(f"reusing {path} ({len(rcgs)} matches)")
+        pylogmine.db.connect(path).close()
         return path
     cache.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
