@@ -99,7 +99,7 @@ class Dialect:
                 out.append(special)
                 continue
             try:
-                tree = _post_order(statement, lambda node: self.rewrite(node, view))
+                tree = self.rewrite_tree(statement, view)
                 out.append(tree.sql(dialect=self.sqlglot_name, pretty=True, unsupported_level=ErrorLevel.RAISE))
             except UnsupportedError as error:  # from a rewrite or from sqlglot's generator: refused, not changed
                 raise self.refuse(view, str(error).splitlines()[0]) from error
@@ -108,6 +108,15 @@ class Dialect:
     def statement(self, statement: exp.Expression, view: str) -> Optional[str]:
         """A whole statement this engine writes its own way (a macro, say), or None to rewrite node by node."""
         return None
+
+    def rewrite_tree(self, tree: exp.Expression, view: str) -> exp.Expression:
+        """Every node rewritten, children first; what a rewrite must know of the DuckDB tree is noted before."""
+        for node in tree.walk():
+            self.note(node)
+        return _post_order(tree, lambda node: self.rewrite(node, view))
+
+    def note(self, node: exp.Expression) -> None:
+        """Record in node.meta what the DuckDB form says and the rewritten children no longer show."""
 
     def rewrite(self, node: exp.Expression, view: str) -> Optional[exp.Expression]:
         """The node as this engine must read it, or None to keep it."""
@@ -140,9 +149,6 @@ class _PortableDialect(Dialect):
             return renamed
         if isinstance(node, exp.Anonymous) and str(node.name).lower() == "list_position":
             return self._list_position(node, view)
-        if isinstance(node, exp.Anonymous) and str(node.name).lower() in ("list_grade_up", "grade_up"):
-            raise self.refuse(view, "list_grade_up (no grade-up function: not yet written as a sort of "
-                                    "(value, position) structs)")
         if isinstance(node, exp.Bracket):
             return self._subscript(node, view)
         if isinstance(node, exp.ArraySlice):
@@ -246,6 +252,69 @@ class _PortableDialect(Dialect):
         # sequence(a, b) is inclusive and counts down when b < a: guard the empty range
         sql = self.lateral_template.format(alias=alias.sql(self.sqlglot_name))
         return _template(sql, self.sqlglot_name, s=start, e=end).args["joins"][0]
+
+
+def _element_fields(array: exp.Expression) -> Optional[list[str]]:
+    """The field names of a list's struct elements where the DuckDB expression builds them in view (struct_pack in
+    list_transform's lambda, in list(), or in a list literal); None for a list whose elements it does not show."""
+    node = array.this if isinstance(array, exp.Filter) else array
+    if isinstance(node, exp.ArrayAgg):
+        element = node.this.this if isinstance(node.this, exp.Order) else node.this
+    elif isinstance(node, exp.Transform) and isinstance(node.expression, exp.Lambda):
+        element = node.expression.this
+    elif isinstance(node, exp.Array) and node.expressions:
+        element = node.expressions[0]
+    else:
+        return None
+    if not isinstance(element, exp.Struct):
+        return None
+    names = []
+    for field in element.expressions:
+        if isinstance(field, exp.PropertyEQ):
+            names.append(field.this.name)
+        elif isinstance(field, exp.Alias):
+            names.append(field.alias)
+        else:
+            return None
+    return names
+
+
+def _sort_key(var: str, fields: Optional[list[str]]) -> str:
+    """named_struct fields that order like DuckDB's ascending sort of `var`: NULLs last, an element's and (for
+    structs) each field's: Spark puts a NULL struct field first."""
+    parts = [f"'n', {var} is null"]
+    if fields is None:
+        parts.append(f"'k', {var}")
+    for i, name in enumerate(fields or []):
+        ref = f"{var}.`{name.replace('`', '``')}`"
+        parts.append(f"'n{i}', {ref} is null, 'k{i}', {ref}")
+    return ", ".join(parts)
+
+
+def _lambda_params(node: exp.Expression) -> list[str]:
+    """The parameter names of a list function's lambda (list_transform, list_filter), empty without one."""
+    lam = node.args.get("expression")
+    return [p.name for p in lam.expressions] if isinstance(lam, exp.Lambda) else []
+
+
+def _variable_uses(body: exp.Expression, name: str) -> list[exp.Identifier]:
+    """The references to the lambda variable `name` in a lambda body: not field names (e.f, struct_pack's f :=)."""
+    uses = []
+    for ident in body.find_all(exp.Identifier):
+        parent, key = ident.parent, ident.arg_key
+        if ident.name != name or (isinstance(parent, exp.Dot) and key == "expression"):
+            continue
+        if isinstance(parent, exp.PropertyEQ) and key == "this":
+            continue
+        if isinstance(parent, exp.Lambda) and key == "expressions":
+            continue
+        uses.append(ident)
+    return uses
+
+
+def _is_function(node: exp.Expression, *names: str) -> bool:
+    """A DuckDB function sqlglot passes through by name (exp.Anonymous)."""
+    return isinstance(node, exp.Anonymous) and str(node.name).lower() in names
 
 
 def _references(tree: exp.Expression, name: str) -> bool:
@@ -383,6 +452,10 @@ def _bare(key: exp.Expression, table: str, dialect: Dialect, view: str) -> str:
     return key.sql(dialect=dialect.sqlglot_name).split(".")[-1]
 
 
+#: the Spark SQL function (a Python UDF, pylogmine.engines.spark.register_functions) that is DuckDB's hash()
+SPARK_HASH = "PYLOGMINE_DUCKDB_HASH"
+
+
 class SparkDialect(_PortableDialect):
     """Spark SQL (checked on Spark 4, ANSI mode on and off)."""
 
@@ -405,7 +478,7 @@ class SparkDialect(_PortableDialect):
         udf = statement.this
         name = udf.this.name
         params = [p.name for p in udf.expressions]
-        body = _post_order(statement.expression.copy(), lambda node: self.rewrite(node, view))
+        body = self.rewrite_tree(statement.expression.copy(), view)
         if any(isinstance(n, (exp.Select, exp.Subquery)) for n in body.walk()):
             raise self.refuse(view, f"the table macro {name}")
         text = body.sql(dialect="spark", unsupported_level=ErrorLevel.RAISE)
@@ -413,6 +486,13 @@ class SparkDialect(_PortableDialect):
             f"CREATE OR REPLACE TEMPORARY FUNCTION {name}({', '.join(p + ' DOUBLE' for p in params)}) "
             f"RETURNS DOUBLE RETURN {text}"
         )
+
+    def note(self, node: exp.Expression) -> None:
+        # list_sort and list_grade_up of structs sort on each field with its NULLs last (Spark: first): the
+        # rewrite needs the field names, which the DuckDB tree shows before the argument is rewritten
+        if isinstance(node, exp.ArraySort) or _is_function(node, "list_grade_up", "grade_up"):
+            node.meta["element_fields"] = _element_fields(node.this if isinstance(node, exp.ArraySort)
+                                                          else node.expressions[0])
 
     def rewrite(self, node: exp.Expression, view: str) -> Optional[exp.Expression]:
         done = super().rewrite(node, view)
@@ -423,6 +503,14 @@ class SparkDialect(_PortableDialect):
             return exp.Anonymous(this="ARRAY_SIZE", expressions=[node.this.copy()])
         if isinstance(node, exp.ArraySort):
             return self._sort(node, view)
+        if _is_function(node, "list_grade_up", "grade_up"):
+            return self._grade_up(node, view)
+        if _is_function(node, "list_select"):
+            return self._select(node, view)
+        if isinstance(node, (exp.Transform, exp.ArrayFilter)) and len(_lambda_params(node)) == 2:
+            return self._indexed(node, view)
+        if _is_function(node, "hash"):
+            return self._hash(node, view)
         if isinstance(node, exp.Filter) and isinstance(node.this, exp.ArrayAgg):
             return self._list(node.this, view, where=node.expression.this)
         if isinstance(node, exp.ArrayAgg) and not isinstance(node.parent, exp.Filter):
@@ -437,10 +525,66 @@ class SparkDialect(_PortableDialect):
         nulls_first = node.args.get("nulls_first")
         if isinstance(nulls_first, exp.Boolean) and nulls_first.this:
             raise self.refuse(view, "list_sort with NULLS FIRST")
+        fields = node.meta.get("element_fields")
+        if fields is not None:
+            if descending:
+                raise self.refuse(view, "list_sort of structs, descending (DuckDB puts a NULL field first there)")
+            # structs: sort (element is null, each field is null, field, ...) keys, keep the elements
+            return _template(
+                f"select transform(array_sort(transform(__l__, __g -> named_struct({_sort_key('__g', fields)}, "
+                "'v', __g))), __s -> __s.v)", "spark", l=node.this,
+            ).selects[0]
         # DuckDB puts NULLs last either way: array_sort (ascending) and sort_array(l, false) do too
         if descending:
             return exp.Anonymous(this="SORT_ARRAY", expressions=[node.this.copy(), exp.false()])
         return exp.Anonymous(this="ARRAY_SORT", expressions=[node.this.copy()])
+
+    def _grade_up(self, node: exp.Anonymous, view: str) -> exp.Expression:
+        if len(node.expressions) != 1:
+            raise self.refuse(view, "list_grade_up with an order or a NULL order (ascending, NULLs last only)")
+        # the positions of the sorted elements: sort (key, position) structs; equal keys keep their positions'
+        # order, as DuckDB's grade_up does, and transform's 0-based index becomes DuckDB's 1-based position
+        key = _sort_key("__g", node.meta.get("element_fields"))
+        return _template(
+            f"select transform(array_sort(transform(__l__, (__g, __p) -> named_struct({key}, 'p', __p))), "
+            "__s -> __s.p + 1)", "spark", l=node.expressions[0],
+        ).selects[0]
+
+    def _select(self, node: exp.Anonymous, view: str) -> exp.Expression:
+        if len(node.expressions) != 2:
+            raise self.refuse(view, "list_select takes a list and a list of indices")
+        # DuckDB: NULL where an index is out of range (0 and negative ones too), an error for a NULL index, NULL
+        # for a NULL list
+        out = _template(
+            "select case when __v__ is null then null else transform(__x__, __j -> case "
+            "when __j is null then raise_error('list_select: NULLs are not allowed as indices') "
+            "when __j >= 1 and __j <= array_size(__v__) then element_at(__v__, cast(__j as int)) end) end",
+            "spark", v=node.expressions[0], x=node.expressions[1],
+        ).selects[0]
+        for size in list(out.find_all(exp.ArraySize)):  # sqlglot writes array_size as size()
+            size.replace(exp.Anonymous(this="ARRAY_SIZE", expressions=[size.this]))
+        return out
+
+    def _hash(self, node: exp.Anonymous, view: str) -> exp.Expression:
+        # Spark's hash() is another function; DuckDB's, ported to Python (pylogmine.engines.duckdb_hash), runs as a
+        # UDF the runner registers, told each argument's type: DuckDB hashes an INTEGER and a BIGINT differently
+        if not node.expressions:
+            raise self.refuse(view, "hash() of no values")
+        kinds = exp.Anonymous(this="CONCAT_WS", expressions=[exp.Literal.string(",")] + [
+            exp.Anonymous(this="TYPEOF", expressions=[arg.copy()]) for arg in node.expressions])
+        return exp.Anonymous(this=SPARK_HASH, expressions=[kinds] + [arg.copy() for arg in node.expressions])
+
+    def _indexed(self, node: exp.Expression, view: str) -> exp.Expression:
+        # DuckDB's lambda (x, i) counts i from 1, Spark's transform and filter from 0
+        new = node.copy()
+        lam = new.args["expression"]
+        index = lam.expressions[1].name
+        for inner in lam.this.find_all(exp.Lambda):
+            if index in [p.name for p in inner.expressions]:
+                raise self.refuse(view, f"a lambda inside a lambda that binds the same name {index}")
+        for use in _variable_uses(lam.this, index):
+            use.replace(exp.Paren(this=exp.Add(this=use.copy(), expression=exp.Literal.number(1))))
+        return new
 
     def _list(self, node: exp.ArrayAgg, view: str, where: Optional[exp.Expression] = None) -> exp.Expression:
         if node.find_ancestor(exp.Window) is not None:
@@ -507,6 +651,10 @@ class TrinoDialect(_PortableDialect):
             return done
         if isinstance(node, exp.Anonymous) and str(node.name).lower() == "product":
             raise self.refuse(view, "the product() aggregate")
+        if _is_function(node, "list_grade_up", "grade_up", "list_select", "hash"):
+            raise self.refuse(view, f"{node.name} (not written for Trino)")
+        if isinstance(node, (exp.Transform, exp.ArrayFilter)) and len(_lambda_params(node)) == 2:
+            raise self.refuse(view, "a lambda with an index (not written for Trino)")
         return None
 
 

@@ -18,7 +18,8 @@ from pylogmine.errors import ViewError
 
 
 def spark(sql: str) -> str:
-    return " ".join(to_dialect(sql, "spark").split())
+    """The Spark SQL on one line, without the pretty printer's spaces inside parentheses."""
+    return re.sub(r"\( | \)", lambda m: m.group(0).strip(), " ".join(to_dialect(sql, "spark").split()))
 
 
 def refused(sql: str, name: str = "spark") -> str:
@@ -163,9 +164,46 @@ def test_error_raises_on_every_engine() -> None:
     assert " ".join(to_dialect("select error('too many steps')", "trino").split()) == "SELECT FAIL('too many steps')"
 
 
-def test_grade_up_is_refused() -> None:
-    assert "list_grade_up" in refused("select list_grade_up([3, 1, 2])")
+def test_grade_up_sorts_key_position_structs_nulls_last() -> None:
+    # DuckDB's grade_up: NULLs last, equal keys in position order; Spark's transform counts from 0
+    assert spark("select list_grade_up(l) from t") == (
+        "SELECT TRANSFORM(ARRAY_SORT(TRANSFORM(l, (__g, __p) -> STRUCT(__g IS NULL AS n, __g AS k, __p AS p))), "
+        "__s -> __s.p + 1) FROM t"
+    )
+    assert "ascending, NULLs last only" in refused("select list_grade_up(l, 'DESC') from t")
     assert "list_grade_up" in refused("select list_grade_up([3, 1, 2])", "trino")
+
+
+def test_grade_up_of_structs_puts_each_null_field_last() -> None:
+    # Spark sorts a NULL struct field first, DuckDB last: each field of struct_pack becomes (is null, value)
+    assert "STRUCT(__g IS NULL AS n, __g.`d` IS NULL AS n0, __g.`d` AS k0, __g.`u` IS NULL AS n1, __g.`u` AS k1, "\
+        "__p AS p)" in spark("select list_grade_up(list_transform(l, lambda e: struct_pack(d := e.d, u := e.u))) from t")
+
+
+def test_sort_of_structs_puts_each_null_field_last() -> None:
+    assert spark("select list_sort(list_transform(l, lambda p: struct_pack(a := p.x))) from t") == (
+        "SELECT TRANSFORM(ARRAY_SORT(TRANSFORM(TRANSFORM(l, p -> STRUCT(p.x AS a)), __g -> STRUCT(__g IS NULL AS n, "
+        "__g.`a` IS NULL AS n0, __g.`a` AS k0, __g AS v))), __s -> __s.v) FROM t"
+    )
+    assert "__g.`a` IS NULL AS n0" in spark("select list_sort(list(struct_pack(a := x)) filter (where y)) from t")
+    assert "descending" in refused("select list_sort(list_transform(l, lambda p: struct_pack(a := p.x)), 'DESC')")
+
+
+def test_lambda_index_counts_from_one() -> None:
+    assert spark("select list_transform(l, lambda e, i: struct_pack(i := i, n := e.i)) from t") == (
+        "SELECT TRANSFORM(l, (e, i) -> STRUCT((i + 1) AS i, e.i AS n)) FROM t"
+    )
+    assert spark("select list_filter(l, lambda e, i: i > 1) from t") == "SELECT FILTER(l, (e, i) -> (i + 1) > 1) FROM t"
+    assert "same name" in refused("select list_transform(l, lambda e, i: list_filter(e, lambda i: i > 0)) from t")
+    assert "index" in refused("select list_transform(l, lambda e, i: i) from t", "trino")
+
+
+def test_list_select_is_null_out_of_range_and_an_error_for_a_null_index() -> None:
+    assert spark("select list_select(v, x) from t") == (
+        "SELECT CASE WHEN v IS NULL THEN NULL ELSE TRANSFORM(x, __j -> CASE WHEN __j IS NULL THEN "
+        "RAISE_ERROR('list_select: NULLs are not allowed as indices') WHEN __j >= 1 AND __j <= ARRAY_SIZE(v) "
+        "THEN ELEMENT_AT(v, CAST(__j AS INT)) END) END FROM t"
+    )
 
 
 def test_star_replace_is_refused_and_star_exclude_kept() -> None:
@@ -200,18 +238,16 @@ def test_macro_becomes_a_session_function() -> None:
 #: what Trino cannot be given faithfully, and why (Spark takes every view); the datasets run the agent_view chain
 TRINO_REFUSES = {
     "psi_1_correct": "a DuckDB macro",
-    "agent_view": "untyped key-value",
-    **{f"{action}_dataset": "untyped key-value" for action in ("dash", "kick", "tackle", "turn", "turn_neck")},
+    "agent_view": "list_select",
+    **{f"{action}_dataset": "list_select" for action in ("dash", "kick", "tackle", "turn", "turn_neck")},
     "agent_view_oracle": "untyped key-value",
     "belief_context": "untyped key-value",
     "belief_context_oracle": "descending with NULLs last",
     "summary_tuple_leaf_count": "product",
     "world_model": "untyped key-value",
 }
-#: views the Spark dialect refuses: a view that cannot be written faithfully is named here (agent_view and the
-#: datasets, which run its chain on their decision shows, order the believed players with list_grade_up)
-SPARK_REFUSES: dict[str, str] = {name: "list_grade_up" for name in (
-    "agent_view", "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset")}
+#: views the Spark dialect refuses: a view that cannot be written faithfully is named here (none today)
+SPARK_REFUSES: dict[str, str] = {}
 
 #: what must never reach Spark: DuckDB-only syntax or a function Spark reads differently
 UNSAFE_IN_SPARK = {
@@ -221,6 +257,7 @@ UNSAFE_IN_SPARK = {
     "a bare array_position (0 when absent)": re.compile(r"(?<!NULLIF\()ARRAY_POSITION\("),
     "INT128": re.compile(r"INT128"),
     "a DuckDB list_ function": re.compile(r"\bLIST_\w+\("),
+    "grade_up": re.compile(r"GRADE_UP\("),
     # collect_list of CASE WHEN structs (list()) or of CAST(x AS DOUBLE) (product, which skips NULLs too)
     "a bare collect_list (drops NULLs, no order)": re.compile(r"COLLECT_LIST\((?! ?CASE WHEN| ?CAST\()"),
     "round_even": re.compile(r"ROUND_EVEN"),

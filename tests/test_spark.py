@@ -64,22 +64,68 @@ def test_export_writes_each_match_as_a_log_id_partition(short_match_db: Path, ex
 
 
 @pytest.fixture(scope="module")
-def spark_chain(exported: Path, tmp_path_factory: pytest.TempPathFactory):
+def spark():
+    """One local Spark for the module (a JVM takes 20-80 s to start on two shared cores)."""
     pytest.importorskip("pyspark", reason="pyspark is not installed (pip install 'pylogmine[spark]')")
     if shutil.which("java") is None and not os.environ.get("JAVA_HOME"):
         pytest.skip("Spark needs Java 17 (Debian: openjdk-17-jre-headless)")
-    from pylogmine.engines.spark import SparkRunner, new_session
+    from pylogmine.engines.spark import new_session
 
-    spark = new_session(master="local[2]", memory="2g", ansi=True)
-    spark.sparkContext.setLogLevel("ERROR")
-    out = tmp_path_factory.mktemp("spark_out")
+    session = new_session(master="local[2]", memory="2g", ansi=True)
+    session.sparkContext.setLogLevel("ERROR")
     try:
-        runner = SparkRunner(spark)
-        runner.register(exported)
-        built = runner.build(_views(), out)
-        yield out, {b.name: b for b in built}
+        yield session
     finally:
-        spark.stop()
+        session.stop()
+
+
+@pytest.fixture(scope="module")
+def spark_chain(spark, exported: Path, tmp_path_factory: pytest.TempPathFactory):
+    from pylogmine.engines.spark import SparkRunner
+
+    out = tmp_path_factory.mktemp("spark_out")
+    runner = SparkRunner(spark)
+    runner.register(exported)
+    built = runner.build(_views(), out)
+    return out, {b.name: b for b in built}
+
+
+#: DuckDB expressions whose Spark forms are rewrites of the dialect, over random lists with ties and NULLs
+LIST_QUERIES = {
+    "grade_up": "list_grade_up(l)",
+    "grade_up_structs": "list_grade_up(list_transform(l, lambda x, i: struct_pack(a := x % 3, b := -i)))",
+    "sort_structs": "list_transform(list_sort(list_transform(l, lambda x: struct_pack(a := x % 3, b := x))), "
+                    "lambda e: e.b)",
+    "indexed_filter": "list_filter(l, lambda x, i: i % 2 = 1)",
+    "picked": "list_select(l, [3, 1, 0, -1, 9])",
+    "hashed": "hash(id, w, 7, id::bigint * -3, w is null)",
+}
+
+
+@pytest.mark.spark
+def test_list_rewrites_and_hash_on_spark_give_duckdbs_values(spark) -> None:
+    """The rewrites the agent_view chain needs, run on Spark, against DuckDB on the same 300 random rows."""
+    import random
+
+    from pylogmine.dialects import to_dialect
+    from pylogmine.engines.spark import register_functions
+
+    rng = random.Random(11)
+    rows = [(i, None if i % 50 == 7 else [rng.choice([None, *range(6)]) for _ in range(rng.randint(0, 9))],
+             None if i % 9 == 0 else rng.choice(["", "l", "r", "ü→ß", "20200428141309-HELIOS_base_2-vs-null"]))
+            for i in range(300)]
+    con = duckdb.connect()
+    con.execute("create table t (id integer, l integer[], w varchar)")
+    con.executemany("insert into t values (?, ?, ?)", rows)
+    spark.createDataFrame(rows, "id int, l array<int>, w string").createOrReplaceTempView("t")
+    register_functions(spark)
+    sql = "select id, " + ", ".join(f"{e} as {n}" for n, e in LIST_QUERIES.items()) + " from t order by id"
+    want = con.execute(sql).fetchall()
+    got = [tuple(r) for r in spark.sql(to_dialect(sql, "spark")).collect()]
+    assert len(got) == len(want) == 300
+    for name, i in zip(LIST_QUERIES, range(1, len(LIST_QUERIES) + 1)):
+        assert [r[i] for r in got] == [r[i] for r in want], name
+    assert sum(r[1] is None for r in want) == 6 and len({r[-1] for r in want}) == 300
 
 
 @pytest.mark.spark

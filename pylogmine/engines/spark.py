@@ -57,6 +57,20 @@ def new_session(master: str = "local[2]", memory: str = "3g", ansi: bool = True)
     )
 
 
+def register_functions(spark: "SparkSession") -> None:
+    """The functions the Spark dialect calls that Spark lacks: DuckDB's hash() (a Python UDF; the port is checked
+    against the installed DuckDB first, so a DuckDB that hashes otherwise stops here)."""
+    from decimal import Decimal
+
+    from pyspark.sql.types import DecimalType
+
+    from ..dialects import SPARK_HASH
+    from .duckdb_hash import check, duckdb_hash
+
+    check()
+    spark.udf.register(SPARK_HASH, lambda kinds, *values: Decimal(duckdb_hash(kinds, *values)), DecimalType(20, 0))
+
+
 @dataclass(frozen=True)
 class SparkBuilt:
     name: str
@@ -74,6 +88,7 @@ class SparkRunner:
         self.spark = spark
         self.domain = domain if domain is not None else load_domain()
         self.dialect = SparkDialect()
+        register_functions(spark)
 
     def register(self, folder: Path) -> list[str]:
         """Register each table of an export folder (pylogmine.engines.parquet) as a temporary view."""

@@ -3,9 +3,12 @@
     then `{{ perception.chain(domain, visual_only) }}` after import CTEs named agent_state, env_state, log, player_type
     and see_event. With visual_only the observers are joined to see_event (inner), so nothing is computed for a
     show without a visual; the rules are in sql/perception/perception.sql. -#}
+{#- The side enters the hash as its ENUM index (0 for l, 1 for r): DuckDB hashes an ENUM by that index, so the
+    draw is the one it always was, and the arguments are integers and strings, which other engines hash as DuckDB
+    does (pylogmine/engines/duckdb_hash.py). #}
 {%- macro draw(what, seed) -%}
-(cast(hash({{ seed }}, log_id, cycle, stopped, observer_side, observer_unum, object_id, '{{ what }}') as double)
-    / 18446744073709551616.0)
+(cast(hash({{ seed }}, log_id, cycle, stopped, case observer_side when 'l' then 0 when 'r' then 1 end, observer_unum,
+    object_id, '{{ what }}') as double) / 18446744073709551616.0)
 {%- endmacro %}
 {%- macro fade_p(d, far, too_far) -%}
 (case

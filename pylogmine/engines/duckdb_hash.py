@@ -1,0 +1,105 @@
+"""DuckDB's hash() of a row of values, in Python, so another engine can draw the same pseudo-random numbers.
+
+The perception views draw whether an object's team, number or velocity reaches an observer from
+hash(seed, log, show, observer, object, what) / 2^64 (sql/macros/perception.sql). Spark has no such function (its
+hash() is a 32-bit Murmur3 of other bytes), so the Spark dialect calls this one as a Python UDF
+(pylogmine.engines.spark registers it), told each argument's Spark type, which the templates keep equal to
+DuckDB's: an integer of up to 32 bits, a BIGINT, a string, a boolean or a double (never an ENUM, which DuckDB hashes
+by its index: the templates write the index).
+
+After DuckDB's src/common/types/hash.cpp and vector_hash.cpp: an integer is MurmurHash64 of its unsigned bits (32
+for INTEGER and narrower, 64 for BIGINT), a string the Murmur-style mix of its UTF-8 bytes in little-endian 8-byte
+blocks, NULL a constant, and the columns combine left to right. `check()` compares this port with the installed
+DuckDB, so a DuckDB that changed its hash is an error, not a different draw.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from typing import Any, Optional
+
+_MASK = (1 << 64) - 1
+_MUL = 0xD6E8FEB86659FD93
+_NULL_HASH = 0xBF58476D1CE4E5B9
+#: Spark's typeof() names of the types hashed as a 32-bit integer
+_INT32 = ("tinyint", "smallint", "int")
+
+
+def murmur64(x: int) -> int:
+    x ^= x >> 32
+    x = (x * _MUL) & _MASK
+    x ^= x >> 32
+    x = (x * _MUL) & _MASK
+    return x ^ (x >> 32)
+
+
+def hash_bytes(data: bytes) -> int:
+    """DuckDB's hash of a string's bytes."""
+    h = 0xE17A1465 ^ ((len(data) * 0xC6A4A7935BD1E995) & _MASK)
+    for start in range(0, len(data), 8):
+        h ^= int.from_bytes(data[start:start + 8], "little")  # the last block zero-padded
+        h = (h * _MUL) & _MASK
+    return murmur64(h)
+
+
+def hash_value(kind: str, value: Any) -> int:
+    """DuckDB's hash of one value whose Spark type name (typeof()) is `kind`."""
+    if value is None:
+        return _NULL_HASH
+    if kind in _INT32 or kind == "boolean":
+        return murmur64(int(value) & 0xFFFFFFFF)
+    if kind == "bigint":
+        return murmur64(int(value) & _MASK)
+    if kind == "string":
+        return hash_bytes(str(value).encode("utf-8"))
+    if kind == "double":
+        value = 0.0 if value == 0 else float("nan") if math.isnan(value) else float(value)
+        return murmur64(struct.unpack("<Q", struct.pack("<d", value))[0])
+    raise ValueError(f"hash() of a {kind}: not hashed as DuckDB does (integers, strings, booleans, doubles only)")
+
+
+def duckdb_hash(kinds: str, *values: Any) -> int:
+    """DuckDB's hash(v1, v2, ...): `kinds` names the values' types, comma-separated (Spark's typeof())."""
+    names = kinds.split(",")
+    if len(names) != len(values):
+        raise ValueError(f"hash(): {len(values)} values but the types {kinds}")
+    h: Optional[int] = None
+    for kind, value in zip(names, values):
+        v = hash_value(kind, value)
+        if h is None:
+            h = v
+        else:
+            h ^= h >> 32
+            h = ((h * _MUL) & _MASK) ^ v
+    if h is None:
+        raise ValueError("hash() of no values")
+    return h
+
+
+#: values whose hash the port must give as the installed DuckDB does (each kind, NULL, a negative INTEGER, strings
+#: around the 8- and 12-byte boundaries of DuckDB's inlined strings, a non-ASCII one)
+CHECKS: tuple[tuple[str, str, tuple[Any, ...]], ...] = (
+    ("1::integer, NULL::integer, -7::integer", "int,int,int", (1, None, -7)),
+    ("-7::bigint, 9007199254740993::bigint", "bigint,bigint", (-7, 9007199254740993)),
+    ("'', 'l', 'abcdefgh', 'abcdefghijkl', 'abcdefghijklm'", "string,string,string,string,string",
+     ("", "l", "abcdefgh", "abcdefghijkl", "abcdefghijklm")),
+    ("'20200428141309-HELIOS_base_2-vs-null', 'ü→ß'", "string,string", ("20200428141309-HELIOS_base_2-vs-null", "ü→ß")),
+    ("true, false, -0.0::double, 1.5::double", "boolean,boolean,double,double", (True, False, -0.0, 1.5)),
+    ("17::tinyint, -3::smallint, 'x'", "tinyint,smallint,string", (17, -3, "x")),
+)
+
+
+def check() -> None:
+    """Raise if the installed DuckDB hashes any of CHECKS otherwise than this port."""
+    import duckdb
+
+    con = duckdb.connect()
+    for sql, kinds, values in CHECKS:
+        want = con.execute(f"select hash({sql})").fetchone()[0]
+        got = duckdb_hash(kinds, *values)
+        if want != got:
+            raise RuntimeError(
+                f"DuckDB {duckdb.__version__} hashes ({sql}) to {want}, pylogmine's port to {got}: the perception "
+                "draws on another engine would differ"
+            )
