@@ -20,12 +20,12 @@ import pytest
 from pylogmine.engines.parquet import RAW_TABLES, export_parquet
 
 
-#: the views behind the construct classes, with what they need (compared too): ASOF (executed_action), the symbol
-#: levels and segments (action_symbol), lateral range, len and column subscripts (taxonomy_edge), recursion
-#: (taxonomy_closure). agent_view (list_position, filtered and sorted lists of structs) adds 2-8 minutes of a cold JVM
-#: on two shared cores: PYLOGMINE_SPARK_VIEWS=agent_view,kick_dataset or =all adds it, and benchmarks/spark.py
-#: compares every view.
-DEFAULT_VIEWS = ("executed_action", "action_symbol", "taxonomy_edge", "taxonomy_closure")
+#: the views behind the construct classes, with what they need (compared too): ASOF (executed_action, see_event),
+#: the symbol levels and segments (action_symbol), lateral range, len and column subscripts (taxonomy_edge),
+#: recursion (taxonomy_closure), DuckDB's hash (sighting), grade_up, list_select, sorted lists of structs and indexed
+#: lambdas (agent_view), and a dataset's chain on its decision shows (kick_dataset; the other four datasets are the
+#: same blueprint: PYLOGMINE_SPARK_VIEWS=all adds them and every other view, benchmarks/spark.py times them)
+DEFAULT_VIEWS = ("executed_action", "action_symbol", "taxonomy_edge", "taxonomy_closure", "agent_view", "kick_dataset")
 
 
 def _views() -> list[str]:
@@ -141,5 +141,7 @@ def test_view_on_spark_gives_duckdbs_rows(view: str, spark_chain, short_match_db
     assert parity.columns_equal, f"{view}: the columns differ"
     assert (parity.rows, parity.only_here, parity.only_there) == (parity.other_rows, 0, 0), parity
     assert parity.rows == built[view].rows
-    if view in ("executed_action", "perception", "agent_view", "action_symbol", "taxonomy_closure"):
+    if view in ("executed_action", "perception", "sighting", "agent_view", "action_symbol", "taxonomy_closure"):
         assert parity.rows > 100  # a comparison of two empty relations proves nothing
+    if view == "kick_dataset":
+        assert parity.rows > 10

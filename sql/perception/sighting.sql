@@ -79,10 +79,16 @@ following as (
     where sighting_no is not null
 ),
 
+-- joined on, not using, the keys: Spark lists a using join's keys first in n.*
 final as (
     select n.* exclude (looks), f.next_sighting_no,
     from numbered as n
-    left join following as f using (log_id, observer_side, observer_unum, object_id, sighting_no)
+    left join following as f
+        on f.log_id = n.log_id
+        and f.observer_side = n.observer_side
+        and f.observer_unum = n.observer_unum
+        and f.object_id = n.object_id
+        and f.sighting_no = n.sighting_no
 )
 
 select * from final
