@@ -6,8 +6,11 @@ under `[]`, `array_position` answers 0 for "absent", `collect_list` drops NULLs 
 join, ...). A construct with no faithful translation is refused with a ViewError that names the view and the
 construct; a translation that would silently compute something else is a bug.
 
-The templates stay DuckDB-first. One reading convention makes them translatable: `len(x)` is the length of a
-list (DuckDB also accepts a string there; write `length(s)` for strings).
+The templates stay DuckDB-first. Reading conventions make them translatable without types: `len(x)` is the
+length of a list (DuckDB also accepts a string there; write `length(s)` for strings); a list of structs that
+list_sort or list_grade_up orders is built in the call (struct_pack in list_transform, list() or a literal), so the
+rewrite sees the fields whose NULLs Spark would sort first; hash() takes integers, strings, booleans and doubles,
+never an ENUM (DuckDB hashes an ENUM by its index: write the index).
 
 Spark is checked against DuckDB row for row (tests marked `spark`); Trino's rewrites follow its documentation and
 are not run against an engine here.
@@ -490,9 +493,10 @@ class SparkDialect(_PortableDialect):
     def note(self, node: exp.Expression) -> None:
         # list_sort and list_grade_up of structs sort on each field with its NULLs last (Spark: first): the
         # rewrite needs the field names, which the DuckDB tree shows before the argument is rewritten
-        if isinstance(node, exp.ArraySort) or _is_function(node, "list_grade_up", "grade_up"):
-            node.meta["element_fields"] = _element_fields(node.this if isinstance(node, exp.ArraySort)
-                                                          else node.expressions[0])
+        if isinstance(node, exp.ArraySort):
+            node.meta["element_fields"] = _element_fields(node.this)
+        elif _is_function(node, "list_grade_up", "grade_up") and node.expressions:
+            node.meta["element_fields"] = _element_fields(node.expressions[0])
 
     def rewrite(self, node: exp.Expression, view: str) -> Optional[exp.Expression]:
         done = super().rewrite(node, view)
@@ -570,8 +574,8 @@ class SparkDialect(_PortableDialect):
         # UDF the runner registers, told each argument's type: DuckDB hashes an INTEGER and a BIGINT differently
         if not node.expressions:
             raise self.refuse(view, "hash() of no values")
-        kinds = exp.Anonymous(this="CONCAT_WS", expressions=[exp.Literal.string(",")] + [
-            exp.Anonymous(this="TYPEOF", expressions=[arg.copy()]) for arg in node.expressions])
+        kinds = exp.Array(expressions=[exp.Anonymous(this="TYPEOF", expressions=[arg.copy()])
+                                       for arg in node.expressions])
         return exp.Anonymous(this=SPARK_HASH, expressions=[kinds] + [arg.copy() for arg in node.expressions])
 
     def _indexed(self, node: exp.Expression, view: str) -> exp.Expression:

@@ -206,6 +206,14 @@ def test_list_select_is_null_out_of_range_and_an_error_for_a_null_index() -> Non
     )
 
 
+def test_hash_is_duckdbs_told_each_arguments_type() -> None:
+    # Spark's hash() is another function: DuckDB's, ported (pylogmine.engines.duckdb_hash), as a UDF
+    assert spark("select hash(1, a, 'x') from t") == (
+        "SELECT PYLOGMINE_DUCKDB_HASH(ARRAY(TYPEOF(1), TYPEOF(a), TYPEOF('x')), 1, a, 'x') FROM t"
+    )
+    assert "hash" in refused("select hash(1, a) from t", "trino")
+
+
 def test_star_replace_is_refused_and_star_exclude_kept() -> None:
     assert "* replace" in refused("select * replace (x + 1 as x) from t")
     assert " ".join(spark("select * exclude (x) from t").split()) == "SELECT * EXCEPT (x) FROM t"
@@ -238,6 +246,9 @@ def test_macro_becomes_a_session_function() -> None:
 #: what Trino cannot be given faithfully, and why (Spark takes every view); the datasets run the agent_view chain
 TRINO_REFUSES = {
     "psi_1_correct": "a DuckDB macro",
+    # the perception draws: Trino's hash functions are others than DuckDB's
+    "perception": "hash",
+    "sighting": "hash",
     "agent_view": "list_select",
     **{f"{action}_dataset": "list_select" for action in ("dash", "kick", "tackle", "turn", "turn_neck")},
     "agent_view_oracle": "untyped key-value",

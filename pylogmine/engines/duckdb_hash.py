@@ -3,7 +3,7 @@
 The perception views draw whether an object's team, number or velocity reaches an observer from
 hash(seed, log, show, observer, object, what) / 2^64 (sql/macros/perception.sql). Spark has no such function (its
 hash() is a 32-bit Murmur3 of other bytes), so the Spark dialect calls this one as a Python UDF
-(pylogmine.engines.spark registers it), told each argument's Spark type, which the templates keep equal to
+(pylogmine.engines.spark registers it), told each argument's Spark type (an array of typeof()), which the templates keep equal to
 DuckDB's: an integer of up to 32 bits, a BIGINT, a string, a boolean or a double (never an ENUM, which DuckDB hashes
 by its index: the templates write the index).
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import struct
-from typing import Any, Optional
+from typing import Any, Optional, Sequence
 
 _MASK = (1 << 64) - 1
 _MUL = 0xD6E8FEB86659FD93
@@ -59,11 +59,11 @@ def hash_value(kind: str, value: Any) -> int:
     raise ValueError(f"hash() of a {kind}: not hashed as DuckDB does (integers, strings, booleans, doubles only)")
 
 
-def duckdb_hash(kinds: str, *values: Any) -> int:
-    """DuckDB's hash(v1, v2, ...): `kinds` names the values' types, comma-separated (Spark's typeof())."""
-    names = kinds.split(",")
+def duckdb_hash(kinds: Sequence[str], *values: Any) -> int:
+    """DuckDB's hash(v1, v2, ...): `kinds` names the values' types (Spark's typeof())."""
+    names = list(kinds)
     if len(names) != len(values):
-        raise ValueError(f"hash(): {len(values)} values but the types {kinds}")
+        raise ValueError(f"hash(): {len(values)} values but the types {', '.join(names)}")
     h: Optional[int] = None
     for kind, value in zip(names, values):
         v = hash_value(kind, value)
@@ -78,7 +78,8 @@ def duckdb_hash(kinds: str, *values: Any) -> int:
 
 
 #: values whose hash the port must give as the installed DuckDB does (each kind, NULL, a negative INTEGER, strings
-#: around the 8- and 12-byte boundaries of DuckDB's inlined strings, a non-ASCII one)
+#: around the 8- and 12-byte boundaries of DuckDB's inlined strings, a non-ASCII one): DuckDB's SQL, the Spark
+#: types comma-separated, the values
 CHECKS: tuple[tuple[str, str, tuple[Any, ...]], ...] = (
     ("1::integer, NULL::integer, -7::integer", "int,int,int", (1, None, -7)),
     ("-7::bigint, 9007199254740993::bigint", "bigint,bigint", (-7, 9007199254740993)),
@@ -97,7 +98,7 @@ def check() -> None:
     con = duckdb.connect()
     for sql, kinds, values in CHECKS:
         want = con.execute(f"select hash({sql})").fetchone()[0]
-        got = duckdb_hash(kinds, *values)
+        got = duckdb_hash(kinds.split(","), *values)
         if want != got:
             raise RuntimeError(
                 f"DuckDB {duckdb.__version__} hashes ({sql}) to {want}, pylogmine's port to {got}: the perception "

@@ -7,6 +7,8 @@ computed once instead of once per view downstream (chaining cached views instead
 of broadcast memory on two cores). DuckDB reads the output with read_parquet.
 
 pyspark is an optional extra (`pip install 'pylogmine[spark]'`) and needs Java 17 (Debian: openjdk-17-jre-headless).
+The runner registers the functions the Spark SQL calls and Spark lacks (`register_functions`: DuckDB's hash(), a
+Python UDF whose workers import pylogmine).
 """
 
 from __future__ import annotations
@@ -40,8 +42,14 @@ def new_session(master: str = "local[2]", memory: str = "3g", ansi: bool = True)
 
     if shutil.which("java") is None and not os.environ.get("JAVA_HOME"):
         raise SparkUnavailable("Spark needs Java 17 (Debian: apt-get install openjdk-17-jre-headless)")
+    builder = SparkSession.builder
+    if master.startswith("local") and not os.environ.get("PYSPARK_PYTHON"):
+        # the hash UDF's Python workers: this interpreter, which has pylogmine, not whatever python3 PATH finds
+        import sys
+
+        builder = builder.config("spark.pyspark.python", sys.executable)
     return (
-        SparkSession.builder.master(master)
+        builder.master(master)
         .appName("pylogmine")
         .config("spark.driver.memory", memory)
         .config("spark.ui.enabled", "false")
