@@ -37,10 +37,10 @@ TARGETS = "targets: <= 28 s CPU (1.5x the chain before the world model), then <=
 
 
 class TimedConnection:
-    """The build's connection, with every statement timed: a one-match build computes each relation it needs as a
-    temp table (`create ... temp table "__build_<name>"`) and copies a stored table's rows in (`insert into
-    <name>`), so the statements say which relation the seconds went to; the commits (where DuckDB writes the rows)
-    and all other statements (creating the relations, the catalog queries) are counted apart."""
+    """The build's connection, with every statement timed: a one-match build computes each view it needs as a temp
+    table (`create ... temp table "__build_<name>"`) and each stored table's rows into it (`insert into <name>`), so
+    the statements say which relation the seconds went to; the commits (where DuckDB writes the rows) and all other
+    statements (creating the relations, the catalog queries) are counted apart."""
 
     _COMPUTE = re.compile(r'^create or replace temp table "' + re.escape(_TEMP) + r'(\w+)"')
     _STORE = re.compile(r"^insert into (?:\w+\.)?(\w+) by name")
@@ -83,20 +83,20 @@ def stored_mb(con, name: str) -> float:
 
 
 def print_relations(relations: dict[str, dict[str, Any]]) -> None:
-    """Stored tables first (their own query and the copy into the table), then the views only the build computes."""
-    print(f"  {'stored table':18s} {'rows':>9s} {'CPU s':>7s} {'wall s':>7s} {'(store':>7s} {'CPU s)':>7s} {'MB':>7s}")
+    """Stored tables first (their query and the writing of their rows), then the views only the build computes."""
+    print(f"  {'stored table':18s} {'rows':>9s} {'CPU s':>7s} {'wall s':>7s} {'MB':>7s}")
     for name, r in relations.items():
         if r["stored"]:
-            cpu = r.get("compute_cpu", 0.0) + r.get("store_cpu", 0.0)
-            wall = r.get("compute_wall", 0.0) + r.get("store_wall", 0.0)
-            print(f"  {name:18s} {r['rows']:>9,} {cpu:7.2f} {wall:7.2f} {'':>7s} {r.get('store_cpu', 0.0):7.2f} "
-                  f"{r['mb']:7.1f}")
+            print(f"  {name:18s} {r['rows']:>9,} {spent(r, 'cpu'):7.2f} {spent(r, 'wall'):7.2f} {r['mb']:7.1f}")
     print(f"  {'view (not stored)':18s} {'':>9s} {'CPU s':>7s} {'wall s':>7s}")
     for name, r in relations.items():
         if not r["stored"]:
-            cpu = r.get("compute_cpu", 0.0) + r.get("store_cpu", 0.0)
-            wall = r.get("compute_wall", 0.0) + r.get("store_wall", 0.0)
-            print(f"  {name:18s} {'':>9s} {cpu:7.2f} {wall:7.2f}")
+            print(f"  {name:18s} {'':>9s} {spent(r, 'cpu'):7.2f} {spent(r, 'wall'):7.2f}")
+
+
+def spent(relation: dict[str, Any], what: str) -> float:
+    """CPU or wall seconds of a relation: its query and the copy of its rows into the table, as the build ran them."""
+    return relation.get(f"compute_{what}", 0.0) + relation.get(f"store_{what}", 0.0)
 
 
 def main() -> None:

@@ -4,7 +4,8 @@ A `view` is created as a view. A `table, incremental by log_id` is stored rows u
 `select * from kick_dataset` in the duckdb shell reads them; it is filled one match at a time (the match's
 raw rows in, that match's rows out), so a build's memory does not grow with the league. Within one match each
 view the tables need is computed once, as a temp table the next ones read (executed_action feeds action_target and
-action_symbol), and the match's rows of every stale table are replaced in one transaction.
+action_symbol), a table's rows go straight into it (sighting, read back by belief_context), and the match's rows
+of every stale table are replaced in one transaction.
 
 What is fresh is recorded the way SQLMesh fingerprints models: `rendered_view` holds per relation the hash of
 its rendered SQL, a fingerprint of that SQL and the fingerprints of everything it reads, the domain's hash and
@@ -424,8 +425,8 @@ def _chain(built: Plan, due: list[str]) -> list[str]:
 def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, ingested_at: Any,
                  due: list[str], order: list[str], steps: Steps, on_done: Callable[[str, int], None]) -> None:
     """One match's rows of the tables in `due`, each view of `order` (their chain) computed once, in one
-    transaction; each view is a step of its stage (a table's: half computing, half storing), the commit one of
-    "commit"."""
+    transaction; each view is one query and one step of its stage (a table's rows go straight into it), the
+    commit one of "commit"."""
     views = built.by_name
     targets = set(due)
     needed = set(order)
@@ -433,9 +434,9 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
     lit = _literal(log_id)
 
     def resolve(ref: str) -> str:
-        if ref in needed:
+        if ref in needed and ref not in targets:
             return f'temp.main."{_TEMP}{ref}"'
-        if ref in RAW_TABLES or ref in built.per_log:  # raw rows, or a table already fresh for this match
+        if ref in RAW_TABLES or ref in built.per_log:  # raw rows, or a table's rows of this match (fresh or new)
             return f"(select * from {views[ref].qualified if ref in views else ref} where log_id = {lit})"
         return views[ref].qualified if ref in views else ref
 
@@ -443,10 +444,13 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
     try:
         for name in order:
             view = views[name]
-            share = 0.5 if name in targets else 1.0
             try:
-                steps.run(name, f'create or replace temp table "{_TEMP}{name}" as {view.resolve(resolve)}',
-                          share=share)
+                if name in targets:  # its rows go straight into the table, where the views after it read them
+                    con.execute(f"delete from {view.qualified} where log_id = ?", [log_id])
+                    inserted = steps.run(name, f"insert into {view.qualified} by name {view.resolve(resolve)}")
+                    rows = inserted.fetchone()[0]
+                else:
+                    steps.run(name, f'create or replace temp table "{_TEMP}{name}" as {view.resolve(resolve)}')
             except duckdb.Error as error:
                 raise ViewError(f"view {name}, match {log_id}: {error}") from error
             for ref in view.refs:
@@ -455,10 +459,6 @@ def _build_match(con: duckdb.DuckDBPyConnection, built: Plan, log_id: str, inges
                     if consumers[ref] == 0 and ref not in targets:
                         con.execute(f'drop table temp.main."{_TEMP}{ref}"')
             if name in targets:
-                con.execute(f"delete from {view.qualified} where log_id = ?", [log_id])
-                steps.run(name, f'insert into {view.qualified} by name select * from temp.main."{_TEMP}{name}"',
-                          share=share)
-                rows = con.execute(f'select count(*) from temp.main."{_TEMP}{name}"').fetchone()[0]
                 con.execute("delete from built_log where name = ? and log_id = ?", [name, log_id])
                 con.execute("insert into built_log values (?, ?, ?, ?, ?, current_timestamp)",
                             [name, log_id, ingested_at, built.fingerprints[name], rows])

@@ -5,8 +5,8 @@
 - `mine` (file mode) and `summarize` (file mode, every method) report their real stages, each first at 0 of its
   total, never backwards, ending at its total: the lines read, one step per query of a pattern length, one step
   per greedy pick, the patterns counted on demand;
-- ingest reports each match read, parsed and written; a build one stage per view computed (matches, a stored
-  table's half computed and half stored) and its commits;
+- ingest reports each match read, parsed and written; a build one stage per view computed (matches: a stored
+  table's rows go straight into it, one query) and its commits;
 - the commands draw bars on stderr when it is a terminal (a pseudo-terminal here), and print nothing extra when it
   is not (a pipe): `mine`, `summarize` (also with --json), `build`, and `ingest` of a JSONL match.
 """
@@ -208,8 +208,8 @@ def test_a_build_reports_each_view_of_each_match_and_the_commits(league_db: Path
     assert seen.stages()[0] == "views" and seen.stages()[-1] == "commit"
     assert {s: t for s, t in totals.items() if s != "views"} == {s: 2 for s in seen.stages()[1:]}
     assert "executed_action" in totals  # a view the table reads is a stage of its own
-    # a stored table's match: half once computed, whole once stored
-    assert [d for d, _t in seen.of("action_symbol") if d * 2 == int(d * 2)] == [0, 0.5, 1.0, 1.5, 2.0]
+    # a stored table's match is one step: computed and stored by one query
+    assert [d for d, _t in seen.of("action_symbol") if d == int(d)] == [0, 1.0, 2.0]
     assert [d for d, _t in seen.of("commit")] == [0, 1.0, 2.0]
 
 

@@ -6,6 +6,9 @@
     and who is nearest the ball are computed among those). The omniscient version of the same columns is
     belief_context_oracle. #}
 {%- import 'macros/world_model.sql' as wm %}
+{%- macro known(o) -%}
+({{ o }}.team_known and {{ wm.column(domain, o, 'x') }} is not null)
+{%- endmacro %}
 with
 
 own_frame as (select * from {{ ref('own_frame') }}),
@@ -26,17 +29,7 @@ own as (
 
 {{ wm.believed(domain, 'own_frame') }},
 
--- the believed ball, and the believed players of each team whose team the agent knew and where it saw them
-believed as (
-    select
-        *,
-        list_filter(objects, lambda o: o.k = 0)[1] as ball,
-        list_filter(objects, lambda o: o.k > 0 and o.team_known and {{ wm.column(domain, 'o', 'x') }} is not null)
-            as players,
-    from wm_latest
-),
-
--- the teammates nearest first
+-- the believed players of each team whose team the agent knew and where it saw them, teammates nearest first
 believed_players as (
     select
         log_id,
@@ -44,23 +37,42 @@ believed_players as (
         stopped,
         side,
         unum,
-        -- the believed ball counts only where the agent also believes in a player (what this view has always given:
-        -- its ball and players were joined on a key the rows without players lack)
+        own_x,
+        own_y,
+        own_face,
+        {%- if domain.perception.world_model.ball_dead_reckoning %}
+        ball_decay,
+        {%- endif %}
+        ball,
+        {%- for team in ['teammates', 'opponents'] %}
+        {% if team == 'teammates' %}list_sort({% endif %}list_transform(
+            list_filter({{ team }}, lambda o: {{ known('o') }}),
+            lambda o: struct_pack(
+                d := {{ wm.column(domain, 'o', 'distance') }},
+                x := {{ wm.column(domain, 'o', 'x') }},
+                y := {{ wm.column(domain, 'o', 'y') }}
+            )
+        ){% if team == 'teammates' %}){% endif %} as {{ team }},
+        {%- endfor %}
+    from wm_latest
+),
+
+-- the believed ball counts only where the agent also believes in a player (what this view has always given: its
+-- ball and its players were joined on a key the rows without players lack)
+believed_ball as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        side,
+        unum,
+        teammates,
+        opponents,
         {%- for name in ['seen', 'x', 'y', 'vx', 'vy'] %}
-        case when len(players) > 0 then {{ wm.column(domain, 'ball', name) }} end
+        case when len(teammates) + len(opponents) > 0 then {{ wm.column(domain, 'ball', name) }} end
             as ball_{{ 'visible' if name == 'seen' else name }},
         {%- endfor %}
-        list_sort(list_transform(list_filter(players, lambda o: {{ wm.is_teammate('o') }}), lambda o: struct_pack(
-            d := {{ wm.column(domain, 'o', 'distance') }},
-            x := {{ wm.column(domain, 'o', 'x') }},
-            y := {{ wm.column(domain, 'o', 'y') }}
-        ))) as teammates,
-        list_transform(list_filter(players, lambda o: not {{ wm.is_teammate('o') }}), lambda o: struct_pack(
-            d := {{ wm.column(domain, 'o', 'distance') }},
-            x := {{ wm.column(domain, 'o', 'x') }},
-            y := {{ wm.column(domain, 'o', 'y') }}
-        )) as opponents,
-    from believed
+    from believed_players
 ),
 
 -- each believed teammate's distance to its nearest believed opponent: how closely it is marked
@@ -82,7 +94,7 @@ marked as (
         list_min(list_transform(
             coalesce(p.opponents, []), lambda o: sqrt(power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2))
         )) as opponent_ball_dist,
-    from believed_players as p
+    from believed_ball as p
 ),
 
 final as (

@@ -57,11 +57,6 @@ av_own as (
         and v.unum = o.unum
 ),
 
-av_believed as (
-    select *, list_filter(objects, lambda o: o.k = 0)[1] as ball,
-    from wm_latest
-),
-
 av_ball as (
     select
         log_id,
@@ -74,7 +69,7 @@ av_ball as (
         {%- for f in feats %}
         {{ wm.column(domain, 'ball', f.column) }} as s_ball_{{ f.name }},
         {%- endfor %}
-    from av_believed
+    from wm_latest
     where ball is not null
 ),
 
@@ -92,28 +87,8 @@ av_goals as (
     group by log_id, cycle, stopped, observer_side, observer_unum
 ),
 
--- the players the agent believes in (those whose team it knew), with each world_model column the slots read
-av_players as (
-    select
-        log_id,
-        cycle,
-        stopped,
-        side,
-        unum,
-        list_transform(
-            list_filter(objects, lambda o: o.k > 0 and o.team_known),
-            lambda o: struct_pack(
-                teammate := {{ wm.is_teammate('o') }},
-                unum := case when o.unum_known then {{ wm.column(domain, 'o', 'object_unum') }} end,
-                {%- for name in (['age', 'distance'] + feats | map(attribute='column') | list) | unique %}
-                {{ name }} := {{ wm.column(domain, 'o', name) }}{{ ',' if not loop.last }}
-                {%- endfor %}
-            )
-        ) as players,
-    from wm_latest
-),
-
--- by team, as lists sorted most recently seen first (`recency`; ties: nearer first, then the other fields)
+-- the players the agent believes in (those whose team it knew), by team, as lists sorted most recently seen first
+-- (`recency`; ties: nearer first, then the other fields); each world_model column the slots read computed once
 av_slots as (
     select
         log_id,
@@ -123,7 +98,12 @@ av_slots as (
         unum,
         {%- for kind, tag in kinds %}
         list_sort(list_transform(
-            list_filter(players, lambda p: {% if kind == 'opponent' %}not {% endif %}p.teammate),
+            list_transform(list_filter({{ kind }}s, lambda o: o.team_known), lambda o: struct_pack(
+                unum := case when o.unum_known then {{ wm.column(domain, 'o', 'object_unum') }} end,
+                {%- for name in (['age', 'distance'] + feats | map(attribute='column') | list) | unique %}
+                {{ name }} := {{ wm.column(domain, 'o', name) }}{{ ',' if not loop.last }}
+                {%- endfor %}
+            )),
             lambda p: struct_pack(
                 recency := p.age * 1000.0 + coalesce(p.distance, 999.0),
                 near := coalesce(p.distance, 1.0e9),
@@ -135,43 +115,31 @@ av_slots as (
             )
         )) as {{ tag }}_by_recency,
         {%- endfor %}
-    from av_players
+    from wm_latest
 ),
 
--- the order by believed distance as positions in the recency order, nearest first: ties keep the recency order,
--- which is sorting by distance and then by every other field
+-- the same players nearest first (ties: by every other field, as above)
 av_orders as (
     select
         *,
         {%- for kind, tag in kinds %}
         len({{ tag }}_by_recency) as {{ tag }}_count,
-        list_grade_up(list_transform({{ tag }}_by_recency, lambda e, i: struct_pack(near := e.near, i := i)))
-            as {{ tag }}_nearest,
+        list_sort(list_transform({{ tag }}_by_recency, lambda e: struct_pack(k := e.near, v := e))) as {{ tag }}_by_distance,
         {%- endfor %}
     from av_slots
 ),
 
 -- one list per slot field and order (scalar lists index cheaply), and where each known uniform number sits
-av_recency as (
-    select
-        *,
-        {%- for kind, tag in kinds %}
-        {%- for f in ['unum'] + slot_fields %}
-        list_transform({{ tag }}_by_recency, lambda e: e.{{ f }}) as {{ tag }}_recency_{{ f }},
-        {%- endfor %}
-        {%- endfor %}
-    from av_orders
-),
-
 av_fields as (
     select
         *,
         {%- for kind, tag in kinds %}
         {%- for f in ['unum'] + slot_fields %}
-        list_select({{ tag }}_recency_{{ f }}, {{ tag }}_nearest) as {{ tag }}_distance_{{ f }},
+        list_transform({{ tag }}_by_recency, lambda e: e.{{ f }}) as {{ tag }}_recency_{{ f }},
+        list_transform({{ tag }}_by_distance, lambda e: e.v.{{ f }}) as {{ tag }}_distance_{{ f }},
         {%- endfor %}
         {%- endfor %}
-    from av_recency
+    from av_orders
 ),
 
 av_picked as (

@@ -2,7 +2,8 @@
     at which a visual arrived, where only those rows can be seen): {% import 'macros/perception.sql' as perception %},
     then `{{ perception.chain(domain, visual_only) }}` after import CTEs named agent_state, env_state, log, player_type
     and see_event. With visual_only the observers are joined to see_event (inner), so nothing is computed for a
-    show without a visual; the rules are in sql/perception/perception.sql. -#}
+    show without a visual, and see_event's columns visual_no and visual_steps (which sighting numbers it with) are
+    passed on; the rules are in sql/perception/perception.sql. -#}
 {%- macro draw(what, seed) -%}
 (cast(hash({{ seed }}, log_id, cycle, stopped, observer_side, observer_unum, object_id, '{{ what }}') as double)
     / 18446744073709551616.0)
@@ -63,6 +64,8 @@ fade as (
         o.protocol >= {{ p.player_type_lengths_from }} and t.id is not null as type_lengths,
         {%- if visual_only %}
         true as visual,
+        v.visual_no,
+        v.visual_steps,
         {%- else %}
         v.log_id is not null as visual,
         {%- endif %}
@@ -226,6 +229,10 @@ pairs as (
         o.observer_x + o.focus_dist * cos(radians(o.face_global + o.focus_dir)) as focus_x,
         o.observer_y + o.focus_dist * sin(radians(o.face_global + o.focus_dir)) as focus_y,
         o.visual,
+        {%- if visual_only %}
+        o.visual_no,
+        o.visual_steps,
+        {%- endif %}
         case when b.object_class = 'ball' then o.ball_max_observation else o.player_max_observation end
             as max_observation,
         o.ball_vel_far,
@@ -371,6 +378,10 @@ perceived as (
         view_quality,
         protocol,
         visual,
+        {%- if visual_only %}
+        visual_no,
+        visual_steps,
+        {%- endif %}
         seen,
         team_known,
         unum_known,

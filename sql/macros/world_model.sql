@@ -4,11 +4,12 @@
         {{ wm.believed(domain, 'keys') }}
     after import CTEs named sighting, match_param and agent_state; `keys` is a CTE of own_frame rows (log_id, cycle,
     stopped, side, unum, x, y, face: the shows to say it at; a dataset passes only its decision shows). The CTEs it
-    adds are prefixed wm_; the last, wm_latest, has the key's columns, own_x, own_y, own_face and `objects`, one
-    struct per object of world_model's rows at that show (k, cycle and stopped of the last sighting, distance (the
-    reported one), x, y, vx, vy, team_known, unum_known as then); `wm.column(domain, 'o', name)` is the world_model
-    column `name` of such an object `o` at the key's show (seen, age, dead reckoning, distance and direction from
-    the observer's position and face there), in a lambda over the list or on an unnested row alike.
+    adds are prefixed wm_; the last, wm_latest, has the key's columns, own_x, own_y, own_face, `ball` and the lists
+    `teammates` and `opponents`: one struct per object of world_model's rows at that show (k, cycle and stopped of
+    the last sighting, distance (the reported one), x, y, vx, vy, team_known, unum_known as then; `ball` NULL when it
+    has not seen it); `wm.column(domain, 'o', name)` is the world_model column `name` of such an object `o` at the
+    key's show (seen, age, dead reckoning, distance and direction from the observer's position and face there), in a
+    lambda over a list or on an unnested row alike.
 
     How: what an observer remembers only changes at a show where it saw something, so the lists are made at those
     shows only (wm_snapshot: every sighting, ball or player, repeated at each such show of the observer until it sees
@@ -78,8 +79,8 @@ wm_sight as (
         log_id,
         observer_side,
         observer_unum,
-        sighting_no,
-        next_sighting_no,
+        visual_no,
+        next_visual_no,
         cycle,
         stopped,
         cast(cycle as bigint) * 1000000 + stopped as show_key,
@@ -92,12 +93,12 @@ wm_sight as (
         team_known,
         unum_known,
     from sighting
-    where sighting_no is not null
+    where object_kind <> 'goal'
 ),
 
--- per observer, its shows with a sighting (their sighting_no)
+-- per observer, its shows with a sighting (their visual_no)
 wm_shows as (
-    select distinct log_id, observer_side, observer_unum, show_key, sighting_no as j,
+    select distinct log_id, observer_side, observer_unum, show_key, visual_no as j,
     from wm_sight
 ),
 
@@ -118,7 +119,7 @@ wm_snapshot as (
         log_id,
         observer_side,
         observer_unum,
-        unnest(range(sighting_no, next_sighting_no)) as j,
+        unnest(range(visual_no, next_visual_no)) as j,
         struct_pack(
             k := k,
             cycle := cycle,
@@ -134,8 +135,17 @@ wm_snapshot as (
     from wm_sight
 ),
 
+-- the snapshots, the ball apart and the players by team; `remembered` has bit k for each player in them
 wm_snapshots as (
-    select log_id, observer_side, observer_unum, j, list(sighting) as objects,
+    select
+        log_id,
+        observer_side,
+        observer_unum,
+        j,
+        any_value(sighting) filter (where sighting.k = 0) as ball,
+        list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) = (observer_side = 'r')) as teammates,
+        list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) <> (observer_side = 'r')) as opponents,
+        bit_or(1::bigint << sighting.k) as remembered,
     from wm_snapshot
     semi join (select distinct log_id, side as observer_side, unum as observer_unum, j from wm_at) as needed
         using (log_id, observer_side, observer_unum, j)
@@ -150,7 +160,8 @@ wm_present as (
     group by log_id, cycle, stopped
 ),
 
--- each key with the objects of its snapshot that exist at its show, and what the columns of world_model need
+-- each key with the objects of its snapshot that exist at its show (the lists as they are when every player in
+-- them is connected then), and what the columns of world_model need
 wm_latest as (
     select
         a.log_id,
@@ -164,7 +175,14 @@ wm_latest as (
         {%- if wm.ball_dead_reckoning %}
         m.ball_decay,
         {%- endif %}
-        coalesce(list_filter(s.objects, lambda o: (p.mask >> o.k) & 1 = 1), []) as objects,
+        s.ball,
+        {%- for team in ['teammates', 'opponents'] %}
+        case
+            when s.{{ team }} is null then []
+            when s.remembered & ~p.mask = 0 then s.{{ team }}
+            else list_filter(s.{{ team }}, lambda o: (p.mask >> o.k) & 1 = 1)
+        end as {{ team }},
+        {%- endfor %}
     from wm_at as a
     {%- if wm.ball_dead_reckoning %}
     inner join match_param as m

@@ -226,7 +226,7 @@ intervals as (
 ),
 
 -- the step's update of the counter as a map of the 8 counter values, digit c (3 bits) = the value after the step
-maps_0 as (
+mapped as (
     select
         *,
         (
@@ -239,6 +239,12 @@ maps_0 as (
             {%- endfor %}
         ) as m,
     from intervals
+),
+
+-- the maps alone, for the doubling passes (each window pass reads these narrow rows only)
+maps_0 as (
+    select log_id, side, unum, step_no, m,
+    from mapped
 ),
 {%- for j in range(levels) %}
 
@@ -260,11 +266,21 @@ maps_{{ j + 1 }} as (
 ),
 {%- endfor %}
 
-counters as (
+-- the counter before each step: after the composed map of every step before it
+before as (
     select
-        *,
+        log_id,
+        side,
+        unum,
+        step_no,
         coalesce(lag(m & 7) over (partition by log_id, side, unum order by step_no), 0) as before,
     from maps_{{ levels }}
+),
+
+counters as (
+    select i.*, b.before,
+    from intervals as i
+    inner join before as b using (log_id, side, unum, step_no)
 ),
 
 sent as (

@@ -4,11 +4,10 @@
     they are the costly part of perception, while few: a visual reaches a player at about half the shows and shows
     it a third of the objects. Computed by the same chain as perception (sql/macros/perception.sql), on the shows at
     which a visual arrived only (see_event), so the columns equal perception's where seen.
-    The world model (sql/macros/world_model.sql) reads the sightings of the ball and the players by number:
-    sighting_no numbers the observer's shows with such a sighting in time (1, 2, ...), and next_sighting_no is the
-    sighting_no of its next sighting of the same object (one past its last when it never sees it again), so a
-    sighting is what the observer remembers of the object from its sighting_no to just before next_sighting_no.
-    Both are NULL for the goals. #}
+    The world model (sql/macros/world_model.sql) reads the sightings by number: visual_no numbers the observer's
+    steps with a visual in time (1, 2, ...: see_event's rows), and next_visual_no is the visual_no of its next
+    sighting of the same object (one past its last visual when it never sees the object again), so a sighting is
+    what the observer remembers of the object from its visual_no to just before next_visual_no. #}
 {%- import 'macros/perception.sql' as perception %}
 with
 
@@ -16,11 +15,17 @@ agent_state as (select * from {{ ref('agent_state') }}),
 env_state as (select * from {{ ref('env_state') }}),
 log as (select * from {{ ref('log') }}),
 player_type as (select * from {{ ref('player_type') }}),
-see_event as (select * from {{ ref('see_event') }}),
+see_event as (
+    select
+        *,
+        row_number() over (partition by log_id, side, unum order by step_no) as visual_no,
+        count(*) over (partition by log_id, side, unum) as visual_steps,
+    from {{ ref('see_event') }}
+),
 
 {{ perception.chain(domain, visual_only=true) }},
 
-seen as (
+final as (
     select
         log_id,
         cycle,
@@ -38,51 +43,13 @@ seen as (
         seen_vy,
         team_known,
         unum_known,
+        visual_no,
+        coalesce(
+            lead(visual_no) over (partition by log_id, observer_side, observer_unum, object_id order by visual_no),
+            visual_steps + 1
+        ) as next_visual_no,
     from perceived
     where seen
-),
-
--- the observer's shows with a sighting of the ball or a player, numbered in time
-looks as (
-    select
-        *,
-        row_number() over (partition by log_id, observer_side, observer_unum order by cycle, stopped) as sighting_no,
-        count(*) over (partition by log_id, observer_side, observer_unum) as looks,
-    from (select distinct log_id, observer_side, observer_unum, cycle, stopped from seen where object_kind <> 'goal')
-),
-
-numbered as (
-    select s.*, l.sighting_no, l.looks,
-    from seen as s
-    left join looks as l
-        on s.object_kind <> 'goal'
-        and l.log_id = s.log_id
-        and l.observer_side = s.observer_side
-        and l.observer_unum = s.observer_unum
-        and l.cycle = s.cycle
-        and l.stopped = s.stopped
-),
-
--- the next sighting of the same object (the window reads the narrow keys only)
-following as (
-    select
-        log_id,
-        observer_side,
-        observer_unum,
-        object_id,
-        sighting_no,
-        coalesce(
-            lead(sighting_no) over (partition by log_id, observer_side, observer_unum, object_id order by sighting_no),
-            looks + 1
-        ) as next_sighting_no,
-    from numbered
-    where sighting_no is not null
-),
-
-final as (
-    select n.* exclude (looks), f.next_sighting_no,
-    from numbered as n
-    left join following as f using (log_id, observer_side, observer_unum, object_id, sighting_no)
 )
 
 select * from final

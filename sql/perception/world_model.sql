@@ -22,7 +22,9 @@ agent_state as (select * from {{ ref('agent_state') }}),
 {{ wm.believed(domain, 'own_frame') }},
 
 objects as (
-    select *, unnest(objects) as o,
+    select
+        *,
+        unnest(list_concat(case when ball is null then [] else [ball] end, teammates, opponents)) as o,
     from wm_latest
 ),
 
