@@ -127,7 +127,8 @@ class DuckDBDialect(Dialect):
 
 
 class _PortableDialect(Dialect):
-    """Rewrites Spark and Trino share: both lack ASOF joins, DuckDB's 1-based `[]` on a column index, HUGEINT."""
+    """Rewrites Spark and Trino share: both lack ASOF joins, DuckDB's 1-based `[]` on a column index, HUGEINT and
+    the `[not] materialized` hint of a CTE."""
 
     #: the function that reads a list element by a 1-based index, NULL when out of range
     element_at: ClassVar[str] = "ELEMENT_AT"
@@ -155,6 +156,11 @@ class _PortableDialect(Dialect):
             raise self.refuse(view, "* replace (...) (write * exclude (c), <expression> as c)")
         if isinstance(node, exp.With) and node.args.get("recursive"):
             return self._recursive(node, view)
+        if isinstance(node, exp.CTE) and node.args.get("materialized") is not None:
+            # DuckDB's `as not materialized` (inline an import CTE read twice, do not copy it) is a hint only
+            plain = node.copy()
+            plain.set("materialized", None)
+            return plain
         if isinstance(node, exp.Join) and _lateral_range(node) is not None:
             return self._lateral_range(node, view)
         return None

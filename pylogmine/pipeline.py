@@ -26,10 +26,10 @@ Progress = Callable[[str, float, "int | None", str], None]
 
 STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
 
-#: DuckDB's memory for the demo's connection. Built one match at a time, the chain before the agents' world model
-#: fitted in 400 MB; agent_view from the world model (three slot orders, ~800 columns) does not, so the cap is
-#: 1.5 GB until the world-model build is made leaner.
-DEMO_MEMORY_LIMIT = "1500MB"
+#: DuckDB's memory for the demo's connection. The build stores the sightings, not agent_view's ~800 columns, and
+#: fits in it one match at a time (the process peaks near 570 MB while building, benchmarks/demo.py); the learning
+#: flow's kick_dataset computes S_t for the kicks only.
+DEMO_MEMORY_LIMIT = "400MB"
 
 @dataclass
 class DemoResult:

@@ -36,6 +36,13 @@ def test_one_object_per_engine_and_duckdb_is_the_templates_own_sql() -> None:
         dialect("oracle")
 
 
+def test_the_not_materialized_hint_is_dropped() -> None:
+    # DuckDB's `as not materialized` inlines an import CTE read twice; the other engines take the CTE as it is
+    for name in ("spark", "trino"):
+        out = " ".join(to_dialect("with a as not materialized (select * from t) select * from a, a as b", name).split())
+        assert "MATERIALIZED" not in out.upper() and out.startswith("WITH a AS ( SELECT * FROM t )")
+
+
 def test_subscript_by_a_column_is_one_based_and_null_out_of_range() -> None:
     # sqlglot shifts only literal indices for 0-based Spark: l[i] would read the next element
     assert spark("select l[i] from t") == "SELECT TRY_ELEMENT_AT(l, CAST(NULLIF(i, 0) AS INT)) FROM t"

@@ -11,11 +11,11 @@
 {%- endmacro %}
 with
 
-own_frame as (select * from {{ ref('own_frame') }}),
-player_type as (select * from {{ ref('player_type') }}),
-match_param as (select * from {{ ref('match_param') }}),
-sighting as (select * from {{ ref('sighting') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
+own_frame as not materialized (select * from {{ ref('own_frame') }}),
+player_type as not materialized (select * from {{ ref('player_type') }}),
+match_param as not materialized (select * from {{ ref('match_param') }}),
+sighting as not materialized (select * from {{ ref('sighting') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
 
 own as (
     select

@@ -22,13 +22,13 @@
 -- Parameters, slots and beliefs come from the domain file; a new entry there becomes a new column here.
 with
 
-action_target as (select * from {{ ref('action_target') }}),
-belief as (select * from {{ ref('belief') }}),
-own_frame as (select * from {{ ref('own_frame') }}),
-sighting as (select * from {{ ref('sighting') }}),
-see_event as (select * from {{ ref('see_event') }}),
-match_param as (select * from {{ ref('match_param') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
+action_target as not materialized (select * from {{ ref('action_target') }}),
+belief as not materialized (select * from {{ ref('belief') }}),
+own_frame as not materialized (select * from {{ ref('own_frame') }}),
+sighting as not materialized (select * from {{ ref('sighting') }}),
+see_event as not materialized (select * from {{ ref('see_event') }}),
+match_param as not materialized (select * from {{ ref('match_param') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
 
 targets as (select {{ domain.compiled.target_columns[action] }} from action_target where action = {{ action | literal }}),
 
@@ -39,7 +39,7 @@ decided as (
     semi join targets using (log_id, cycle, stopped, side, unum)
 ),
 
-{{ agent_view.chain(domain, 'decided') }},
+{{ agent_view.chain(domain, 'decided', every_show=false) }},
 
 final as (
     select *

@@ -1,19 +1,20 @@
 {#- S_t as the agent has it (agent_view's columns) for the own_frame rows of the CTE `keys`: agent_view passes every
-    row, a dataset only its decision shows, so a dataset computes the slots of the shows it reads and no others.
+    row, a dataset only its decision shows (every_show false), so a dataset computes the slots of the shows it
+    reads and no others.
         {% import 'macros/agent_view.sql' as agent_view %}
-        {{ agent_view.chain(domain, 'keys') }}
+        {{ agent_view.chain(domain, 'keys', every_show) }}
     after import CTEs named sighting, see_event, match_param and agent_state. The CTEs it adds are prefixed av_ (and
     wm_, sql/macros/world_model.sql); the last, av_final, has one row per key with agent_view's columns. What each
     column means is in sql/perception/agent_view.sql. -#}
 {%- import 'macros/world_model.sql' as wm %}
 
-{%- macro chain(domain, keys) -%}
+{%- macro chain(domain, keys, every_show=true) -%}
 {%- set av = domain.agent_view %}
 {%- set feats = av.slot_features %}
 {%- set lm = domain.landmarks %}
 {%- set kinds = [('teammate', 'tm'), ('opponent', 'op')] %}
 {%- set slot_fields = feats | map(attribute='name') | list + ['age'] %}
-{{ wm.believed(domain, keys) }},
+{{ wm.believed(domain, keys, every_show) }},
 
 av_own as (
     select

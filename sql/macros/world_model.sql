@@ -1,9 +1,11 @@
 {#- The agent's world model as one row per observer and show with a list of the objects it remembers, shared by
     world_model (one row per object: the list unnested), belief_context and agent_view (which read the list):
         {% import 'macros/world_model.sql' as wm %}
-        {{ wm.believed(domain, 'keys') }}
+        {{ wm.believed(domain, 'keys', every_show) }}
     after import CTEs named sighting, match_param and agent_state; `keys` is a CTE of own_frame rows (log_id, cycle,
-    stopped, side, unum, x, y, face: the shows to say it at; a dataset passes only its decision shows). The CTEs it
+    stopped, side, unum, x, y, face: the shows to say it at; a dataset passes only its decision shows, with
+    every_show false, so only the snapshots they take are made: for every show that filter costs more than it
+    saves, and DuckDB's aggregate after it slows down under a memory limit). The CTEs it
     adds are prefixed wm_; the last, wm_latest, has the key's columns, own_x, own_y, own_face, `ball` and the lists
     `teammates` and `opponents`: one struct per object of world_model's rows at that show (k, cycle and stopped of
     the last sighting, distance (the reported one), x, y, vx, vy, team_known, unum_known as then; `ball` NULL when it
@@ -71,7 +73,7 @@ sqrt(power({{ column(domain, o, 'x') }} - own_x, 2) + power({{ column(domain, o,
 {%- endif -%}
 {%- endmacro %}
 
-{%- macro believed(domain, keys) -%}
+{%- macro believed(domain, keys, every_show=true) -%}
 {%- set wm = domain.perception.world_model %}
 -- the ball and player sightings, each object numbered k and each show as one number
 wm_sight as (
@@ -147,8 +149,10 @@ wm_snapshots as (
         list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) <> (observer_side = 'r')) as opponents,
         bit_or(1::bigint << sighting.k) as remembered,
     from wm_snapshot
+    {%- if not every_show %}
     semi join (select distinct log_id, side as observer_side, unum as observer_unum, j from wm_at) as needed
         using (log_id, observer_side, observer_unum, j)
+    {%- endif %}
     group by log_id, observer_side, observer_unum, j
 ),
 

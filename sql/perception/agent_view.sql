@@ -15,11 +15,11 @@
 {%- import 'macros/agent_view.sql' as agent_view %}
 with
 
-own_frame as (select * from {{ ref('own_frame') }}),
-sighting as (select * from {{ ref('sighting') }}),
-see_event as (select * from {{ ref('see_event') }}),
-match_param as (select * from {{ ref('match_param') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
+own_frame as not materialized (select * from {{ ref('own_frame') }}),
+sighting as not materialized (select * from {{ ref('sighting') }}),
+see_event as not materialized (select * from {{ ref('see_event') }}),
+match_param as not materialized (select * from {{ ref('match_param') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
 
 {{ agent_view.chain(domain, 'own_frame') }},
 

@@ -16,11 +16,11 @@
 {%- import 'macros/perception.sql' as perception %}
 with
 
-agent_state as (select * from {{ ref('agent_state') }}),
-env_state as (select * from {{ ref('env_state') }}),
-log as (select * from {{ ref('log') }}),
-player_type as (select * from {{ ref('player_type') }}),
-see_event as (select * from {{ ref('see_event') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
+env_state as not materialized (select * from {{ ref('env_state') }}),
+log as not materialized (select * from {{ ref('log') }}),
+player_type as not materialized (select * from {{ ref('player_type') }}),
+see_event as not materialized (select * from {{ ref('see_event') }}),
 
 {{ perception.chain(domain) }},
 

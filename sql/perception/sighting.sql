@@ -11,11 +11,11 @@
 {%- import 'macros/perception.sql' as perception %}
 with
 
-agent_state as (select * from {{ ref('agent_state') }}),
-env_state as (select * from {{ ref('env_state') }}),
-log as (select * from {{ ref('log') }}),
-player_type as (select * from {{ ref('player_type') }}),
-see_event as (
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
+env_state as not materialized (select * from {{ ref('env_state') }}),
+log as not materialized (select * from {{ ref('log') }}),
+player_type as not materialized (select * from {{ ref('player_type') }}),
+see_event as not materialized (
     select
         *,
         row_number() over (partition by log_id, side, unum order by step_no) as visual_no,

@@ -14,10 +14,10 @@
 {%- import 'macros/world_model.sql' as wm %}
 with
 
-sighting as (select * from {{ ref('sighting') }}),
-own_frame as (select * from {{ ref('own_frame') }}),
-match_param as (select * from {{ ref('match_param') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
+sighting as not materialized (select * from {{ ref('sighting') }}),
+own_frame as not materialized (select * from {{ ref('own_frame') }}),
+match_param as not materialized (select * from {{ ref('match_param') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
 
 {{ wm.believed(domain, 'own_frame') }},
 
