@@ -215,11 +215,6 @@ TRINO_REFUSES = {
     "summary_tuple_leaf_count": "product",
     "world_model": "untyped key-value",
 }
-#: views the Spark dialect refuses: a view that cannot be written faithfully is named here (agent_view and the
-#: datasets, which run its chain on their decision shows, order the believed players with list_grade_up)
-SPARK_REFUSES: dict[str, str] = {name: "list_grade_up" for name in (
-    "agent_view", "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset")}
-
 #: what must never reach Spark: DuckDB-only syntax or a function Spark reads differently
 UNSAFE_IN_SPARK = {
     "an ASOF join": re.compile(r"\bASOF\b"),
@@ -233,16 +228,13 @@ UNSAFE_IN_SPARK = {
     "round_even": re.compile(r"ROUND_EVEN"),
     "DuckDB's error() (Spark: raise_error)": re.compile(r"(?<![_\w])ERROR\("),
     "product()": re.compile(r"\bPRODUCT\("),
+    "IGNORE NULLS before FILTER (Spark's parser stops there)": re.compile(r"IGNORE NULLS FILTER"),
 }
 
 
 @pytest.mark.parametrize("name", sorted(views.catalog()))
 def test_every_template_is_written_for_spark_and_trino_or_refused(name: str) -> None:
     rendered = views.render(name, load_domain())
-    if name in SPARK_REFUSES:
-        with pytest.raises(ViewError, match=SPARK_REFUSES[name]):
-            to_dialect(rendered.sql, "spark", name)
-        return
     out = to_dialect(rendered.sql, "spark", name)
     code = " ".join(re.sub(r"/\*.*?\*/|'(?:[^']|'')*'", "''", out, flags=re.S).replace("__asof", "").split())
     for what, pattern in UNSAFE_IN_SPARK.items():

@@ -16,19 +16,12 @@ from pylogmine import views
 from pylogmine.build import FEATURE_VIEWS
 from pylogmine.dialects import to_dialect
 from pylogmine.domain import load_domain
-from pylogmine.errors import ViewError
 
 MINE = [
     "see_event", "perception", "sighting", "world_model", "agent_view", "belief_context", "belief", "agent_view_oracle",
     "belief_context_oracle", "belief_oracle", "action_target", "decision_state",
     "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset",
 ]
-
-# what Spark cannot run, refused in one line: the agent_view chain orders believed players with list_grade_up
-SPARK_REFUSES = {
-    name: rf"^view {name} cannot be written for spark: list_grade_up"
-    for name in ("agent_view", "kick_dataset", "dash_dataset", "turn_dataset", "turn_neck_dataset", "tackle_dataset")
-}
 
 
 @pytest.mark.parametrize("name", MINE)
@@ -39,10 +32,6 @@ def test_view_parses_in_every_dialect_and_follows_the_conventions(name: str) -> 
     assert first.startswith(f"-- {name}: one row per ")
     assert "select * from final" in rendered.sql and "->" not in rendered.sql.replace("-->", "")
     assert sqlglot.parse_one(rendered.sql, read="duckdb") is not None
-    if name in SPARK_REFUSES:
-        with pytest.raises(ViewError, match=SPARK_REFUSES[name]):
-            to_dialect(rendered.sql, "spark", name)
-        return
     assert to_dialect(rendered.sql, "spark", name).strip()  # Trino's refusals: tests/test_dialects.py
     assert "ROUND_EVEN" not in to_dialect(rendered.sql, "spark").upper()
 
@@ -70,9 +59,13 @@ def test_render_command_prints_the_sql() -> None:
         capture_output=True, text=True, check=True,
     )
     assert "p2_mirror" in spark.stdout and "SELECT" in spark.stdout
-    refused = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
+    # the agent_view chain orders the believed players by sorting structs (array_sort on Spark); Trino refuses it
+    sorted_ = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
+                             capture_output=True, text=True, check=True)
+    assert "ARRAY_SORT(" in sorted_.stdout and "GRADE_UP" not in sorted_.stdout.upper()
+    refused = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "trino"],
                              capture_output=True, text=True)
-    assert refused.returncode == 1 and refused.stderr.count("\n") == 1 and "list_grade_up" in refused.stderr
+    assert refused.returncode == 1 and refused.stderr.count("\n") == 1 and "untyped key-value" in refused.stderr
     bad = subprocess.run([sys.executable, "-m", "pylogmine", "render", "no_such_view"], capture_output=True, text=True)
     assert bad.returncode == 1 and "no view named" in bad.stderr
 

@@ -144,7 +144,7 @@ wm_snapshots as (
         observer_side,
         observer_unum,
         j,
-        any_value(sighting) filter (where sighting.k = 0) as ball,
+        any_value(case when sighting.k = 0 then sighting end) as ball,  -- NULLs skipped: the one ball sighting
         list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) = (observer_side = 'r')) as teammates,
         list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) <> (observer_side = 'r')) as opponents,
         bit_or(1::bigint << sighting.k) as remembered,
