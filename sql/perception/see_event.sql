@@ -34,10 +34,10 @@
 {%- endmacro %}
 with
 
-log as (select * from {{ ref('log') }}),
-env_state as (select * from {{ ref('env_state') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
-agent_action as (select * from {{ ref('agent_action') }}),
+log as not materialized (select * from {{ ref('log') }}),
+env_state as not materialized (select * from {{ ref('env_state') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
+agent_action as not materialized (select * from {{ ref('agent_action') }}),
 
 -- the before-kick-off stoppage counter at kick-off: the server's step count then
 pre_kickoff as (

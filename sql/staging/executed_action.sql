@@ -6,9 +6,9 @@
 -- commands logged after the last show (the match ended before they could run).
 with
 
-agent_action as (select * from {{ ref('agent_action') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
-env_state as (select * from {{ ref('env_state') }}),
+agent_action as not materialized (select * from {{ ref('agent_action') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
+env_state as not materialized (select * from {{ ref('env_state') }}),
 
 shows as (
     select
