@@ -75,7 +75,8 @@ believed_ball as (
     from believed_players
 ),
 
--- each believed teammate's distance to its nearest believed opponent: how closely it is marked
+-- each believed teammate's distance to its nearest believed opponent: how closely it is marked (the nearest distances
+-- are the root of the least square: sqrt is monotone, so the same value, for one root per list instead of one per pair)
 marked as (
     select
         p.*,
@@ -84,16 +85,16 @@ marked as (
         list_sort(list_transform(p.opponents, lambda o: o.x), 'DESC')[2] as second_last_opponent_x,
         list_transform(
             coalesce(p.teammates, []),
-            lambda t: coalesce(list_min(list_transform(
-                coalesce(p.opponents, []), lambda o: sqrt(power(o.x - t.x, 2) + power(o.y - t.y, 2))
-            )), 1.0e9)
+            lambda t: coalesce(sqrt(list_min(list_transform(
+                coalesce(p.opponents, []), lambda o: power(o.x - t.x, 2) + power(o.y - t.y, 2)
+            ))), 1.0e9)
         ) as marking,
-        list_min(list_transform(
-            coalesce(p.teammates, []), lambda t: sqrt(power(p.ball_x - t.x, 2) + power(p.ball_y - t.y, 2))
-        )) as teammate_ball_dist,
-        list_min(list_transform(
-            coalesce(p.opponents, []), lambda o: sqrt(power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2))
-        )) as opponent_ball_dist,
+        sqrt(list_min(list_transform(
+            coalesce(p.teammates, []), lambda t: power(p.ball_x - t.x, 2) + power(p.ball_y - t.y, 2)
+        ))) as teammate_ball_dist,
+        sqrt(list_min(list_transform(
+            coalesce(p.opponents, []), lambda o: power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2)
+        ))) as opponent_ball_dist,
     from believed_ball as p
 ),
 
