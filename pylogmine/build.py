@@ -264,8 +264,8 @@ def build(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], names: Iterabl
     every relation is created as a view (nothing stored): the from-scratch reference a test compares with.
 
     `progress(stage, done, total)` (pylogmine.progress) hears of stage "views" (relations (re)created), then one
-    stage per view computed match by match, named after it (matches done: a stored table's match is half done
-    when computed and whole once stored; fractional while its query runs), and "commit" (matches committed).
+    stage per view computed match by match, named after it (matches done: a stored table's match is one query
+    that computes and stores its rows; fractional while a query runs), and "commit" (matches committed).
     """
     started, cpu = time.perf_counter(), time.process_time()
     built = plan(domain, names, plain)
