@@ -37,6 +37,13 @@ def test_one_object_per_engine_and_duckdb_is_the_templates_own_sql() -> None:
         dialect("oracle")
 
 
+def test_the_not_materialized_hint_is_dropped() -> None:
+    # DuckDB's `as not materialized` inlines an import CTE read twice; the other engines take the CTE as it is
+    for name in ("spark", "trino"):
+        out = " ".join(to_dialect("with a as not materialized (select * from t) select * from a, a as b", name).split())
+        assert "MATERIALIZED" not in out.upper() and out.startswith("WITH a AS ( SELECT * FROM t )")
+
+
 def test_subscript_by_a_column_is_one_based_and_null_out_of_range() -> None:
     # sqlglot shifts only literal indices for 0-based Spark: l[i] would read the next element
     assert spark("select l[i] from t") == "SELECT TRY_ELEMENT_AT(l, CAST(NULLIF(i, 0) AS INT)) FROM t"
@@ -249,17 +256,14 @@ TRINO_REFUSES = {
     # the perception draws: Trino's hash functions are others than DuckDB's
     "perception": "hash",
     "sighting": "hash",
-    "agent_view": "list_select",
-    **{f"{action}_dataset": "list_select" for action in ("dash", "kick", "tackle", "turn", "turn_neck")},
+    "agent_view": "untyped key-value",
+    **{f"{action}_dataset": "untyped key-value" for action in ("dash", "kick", "tackle", "turn", "turn_neck")},
     "agent_view_oracle": "untyped key-value",
     "belief_context": "untyped key-value",
     "belief_context_oracle": "descending with NULLs last",
     "summary_tuple_leaf_count": "product",
     "world_model": "untyped key-value",
 }
-#: views the Spark dialect refuses: a view that cannot be written faithfully is named here (none today)
-SPARK_REFUSES: dict[str, str] = {}
-
 #: what must never reach Spark: DuckDB-only syntax or a function Spark reads differently
 UNSAFE_IN_SPARK = {
     "an ASOF join": re.compile(r"\bASOF\b"),
@@ -274,16 +278,13 @@ UNSAFE_IN_SPARK = {
     "round_even": re.compile(r"ROUND_EVEN"),
     "DuckDB's error() (Spark: raise_error)": re.compile(r"(?<![_\w])ERROR\("),
     "product()": re.compile(r"\bPRODUCT\("),
+    "IGNORE NULLS before FILTER (Spark's parser stops there)": re.compile(r"IGNORE NULLS FILTER"),
 }
 
 
 @pytest.mark.parametrize("name", sorted(views.catalog()))
 def test_every_template_is_written_for_spark_and_trino_or_refused(name: str) -> None:
     rendered = views.render(name, load_domain())
-    if name in SPARK_REFUSES:
-        with pytest.raises(ViewError, match=SPARK_REFUSES[name]):
-            to_dialect(rendered.sql, "spark", name)
-        return
     out = to_dialect(rendered.sql, "spark", name)
     code = " ".join(re.sub(r"/\*.*?\*/|'(?:[^']|'')*'", "''", out, flags=re.S).replace("__asof", "").split())
     for what, pattern in UNSAFE_IN_SPARK.items():

@@ -60,13 +60,13 @@ def test_render_command_prints_the_sql() -> None:
         capture_output=True, text=True, check=True,
     )
     assert "p2_mirror" in spark.stdout and "SELECT" in spark.stdout
-    kick = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
-                          capture_output=True, text=True, check=True)
-    # the distance order of the believed players: a sort of (is null, distance, position) structs
-    assert "GRADE_UP" not in kick.stdout.upper() and "__s.p + 1" in kick.stdout
+    # the agent_view chain orders the believed players by sorting structs (array_sort on Spark); Trino refuses it
+    sorted_ = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "spark"],
+                             capture_output=True, text=True, check=True)
+    assert "ARRAY_SORT(" in sorted_.stdout and "GRADE_UP" not in sorted_.stdout.upper()
     refused = subprocess.run([sys.executable, "-m", "pylogmine", "render", "kick_dataset", "--dialect", "trino"],
                              capture_output=True, text=True)
-    assert refused.returncode == 1 and refused.stderr.count("\n") == 1 and "list_select" in refused.stderr
+    assert refused.returncode == 1 and refused.stderr.count("\n") == 1 and "untyped key-value" in refused.stderr
     bad = subprocess.run([sys.executable, "-m", "pylogmine", "render", "no_such_view"], capture_output=True, text=True)
     assert bad.returncode == 1 and "no view named" in bad.stderr
 

@@ -6,13 +6,16 @@
     and who is nearest the ball are computed among those). The omniscient version of the same columns is
     belief_context_oracle. #}
 {%- import 'macros/world_model.sql' as wm %}
+{%- macro known(o) -%}
+({{ o }}.team_known and {{ wm.column(domain, o, 'x') }} is not null)
+{%- endmacro %}
 with
 
-own_frame as (select * from {{ ref('own_frame') }}),
-player_type as (select * from {{ ref('player_type') }}),
-match_param as (select * from {{ ref('match_param') }}),
-sighting as (select * from {{ ref('sighting') }}),
-agent_state as (select * from {{ ref('agent_state') }}),
+own_frame as not materialized (select * from {{ ref('own_frame') }}),
+player_type as not materialized (select * from {{ ref('player_type') }}),
+match_param as not materialized (select * from {{ ref('match_param') }}),
+sighting as not materialized (select * from {{ ref('sighting') }}),
+agent_state as not materialized (select * from {{ ref('agent_state') }}),
 
 own as (
     select
@@ -26,17 +29,7 @@ own as (
 
 {{ wm.believed(domain, 'own_frame') }},
 
--- the believed ball, and the believed players of each team whose team the agent knew and where it saw them
-believed as (
-    select
-        *,
-        list_filter(objects, lambda o: o.k = 0)[1] as ball,
-        list_filter(objects, lambda o: o.k > 0 and o.team_known and {{ wm.column(domain, 'o', 'x') }} is not null)
-            as players,
-    from wm_latest
-),
-
--- the teammates nearest first
+-- the believed players of each team whose team the agent knew and where it saw them, teammates nearest first
 believed_players as (
     select
         log_id,
@@ -44,26 +37,46 @@ believed_players as (
         stopped,
         side,
         unum,
-        -- the believed ball counts only where the agent also believes in a player (what this view has always given:
-        -- its ball and players were joined on a key the rows without players lack)
-        {%- for name in ['seen', 'x', 'y', 'vx', 'vy'] %}
-        case when len(players) > 0 then {{ wm.column(domain, 'ball', name) }} end
-            as ball_{{ 'visible' if name == 'seen' else name }},
+        own_x,
+        own_y,
+        own_face,
+        {%- if domain.perception.world_model.ball_dead_reckoning %}
+        ball_decay,
+        {%- endif %}
+        ball,
+        {%- for team in ['teammates', 'opponents'] %}
+        {% if team == 'teammates' %}list_sort({% endif %}list_transform(
+            list_filter({{ team }}, lambda o: {{ known('o') }}),
+            lambda o: struct_pack(
+                d := {{ wm.column(domain, 'o', 'distance') }},
+                x := {{ wm.column(domain, 'o', 'x') }},
+                y := {{ wm.column(domain, 'o', 'y') }}
+            )
+        ){% if team == 'teammates' %}){% endif %} as {{ team }},
         {%- endfor %}
-        list_sort(list_transform(list_filter(players, lambda o: {{ wm.is_teammate('o') }}), lambda o: struct_pack(
-            d := {{ wm.column(domain, 'o', 'distance') }},
-            x := {{ wm.column(domain, 'o', 'x') }},
-            y := {{ wm.column(domain, 'o', 'y') }}
-        ))) as teammates,
-        list_transform(list_filter(players, lambda o: not {{ wm.is_teammate('o') }}), lambda o: struct_pack(
-            d := {{ wm.column(domain, 'o', 'distance') }},
-            x := {{ wm.column(domain, 'o', 'x') }},
-            y := {{ wm.column(domain, 'o', 'y') }}
-        )) as opponents,
-    from believed
+    from wm_latest
 ),
 
--- each believed teammate's distance to its nearest believed opponent: how closely it is marked
+-- the believed ball counts only where the agent also believes in a player (what this view has always given: its
+-- ball and its players were joined on a key the rows without players lack)
+believed_ball as (
+    select
+        log_id,
+        cycle,
+        stopped,
+        side,
+        unum,
+        teammates,
+        opponents,
+        {%- for name in ['seen', 'x', 'y', 'vx', 'vy'] %}
+        case when len(teammates) + len(opponents) > 0 then {{ wm.column(domain, 'ball', name) }} end
+            as ball_{{ 'visible' if name == 'seen' else name }},
+        {%- endfor %}
+    from believed_players
+),
+
+-- each believed teammate's distance to its nearest believed opponent: how closely it is marked (the nearest distances
+-- are the root of the least square: sqrt is monotone, so the same value, for one root per list instead of one per pair)
 marked as (
     select
         p.*,
@@ -72,17 +85,17 @@ marked as (
         list_sort(list_transform(p.opponents, lambda o: o.x), 'DESC')[2] as second_last_opponent_x,
         list_transform(
             coalesce(p.teammates, []),
-            lambda t: coalesce(list_min(list_transform(
-                coalesce(p.opponents, []), lambda o: sqrt(power(o.x - t.x, 2) + power(o.y - t.y, 2))
-            )), 1.0e9)
+            lambda t: coalesce(sqrt(list_min(list_transform(
+                coalesce(p.opponents, []), lambda o: power(o.x - t.x, 2) + power(o.y - t.y, 2)
+            ))), 1.0e9)
         ) as marking,
-        list_min(list_transform(
-            coalesce(p.teammates, []), lambda t: sqrt(power(p.ball_x - t.x, 2) + power(p.ball_y - t.y, 2))
-        )) as teammate_ball_dist,
-        list_min(list_transform(
-            coalesce(p.opponents, []), lambda o: sqrt(power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2))
-        )) as opponent_ball_dist,
-    from believed_players as p
+        sqrt(list_min(list_transform(
+            coalesce(p.teammates, []), lambda t: power(p.ball_x - t.x, 2) + power(p.ball_y - t.y, 2)
+        ))) as teammate_ball_dist,
+        sqrt(list_min(list_transform(
+            coalesce(p.opponents, []), lambda o: power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2)
+        ))) as opponent_ball_dist,
+    from believed_ball as p
 ),
 
 final as (

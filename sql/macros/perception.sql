@@ -2,7 +2,8 @@
     at which a visual arrived, where only those rows can be seen): {% import 'macros/perception.sql' as perception %},
     then `{{ perception.chain(domain, visual_only) }}` after import CTEs named agent_state, env_state, log, player_type
     and see_event. With visual_only the observers are joined to see_event (inner), so nothing is computed for a
-    show without a visual; the rules are in sql/perception/perception.sql. -#}
+    show without a visual, and see_event's columns visual_no and visual_steps (which sighting numbers it with) are
+    passed on; the rules are in sql/perception/perception.sql. -#}
 {#- The side enters the hash as its ENUM index (0 for l, 1 for r): DuckDB hashes an ENUM by that index, so the
     draw is the one it always was, and the arguments are integers and strings, which other engines hash as DuckDB
     does (pylogmine/engines/duckdb_hash.py). #}
@@ -66,6 +67,8 @@ fade as (
         o.protocol >= {{ p.player_type_lengths_from }} and t.id is not null as type_lengths,
         {%- if visual_only %}
         true as visual,
+        v.visual_no,
+        v.visual_steps,
         {%- else %}
         v.log_id is not null as visual,
         {%- endif %}
@@ -229,6 +232,10 @@ pairs as (
         o.observer_x + o.focus_dist * cos(radians(o.face_global + o.focus_dir)) as focus_x,
         o.observer_y + o.focus_dist * sin(radians(o.face_global + o.focus_dir)) as focus_y,
         o.visual,
+        {%- if visual_only %}
+        o.visual_no,
+        o.visual_steps,
+        {%- endif %}
         case when b.object_class = 'ball' then o.ball_max_observation else o.player_max_observation end
             as max_observation,
         o.ball_vel_far,
@@ -374,6 +381,10 @@ perceived as (
         view_quality,
         protocol,
         visual,
+        {%- if visual_only %}
+        visual_no,
+        visual_steps,
+        {%- endif %}
         seen,
         team_known,
         unum_known,
