@@ -119,13 +119,23 @@ av_slots as (
     from wm_latest
 ),
 
--- the same players nearest first (ties: by every other field, as above)
+-- the same players nearest first (ties: by every other field, as above; each named in the sort key, since engines
+-- order a NULL inside a nested struct differently)
 av_orders as (
     select
         *,
         {%- for kind, tag in kinds %}
         len({{ tag }}_by_recency) as {{ tag }}_count,
-        list_sort(list_transform({{ tag }}_by_recency, lambda e: struct_pack(k := e.near, v := e))) as {{ tag }}_by_distance,
+        list_sort(list_transform({{ tag }}_by_recency, lambda e: struct_pack(
+            k := e.near,
+            recency := e.recency,
+            unum := e.unum,
+            {%- for f in feats %}
+            {{ f.name }} := e.{{ f.name }},
+            {%- endfor %}
+            age := e.age,
+            v := e
+        ))) as {{ tag }}_by_distance,
         {%- endfor %}
     from av_slots
 ),
