@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..build import create_views
+from ..domain.sql import ident
 from ..errors import NotFoundError, ViewError
 from ..version import __version__
 from .clustering import (
@@ -32,7 +33,7 @@ from .clustering import (
     write_labels,
 )
 from .config import ActionSpec, LearnConfig, Task, load_config
-from .data import Group, groups, load_dataset, relation_exists, split_indices
+from .data import KEYS, Group, StagedDataset, groups, relation_exists, split_indices
 from .explain import explain_fit
 from .features import FeatureSet
 from .goals import GoalFeature, fit_goal, label_scores
@@ -420,9 +421,14 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     `time_budget` is given; `fast` fits with no budget. Feature sets with `prior` take the next-action prior of
     summary run `prior_run` (default: each team's latest run; pylogmine.learn.prior). Every fit, goal classifier
     and clustering algorithm of every team is a job of one worker pool (`workers` processes, default one per
-    core; 0 fits in this process), so the cores stay busy across teams and steps. With `explain`, each team's
+    core; 0 fits in this process), so the cores stay busy across a team's steps. With `explain`, each team's
     best model is fitted once more for the report's predicted-vs-actual plot and feature importances
-    (`result.explained`; one fit per team and task, after the others).
+    (`result.explained`; one fit per team and task, after the team's others).
+
+    Memory: each action's rows are computed match by match into a DuckDB temp table (data.StagedDataset), and the
+    teams are fitted one after the other, so this process and the workers hold one team's rows and matrices at a
+    time; the results are those of fitting every team at once (each fit is seeded and its records keep their
+    order).
     """
     config = load_config(domain, seed=seed, workers=workers)
     feature_sets = [FeatureSet.parse(f).name for f in (feature_sets or config.feature_sets)]
@@ -440,35 +446,64 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     })
     # a set that cannot run fails here, before any worker starts
     _build_inputs(con, domain, config, specs, feature_sets, teams, prior_run)
-    with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool:
-        pool.start()  # the workers import scikit-learn while DuckDB reads the dataset tables
-        loaded = _load_groups(con, specs, config, teams, roles, feature_sets, prior_run, result)
-        if total:
-            total(sum(count_steps(s, config, len(g), feature_sets, models) + (len(g) * len(s.tasks) if explain else 0)
-                      for s, g in loaded))
-        config = _for_pool(config, pool)
-        policies: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
-        planned: list[tuple[_GroupScoring, _GroupClustering | None]] = []
-        for spec, action_groups in loaded:
-            if not action_groups:
-                result.records.append({"team": None, "role": None, "action": spec.name, "status": "skipped",
-                                       "error": f"{spec.dataset} has no rows" + (f" for teams {teams}" if teams
-                                                                                  else "")})
-            for group in action_groups:
-                scoring = _GroupScoring(group, spec, config, feature_sets, models, progress)
-                scoring.submit(pool)
-                grouping = _GroupClustering(group, spec, config) if clustering else None
-                if grouping is not None:
-                    grouping.submit(pool, partial(_clustered, pool, scoring, config, states, policies))
-                planned.append((scoring, grouping))
-        pool.run()
-        if explain:
-            for scoring, _grouping in planned:
-                scoring.explain(pool, result.explained)
-            pool.run()
+    _check_teams(con, specs, teams)
+    oracle = any(FeatureSet.parse(f).oracle for f in feature_sets)
+    skipped: list[dict[str, Any]] = []  # the actions with no rows: their records come first, as they always did
+    policies: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]] = {}
+    result.meta["priors"] = []
+    with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool, ExitStack() as staging:
+        pool.start()  # the workers import scikit-learn while DuckDB computes the datasets
+        staged = [(spec, staging.enter_context(StagedDataset(con, domain, spec, config, teams, oracle)))
+                  for spec in specs]
+        roles_of = [(spec, data, data.roles(roles)) for spec, data in staged]
+        if teams and not any(roles_of[i][2] for i in range(len(specs))):  # before any fit
+            _no_rows(con, specs, teams)
+        if total:
+            n_groups = [sum(len(r) for r in found.values()) for _spec, _data, found in roles_of]
+            total(sum(count_steps(s, config, n, feature_sets, models) + (n * len(s.tasks) if explain else 0)
+                      for s, n in zip(specs, n_groups)))
+        config = _for_pool(config, pool)
+        wants_prior = any(FeatureSet.parse(f).prior for f in feature_sets)
+        for spec, data, found in roles_of:
+            if not found:
+                skipped.append({"team": None, "role": None, "action": spec.name, "status": "skipped",
+                                "error": f"{spec.dataset} has no rows" + (f" for teams {teams}" if teams else "")})
+            for team in found:  # one team's rows, matrices and fits at a time
+                team_groups = groups(data.team(team), roles)
+                if wants_prior:
+                    team_groups = [_with_prior(con, group, spec, prior_run, result) for group in team_groups]
+                _fit_team(con, pool, team_groups, spec, config, feature_sets, models, progress, clustering,
+                          write_clusters, states, explain, policies, labels_by_group, result)
+    result.records[:0] = skipped
+    if states and labels_by_group:
+        result.states = execution_states(labels_by_group, policies, config)
+    return result
+
+
+def _fit_team(con: duckdb.DuckDBPyConnection, pool: WorkerPool, team_groups: list[Group], spec: ActionSpec,
+              config: LearnConfig, feature_sets: list[str], models: str | Iterable[str], progress: Progress | None,
+              clustering: bool, write_clusters: bool, states: bool, explain: bool,
+              policies: dict[tuple[str, str, str], list[dict[str, Any]]],
+              labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]],
+              result: LearnResult) -> None:
+    """Every job of one team's datasets (its outfield players, its goalie) in the pool, then its records; what
+    outlives the team is its results and, for the execution states, its rows' keys."""
+    planned: list[tuple[_GroupScoring, _GroupClustering | None]] = []
+    for group in team_groups:
+        scoring = _GroupScoring(group, spec, config, feature_sets, models, progress)
+        scoring.submit(pool)
+        grouping = _GroupClustering(group, spec, config) if clustering else None
+        if grouping is not None:
+            grouping.submit(pool, partial(_clustered, pool, scoring, config, states, policies))
+        planned.append((scoring, grouping))
+    pool.run()
+    if explain:
+        for scoring, _grouping in planned:
+            scoring.explain(pool, result.explained)
+        pool.run()
     for scoring, grouping in planned:
-        group, spec = scoring.group, scoring.spec
+        group = scoring.group
         if grouping is not None and grouping.run is not None:
             result.cluster_runs.append(grouping.run)
             result.clustering.extend(grouping.run.summary())
@@ -476,11 +511,8 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                 write_labels(con, group.frame, grouping.run, config.seed)
             if config.chosen_clustering in grouping.run.labels:
                 labels_by_group[(group.team, group.role, spec.name)] = (
-                    group.frame, grouping.run.labels[config.chosen_clustering])
+                    group.frame[KEYS].copy(), grouping.run.labels[config.chosen_clustering])
         scoring.collect(result)
-    if states and labels_by_group:
-        result.states = execution_states(labels_by_group, policies, config)
-    return result
 
 
 def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config: LearnConfig,
@@ -544,36 +576,49 @@ def _clustered(pool: WorkerPool, scoring: _GroupScoring, config: LearnConfig, st
         _submit_policies(pool, scoring, run.labels[config.chosen_clustering], config, policies)
 
 
-def _load_groups(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], config: LearnConfig,
-                 teams: list[str] | None, roles: tuple[str, ...], feature_sets: list[str], prior_run: int | None,
-                 result: LearnResult) -> list[tuple[ActionSpec, list[Group]]]:
-    """Each action's per-team datasets, with the next-action prior columns when a feature set asks for them."""
-    loaded = []
-    wants_prior = any(FeatureSet.parse(f).prior for f in feature_sets)
-    result.meta["priors"] = []
-    for spec in specs:
-        frame = load_dataset(con, spec, config, teams,
-                             oracle=any(FeatureSet.parse(f).oracle for f in feature_sets))
-        action_groups = groups(frame, roles)
-        if wants_prior:
-            with_prior = []
-            for group in action_groups:
-                try:
-                    part, info = attach_prior(con, group.frame, spec.name, group.team, prior_run)
-                    group = Group(group.team, group.role, part)
-                except Exception as error:  # the prior feature sets are then skipped, with this reason
-                    info = {"team": group.team, "action": spec.name, "error": f"{type(error).__name__}: {error}"}
-                result.meta["priors"].append(info)
-                with_prior.append(group)
-            action_groups = with_prior
-        loaded.append((spec, action_groups))
-    found = {group.team for _spec, action_groups in loaded for group in action_groups}
-    if teams and not set(teams) & found:  # before any fit: a misspelt team is an error, not an empty report
-        known = sorted({t for spec in specs for (t,) in con.execute(
-            f'select distinct team from "{spec.dataset}" where team is not null').fetchall()})
-        raise NotFoundError(f"no {', '.join(s.dataset for s in specs)} rows for team {', '.join(teams)}; "
-                            f"teams: {', '.join(known) or 'none'}")
-    return loaded
+def _with_prior(con: duckdb.DuckDBPyConnection, group: Group, spec: ActionSpec, prior_run: int | None,
+                result: LearnResult) -> Group:
+    """The group with the next-action prior columns (a failure is recorded; the prior feature sets then skip)."""
+    try:
+        part, info = attach_prior(con, group.frame, spec.name, group.team, prior_run)
+        group = Group(group.team, group.role, part)
+    except Exception as error:  # the prior feature sets are then skipped, with this reason
+        info = {"team": group.team, "action": spec.name, "error": f"{type(error).__name__}: {error}"}
+    result.meta["priors"].append(info)
+    return group
+
+
+def _match_teams(con: duckdb.DuckDBPyConnection) -> list[str]:
+    """The teams of the database's matches (the log table), in name order."""
+    if not _has_log(con):
+        return []
+    return [t for (t,) in con.execute("select distinct team from (select team_l as team from log union all "
+                                      "select team_r from log) where team is not null order by team").fetchall()]
+
+
+def _known_teams(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec]) -> list[str]:
+    """The teams a request may name: those of the database's matches, and of any dataset stored as a table (a
+    dataset view is not computed whole for this)."""
+    stored = [s.dataset for s in specs if con.execute(
+        "select count(*) from information_schema.tables where table_name = ? and table_type = 'BASE TABLE'",
+        [s.dataset]).fetchone()[0]]
+    found = set(_match_teams(con))
+    for name in stored:
+        found |= {str(t) for (t,) in con.execute(
+            f"select distinct team from {ident(name)} where team is not null").fetchall()}
+    return sorted(found)
+
+
+def _check_teams(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], teams: list[str] | None) -> None:
+    """A misspelt team is an error before any dataset is computed (no match or stored dataset names it)."""
+    known = _known_teams(con, specs)
+    if teams and known and not set(teams) & set(known):
+        _no_rows(con, specs, teams)
+
+
+def _no_rows(con: duckdb.DuckDBPyConnection, specs: list[ActionSpec], teams: list[str]) -> None:
+    raise NotFoundError(f"no {', '.join(s.dataset for s in specs)} rows for team {', '.join(teams)}; "
+                        f"teams: {', '.join(_known_teams(con, specs)) or 'none'}")
 
 
 def _has_log(con: duckdb.DuckDBPyConnection) -> bool:

@@ -1,0 +1,133 @@
+"""The learning flow's memory bound on a generated league: each action's rows are computed one match per query
+(data.StagedDataset) and the teams are fitted one after the other, with the numbers of fitting every team at once.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import duckdb
+import pandas as pd
+import pytest
+
+import pylogmine
+from pylogmine.learn import evaluate_groups, load_config, run_learning
+from pylogmine.learn.data import StagedDataset, groups, load_dataset
+from pylogmine.learn.pool import WorkerPool
+
+SETS = ["S", "S+B", "S+B+FF-AUTO"]
+MODELS = ["ExtraTreesRegressor", "DummyRegressor"]
+ROLES = ("outfield", "goalie")
+
+
+@pytest.fixture(scope="module")
+def built_league(synthetic_league_db: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The generated league with every view built, once for the module (tests copy it before writing)."""
+    path = tmp_path_factory.mktemp("memory") / "league.duckdb"
+    shutil.copy(synthetic_league_db, path)
+    with pylogmine.open(path) as ws:
+        ws.build_views()
+    return path
+
+
+@pytest.fixture()
+def league(built_league: Path, tmp_path: Path) -> Path:
+    path = tmp_path / "league.duckdb"
+    shutil.copy(built_league, path)
+    return path
+
+
+class Recording:
+    """A connection that records every statement it runs (SQL, parameters), in order, among the pool's runs."""
+
+    def __init__(self, con: duckdb.DuckDBPyConnection, events: list[tuple[str, Any]]) -> None:
+        self._con, self.events = con, events
+
+    def execute(self, sql: str, params: Any = None) -> duckdb.DuckDBPyConnection:
+        self.events.append(("sql", (sql, list(params or []))))
+        return self._con.execute(sql, params) if params is not None else self._con.execute(sql)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._con, name)
+
+
+def test_a_team_read_from_its_matches_is_the_team_read_at_once(built_league: Path) -> None:
+    """Every team's rows, staged one match per query, equal the whole-league query's: values, types, order, the
+    fast-forward labels, and a seeded sample taken over the team's matches (kick sampled to 40 per role here)."""
+    with pylogmine.open(built_league) as ws:
+        config = load_config(ws.domain, seed=3)
+        queries: list[list[str]] = []
+        for spec, oracle in ((config.action("kick"), False), (config.action("kick"), True),
+                             (replace(config.action("kick"), sample=40), False)):
+            with StagedDataset(ws.con, ws.domain, spec, config, oracle=oracle, on_query=queries.append) as staged:
+                found = staged.roles(ROLES)
+                assert sorted(found) == ["Dribble_B", "Power_A"] and all(found.values())
+                for team in found:
+                    once = load_dataset(ws.con, spec, config, [team], oracle=oracle)
+                    assert len(once) >= (40 if spec.sample else 50) and once["log_id"].nunique() == 2
+                    pd.testing.assert_frame_equal(staged.team(team), once)
+                    if spec.sample:  # the sample took rows from both matches and capped each role
+                        assert once.groupby("is_goalie").size().max() == 40
+            assert "ff_label" in once.columns and ("oracle_s_x" in once.columns) == oracle
+        logs = [r[0] for r in ws.con.execute("select log_id from log order by log_id").fetchall()]
+    assert queries == [[log] for log in logs] * 3  # one match per query
+
+
+def test_team_by_team_gives_the_records_of_every_team_at_once(league: Path) -> None:
+    """run_learning (one team at a time) and evaluate_groups on every team's datasets in one pool (the way the
+    flow ran before) write the same records: same scores, sizes and order, goal classifiers included. (The whole
+    results.json of a run with clustering and execution states, and param_cluster, were compared byte for byte
+    against the flow before this change when it was made.)"""
+    with pylogmine.open(league) as ws:
+        result = run_learning(ws.con, ws.domain, ["kick"], feature_sets=SETS, models=MODELS, roles=ROLES,
+                              seed=7, workers=0, clustering=False, states=False)
+        config = load_config(ws.domain, seed=7, workers=0)
+        spec = config.action("kick")
+        reference = evaluate_groups(groups(load_dataset(ws.con, spec, config), ROLES), spec, config, SETS, MODELS)
+    ok = [(r["team"], r["role"]) for r in result.records if r["status"] == "ok"]
+    assert sorted(set(ok)) == [("Dribble_B", "outfield"), ("Power_A", "outfield")]
+    assert len(ok) == 2 * len(SETS) * len(MODELS)
+    assert ("Dribble_B", "goalie") in {(r["team"], r["role"]) for r in result.records}  # few rows: skipped
+    # as results.json holds them (to 10 digits: a forest's threads sum its trees in any order)
+    ours, theirs = result.to_json(), reference.to_json()
+    assert ours["records"] == theirs["records"]
+    assert ours["goal_classifiers"] == theirs["goal_classifiers"] and ours["goal_classifiers"]
+
+
+def test_each_team_is_read_after_the_previous_teams_fits(league: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The flow never holds two teams: the dataset view is only ever computed one match per query (never the
+    whole league), each team's rows are read by one query of that team alone, and the pool has run the previous
+    team's fits before the next team is read. Loading every team before fitting fails the order check."""
+    events: list[tuple[str, Any]] = []
+    run = WorkerPool.run
+
+    def recorded_run(pool: WorkerPool) -> None:
+        events.append(("run", len(pool._queue)))
+        run(pool)
+
+    monkeypatch.setattr(WorkerPool, "run", recorded_run)
+    with pylogmine.open(league) as ws:
+        logs = [r[0] for r in ws.con.execute("select log_id from log order by log_id").fetchall()]
+        result = run_learning(Recording(ws.con, events), ws.domain, ["kick"], feature_sets=["S"],
+                              models=["DummyRegressor"], roles=ROLES, workers=0, states=True)
+    assert len(result.states) == 3 and len(result.clustering) == 3 * 10  # (team, role) with rows, 10 algorithms
+    statements = [value for kind, value in events if kind == "sql"]
+    staged = [sql for sql, _params in statements if "temp table __learn_kick as" in sql
+              or "insert into temp.__learn_kick" in sql]
+    assert len(staged) == len(logs) == 2
+    for sql, log in zip(staged, logs):  # every raw or stored relation it reads is restricted to that one match
+        assert set(re.findall(r"where log_id in \('([0-9a-f]+)'\)", sql)) == {log}
+    assert not any(re.search(r'from "?kick_dataset"?\b', sql) for sql, _params in statements)  # never whole
+    order = []  # the team reads and the pool's runs, in the order they happened
+    for kind, value in events:
+        if kind == "run":
+            order.append(("run", None))
+        elif "from temp.__learn_kick where team = ?" in value[0]:
+            order.append(("read", value[1][0]))
+    assert [team for kind, team in order if kind == "read"] == ["Dribble_B", "Power_A"]
+    first, second = order.index(("read", "Dribble_B")), order.index(("read", "Power_A"))
+    assert ("run", None) in order[first:second]  # Dribble_B's fits ran before Power_A's rows were read
