@@ -76,6 +76,53 @@ def memory_limit() -> str:
     return f"{min(MAX_DEFAULT_MEMORY, physical // 2) // 1024**2}MB"
 
 
+#: what `release_memory` lowers the cap to for a moment
+_RELEASE_LIMIT = "1MB"
+
+
+def release_memory(con: duckdb.DuckDBPyConnection) -> None:
+    """Hand back what DuckDB keeps between queries (its cache of table blocks; a temp table's blocks go to the
+    spill folder) and the C heap's free pages, before a long stretch of work outside DuckDB.
+
+    DuckDB has no statement that drops its cache: lowering memory_limit evicts it, then the cap goes back. DuckDB
+    shows a cap cut to one decimal (1500MB reads back as 1.3 GiB, and 1.3 GiB as 1.2 GiB), so it is put back as the
+    string the connection was opened with (`memory_limit()`) when that is what it shows, else as the middle of what
+    the shown figure stands for (1.35 GiB: off by at most half its last digit, and shown as before).
+    """
+    import ctypes
+    import ctypes.util
+    import gc
+
+    def shown() -> str:
+        return str(con.execute("select current_setting('memory_limit')").fetchone()[0])
+
+    before = shown()
+    try:
+        con.execute(f"set memory_limit = {_literal(_RELEASE_LIMIT)}")
+    except duckdb.Error:  # more than that is pinned: nothing to evict
+        pass
+    finally:
+        for value in (memory_limit(), _middle(before)):
+            con.execute(f"set memory_limit = {_literal(value)}")
+            if shown() == before:
+                break
+    gc.collect()
+    libc = ctypes.util.find_library("c")
+    trim = getattr(ctypes.CDLL(libc), "malloc_trim", None) if libc else None
+    if trim is not None:  # glibc: give the heap's free pages back to the system (numpy and pandas churn it)
+        trim(0)
+
+
+def _middle(shown: str) -> str:
+    """The middle of the sizes DuckDB shows as `shown` ("1.3 GiB" -> "1.35GiB"), or `shown` when it is no size."""
+    match = re.fullmatch(r"(\d+)(?:\.(\d+))?\s*([A-Za-z]+)", shown.strip())
+    if not match:
+        return shown
+    digits = len(match.group(2) or "")
+    value = float(f"{match.group(1)}.{match.group(2) or 0}") + 0.5 * 10 ** -digits
+    return f"{value:.{digits + 1}f}{match.group(3)}"
+
+
 def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.DuckDBPyConnection:
     """A DuckDB connection with pylogmine's base settings (no extension autoload, memory cap, spill folder)."""
     base: dict[str, object] = {

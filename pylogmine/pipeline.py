@@ -26,10 +26,13 @@ Progress = Callable[[str, float, "int | None", str], None]
 
 STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
 
-#: DuckDB's memory for the demo's connection. Built one match at a time, the chain before the agents' world model
-#: fitted in 400 MB; agent_view from the world model (three slot orders, ~800 columns) does not, so the cap is
-#: 1.5 GB until the world-model build is made leaner.
-DEMO_MEMORY_LIMIT = "1500MB"
+#: DuckDB's memory for the demo's connection, so the demo's processes stay within 1 GB: built one match at a time
+#: (the feature chain storing sightings, not agent_view), the views of the demo's league built in a 725 MB process
+#: under it, against 1,053 MB under 1.5 GB; learn computes its rows under it one match at a time.
+DEMO_MEMORY_LIMIT = "600MB"
+#: learn's fitting workers in the demo: its few fits (a model per team and feature set, then each team's best once
+#: more) gain little from a second worker, whose ~200 MB took the process tree past 1 GB (1,057 MB with two)
+DEMO_WORKERS = 1
 
 @dataclass
 class DemoResult:
@@ -301,7 +304,8 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
 
         report("learn", 0, None)  # the bar runs while the rows load and the workers start
         learned = ws.learn(("kick",), feature_sets=list(feature_sets), models=list(learn_models),
-                           clustering=False, states=False, progress=learn_step, total=learn_total, explain=True)
+                           clustering=False, states=False, workers=DEMO_WORKERS, progress=learn_step,
+                           total=learn_total, explain=True)
         for rec in learned.records:
             if rec.get("r2_per_target"):
                 result.learning.append({"team": rec["team"], "feature_set": rec["feature_set"],
@@ -348,5 +352,6 @@ def _commands(out: Path, *, matches: int, seed: int, cycles: int, n_teams: int, 
         "mine": f"pylogmine mine --db {db} --min-support {min_support} --gap 1 --max-len {window}",
         "summarize": summaries,
         "learn": f"pylogmine learn --db {db} --action kick --feature-sets {','.join(feature_sets)} "
-                 f"--models {','.join(models)} --no-states --out {shlex.quote(str(out / 'learn'))}",
+                 f"--models {','.join(models)} --no-states --workers {DEMO_WORKERS} "
+                 f"--out {shlex.quote(str(out / 'learn'))}",
     }

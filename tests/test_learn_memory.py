@@ -131,3 +131,31 @@ def test_each_team_is_read_after_the_previous_teams_fits(league: Path, monkeypat
     assert [team for kind, team in order if kind == "read"] == ["Dribble_B", "Power_A"]
     first, second = order.index(("read", "Dribble_B")), order.index(("read", "Power_A"))
     assert ("run", None) in order[first:second]  # Dribble_B's fits ran before Power_A's rows were read
+
+
+def test_release_memory_evicts_duckdbs_cache_and_puts_the_cap_back(tmp_path: Path) -> None:
+    """The table blocks a query cached leave DuckDB's memory, and the cap is what it was: the string the connection
+    was opened with exactly, or one set since as DuckDB shows it."""
+    from pylogmine.db import release_memory
+
+    def cached(con: duckdb.DuckDBPyConnection) -> int:
+        return con.execute("select memory_usage_bytes from duckdb_memory() where tag = 'BASE_TABLE'").fetchone()[0]
+
+    def cap(con: duckdb.DuckDBPyConnection) -> str:
+        return con.execute("select current_setting('memory_limit')").fetchone()[0]
+
+    path = tmp_path / "cache.duckdb"
+    with pylogmine.open(path) as ws:
+        ws.con.execute("create table numbers as select random() as x from range(4000000)")  # no compression
+        ws.con.execute("checkpoint")
+    with pylogmine.open(path) as ws:
+        opened = cap(ws.con)
+        assert ws.con.execute("select count(x), sum(x) > 0 from numbers").fetchone() == (4000000, True)
+        assert cached(ws.con) > 20 * 2**20  # 32 MB of doubles read
+        release_memory(ws.con)
+        assert cached(ws.con) < 2 * 2**20 and cap(ws.con) == opened
+        ws.con.execute("set memory_limit = '1500MB'")
+        shown = cap(ws.con)
+        for _ in range(2):  # put back where it reads the same, every time (not 1.3 GiB, then 1.2 GiB)
+            release_memory(ws.con)
+            assert cap(ws.con) == shown

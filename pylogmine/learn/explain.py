@@ -20,8 +20,10 @@ import numpy as np
 REPEATS = 3
 #: features kept per model, most important first
 TOP = 15
-#: test-row copies predicted in one call (bounds the worker's memory: rows x columns x 8 bytes)
-CHUNK_ROWS = 20_000
+#: test-row copies predicted in one call (bounds the worker's memory: rows x columns x 8 bytes, and a model may copy
+#: them once more; 4,000 x 860 columns is 28 MB, where 20,000 made the demo's explaining worker the process tree's
+#: peak; a call predicts thousands of rows, so its fixed cost stays small)
+CHUNK_ROWS = 4_000
 
 _ENCODED = re.compile(r"^missing\((?P<missing>.+)\)$|^(?P<column>[^=]+)=")
 

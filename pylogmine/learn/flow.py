@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..build import create_views
+from ..db import release_memory
 from ..domain.sql import ident
 from ..errors import NotFoundError, ViewError
 from ..version import __version__
@@ -453,9 +454,11 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]] = {}
     result.meta["priors"] = []
     with limited_threads(config.threads), WorkerPool(config.workers, budget) as pool, ExitStack() as staging:
-        pool.start()  # the workers import scikit-learn while DuckDB computes the datasets
+        release_memory(con)  # what the caller's queries left in DuckDB's cache, before the datasets' chains
         staged = [(spec, staging.enter_context(StagedDataset(con, domain, spec, config, teams, oracle)))
                   for spec in specs]
+        release_memory(con)  # and what the chains left, before the fits
+        pool.start()  # not earlier: idle workers (scikit-learn imported) beside the chains would add to the peak
         roles_of = [(spec, data, data.roles(roles)) for spec, data in staged]
         if teams and not any(roles_of[i][2] for i in range(len(specs))):  # before any fit
             _no_rows(con, specs, teams)
