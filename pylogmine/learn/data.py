@@ -52,8 +52,6 @@ def rows_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnConf
 
     - the fast-forward label joins as `ff_label` when the action has a goal view in the database;
     - `same_cycle_as` keeps the rows whose player executed that other action at the same (cycle, stopped);
-    - `sample` keeps up to N rows per (team, goalie flag), chosen by a seeded hash of the row's key, so the sample
-      is the same on every run and on every machine, and independent of row order;
     - `oracle` joins the omniscient views' oracle_ columns (ORACLE_VIEWS) for the `oracle` comparison;
     - `log_ids` with `scope`: those matches' rows only, every relation read for those matches alone (MatchScope).
 
@@ -90,8 +88,9 @@ def rows_sql(con: duckdb.DuckDBPyConnection, spec: ActionSpec, config: LearnConf
 
 def _sampled_and_ordered(sql: str, params: list[object], spec: ActionSpec,
                          config: LearnConfig) -> tuple[str, list[object]]:
-    """A dataset's rows in the flow's order, with its seeded sample per (team, goalie flag) when it has one (the
-    N rows of smallest seeded hash of the row's key)."""
+    """A dataset's rows in the flow's order; `sample` keeps up to N rows per (team, goalie flag), chosen by a seeded
+    hash of the row's key, so the sample is the same on every run and on every machine, independent of row order
+    and of whether the rows were computed in one query or match by match."""
     qualify = ""
     if spec.sample:
         qualify = (" qualify row_number() over (partition by d.team, d.is_goalie order by"
