@@ -26,10 +26,13 @@ Progress = Callable[[str, float, "int | None", str], None]
 
 STAGES = ("generate", "ingest", "views", "goals", "mine", "summarize", "learn", "report")
 
-#: DuckDB's memory for the demo's connection. The build stores the sightings, not agent_view's ~800 columns, and
-#: fits in it one match at a time (the process peaks near 570 MB while building, benchmarks/demo.py); the learning
-#: flow's kick_dataset computes S_t for the kicks only.
+#: DuckDB's memory for the demo's connection, so the demo's processes stay within 1 GB: the build stores the
+#: sightings, not agent_view's ~800 columns, one match at a time; learn computes its rows under it one match at a
+#: time (benchmarks/demo.py).
 DEMO_MEMORY_LIMIT = "400MB"
+#: learn's fitting workers in the demo: its few fits (a model per team and feature set, then each team's best once
+#: more) gain little from a second worker, whose ~200 MB took the process tree past 1 GB (1,057 MB with two)
+DEMO_WORKERS = 1
 
 @dataclass
 class DemoResult:
@@ -301,7 +304,8 @@ def run_demo(out: str | Path, matches: int = 2, seed: int = 0, cycles: int = 600
 
         report("learn", 0, None)  # the bar runs while the rows load and the workers start
         learned = ws.learn(("kick",), feature_sets=list(feature_sets), models=list(learn_models),
-                           clustering=False, states=False, progress=learn_step, total=learn_total, explain=True)
+                           clustering=False, states=False, workers=DEMO_WORKERS, progress=learn_step,
+                           total=learn_total, explain=True)
         for rec in learned.records:
             if rec.get("r2_per_target"):
                 result.learning.append({"team": rec["team"], "feature_set": rec["feature_set"],
@@ -348,5 +352,6 @@ def _commands(out: Path, *, matches: int, seed: int, cycles: int, n_teams: int, 
         "mine": f"pylogmine mine --db {db} --min-support {min_support} --gap 1 --max-len {window}",
         "summarize": summaries,
         "learn": f"pylogmine learn --db {db} --action kick --feature-sets {','.join(feature_sets)} "
-                 f"--models {','.join(models)} --no-states --out {shlex.quote(str(out / 'learn'))}",
+                 f"--models {','.join(models)} --no-states --workers {DEMO_WORKERS} "
+                 f"--out {shlex.quote(str(out / 'learn'))}",
     }
