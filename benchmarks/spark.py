@@ -63,7 +63,7 @@ def benchmark(run: Run, match: str, views: list[str] | None, ansi: bool, memory:
                 continue  # a macro: nothing to materialise
             with run.measure(f"duckdb {name}") as step:
                 try:
-                    con.execute(f'create or replace temp table "{name}" as select * from main."{name}"')
+                    con.execute(f'create or replace temp table "{name}" as select * from {view_files.qualified(name)}')
                 except duckdb.Error as error:
                     entry["duckdb_error"] = step.extra["error"] = _first_line(error)
             entry["duckdb_s"] = None if "duckdb_error" in entry else step.wall

@@ -23,9 +23,11 @@ from pylogmine.engines.parquet import RAW_TABLES, export_parquet
 #: the views behind the construct classes, with what they need (compared too): ASOF (executed_action, see_event),
 #: the symbol levels and segments (action_symbol), lateral range, len and column subscripts (taxonomy_edge),
 #: recursion (taxonomy_closure), DuckDB's hash (sighting), grade_up, list_select, sorted lists of structs and indexed
-#: lambdas (agent_view), and a dataset's chain on its decision shows (kick_dataset; the other four datasets are the
-#: same blueprint: PYLOGMINE_SPARK_VIEWS=all adds them and every other view, benchmarks/spark.py times them)
-DEFAULT_VIEWS = ("executed_action", "action_symbol", "taxonomy_edge", "taxonomy_closure", "agent_view", "kick_dataset")
+#: lambdas (agent_view), a dataset's chain on its decision shows (kick_dataset; the other four datasets are the
+#: same blueprint: PYLOGMINE_SPARK_VIEWS=all adds them and every other view, benchmarks/spark.py times them), and the
+#: goal labels, whose look-ahead helper DuckDB keeps in the internal schema (team_summary)
+DEFAULT_VIEWS = ("executed_action", "action_symbol", "taxonomy_edge", "taxonomy_closure", "agent_view", "kick_dataset",
+                 "team_summary")
 
 
 def _views() -> list[str]:

@@ -45,11 +45,15 @@ def _rounded(name: str, kind: str, digits: int) -> str:
 
 
 def compare(con: duckdb.DuckDBPyConnection, view: str, parquet: Path, digits: int = 9) -> Parity:
-    """Compare DuckDB's `view` with the rows in the Parquet folder `parquet` (one file or many)."""
-    here = con.execute(f"select * from {_ident(view)} limit 0")
+    """Compare DuckDB's `view` with the rows in the Parquet folder `parquet` (one file or many); a view of sql/ kept
+    in another schema (internal.touch_lookahead) is read there."""
+    from .. import views
+
+    relation = ".".join(_ident(part) for part in views.qualified(view).split("."))
+    here = con.execute(f"select * from {relation} limit 0")
     columns = [(d[0], str(d[1])) for d in here.description]
     kinds = dict(
-        con.execute(f"select column_name, column_type from (describe select * from {_ident(view)})").fetchall()
+        con.execute(f"select column_name, column_type from (describe select * from {relation})").fetchall()
     )
     source = "read_parquet(" + "'" + str(Path(parquet) / "**" / "*.parquet").replace("'", "''") + "'" + ")"
     there_columns = [d[0] for d in con.execute(f"select * from {source} limit 0").description]
@@ -60,11 +64,11 @@ def compare(con: duckdb.DuckDBPyConnection, view: str, parquet: Path, digits: in
         else f"cast({_ident(n)} as {kinds[n]}) as {_ident(n)}"
         for n, _ in columns
     ) if set(there_columns) >= {n for n, _ in columns} else None
-    rows = con.execute(f"select count(*) from {_ident(view)}").fetchone()[0]
+    rows = con.execute(f"select count(*) from {relation}").fetchone()[0]
     other = con.execute(f"select count(*) from {source}").fetchone()[0]
     if theirs is None:
         return Parity(view, rows, other, rows, other, False)
-    a = f"select {mine} from {_ident(view)}"
+    a = f"select {mine} from {relation}"
     b = f"select {theirs} from {source}"
     only_here = con.execute(f"select count(*) from ({a} except all {b})").fetchone()[0]
     only_there = con.execute(f"select count(*) from ({b} except all {a})").fetchone()[0]

@@ -121,7 +121,9 @@ class SparkRunner:
         from .. import views
 
         rendered = views.render(name, self.domain)
-        return views._is_statement(rendered.sql), self.dialect.translate(rendered.sql, name)
+        # every relation is a session temp view under its own name here: a helper DuckDB keeps in another schema
+        # (internal.touch_lookahead) is read by that name too
+        return views._is_statement(rendered.sql), self.dialect.translate(rendered.resolve(lambda ref: ref), name)
 
     def build(
         self, names: Optional[Iterable[str]] = None, out: Optional[Path] = None, with_needed: bool = True
