@@ -7,6 +7,7 @@
     wm_, sql/macros/world_model.sql); the last, av_final, has one row per key with agent_view's columns. What each
     column means is in sql/perception/agent_view.sql. -#}
 {%- import 'macros/world_model.sql' as wm %}
+{%- import 'macros/angles.sql' as angles %}
 
 {%- macro chain(domain, keys, every_show=true) -%}
 {%- set av = domain.agent_view %}
@@ -177,14 +178,11 @@ av_final as (
         o.s_vy,
         o.s_speed,
         o.s_body,
-        sin(radians(o.s_body)) as s_body_sin,
-        cos(radians(o.s_body)) as s_body_cos,
+        {% call angles.sin_cos('s_body') %}o.s_body{% endcall %},
         o.s_neck,
-        sin(radians(o.s_neck)) as s_neck_sin,
-        cos(radians(o.s_neck)) as s_neck_cos,
+        {% call angles.sin_cos('s_neck') %}o.s_neck{% endcall %},
         o.s_face,
-        sin(radians(o.s_face)) as s_face_sin,
-        cos(radians(o.s_face)) as s_face_cos,
+        {% call angles.sin_cos('s_face') %}o.s_face{% endcall %},
         o.s_player_type,
         o.s_view_quality,
         o.s_view_width,
@@ -204,8 +202,7 @@ av_final as (
         {%- for f in feats %}
         b.s_ball_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(b.s_ball_{{ f.name }})) as s_ball_{{ f.name }}_sin,
-        cos(radians(b.s_ball_{{ f.name }})) as s_ball_{{ f.name }}_cos,
+        {% call angles.sin_cos('s_ball_' ~ f.name) %}b.s_ball_{{ f.name }}{% endcall %},
         {%- endif %}
         {%- endfor %}
         {%- for goal, gx in [('own_goal', -lm.pitch_half_length), ('opp_goal', lm.pitch_half_length)] %}
@@ -213,8 +210,7 @@ av_final as (
         sqrt(power({{ gx }} - o.s_x, 2) + power(o.s_y, 2)) as s_{{ goal }}_dist,
         degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face
             - 360 * floor((degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face + 180) / 360) as s_{{ goal }}_dir,
-        sin(radians(degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face)) as s_{{ goal }}_dir_sin,
-        cos(radians(degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face)) as s_{{ goal }}_dir_cos,
+        {% call angles.sin_cos('s_' ~ goal ~ '_dir') %}degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face{% endcall %},
         {%- endfor %}
         {%- for prefix, order in [('s', 'recency'), ('ord', 'distance')] if order in av.orders %}
         {%- for kind, tag in kinds %}
@@ -224,8 +220,7 @@ av_final as (
         {%- for f in feats %}
         s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}] as {{ prefix }}_{{ tag }}{{ k }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}])) as {{ prefix }}_{{ tag }}{{ k }}_{{ f.name }}_sin,
-        cos(radians(s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}])) as {{ prefix }}_{{ tag }}{{ k }}_{{ f.name }}_cos,
+        {% call angles.sin_cos(prefix ~ '_' ~ tag ~ k ~ '_' ~ f.name) %}s.{{ tag }}_{{ order }}_{{ f.name }}[{{ k }}]{% endcall %},
         {%- endif %}
         {%- endfor %}
         {%- endfor %}
@@ -237,8 +232,7 @@ av_final as (
         {%- for f in feats %}
         s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}] as unum_{{ tag }}{{ n }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as unum_{{ tag }}{{ n }}_{{ f.name }}_sin,
-        cos(radians(s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as unum_{{ tag }}{{ n }}_{{ f.name }}_cos,
+        {% call angles.sin_cos('unum_' ~ tag ~ n ~ '_' ~ f.name) %}s.{{ tag }}_recency_{{ f.name }}[s.pos_{{ tag }}{{ n }}]{% endcall %},
         {%- endif %}
         {%- endfor %}
         {%- endfor %}

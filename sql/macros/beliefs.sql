@@ -1,5 +1,6 @@
 {#- The belief predicates of the domain file evaluated on a belief context: the CTEs `predicates` and `final` that
     belief (on the agent's world model) and belief_oracle (on the true state, columns prefixed oracle_) share. #}
+{%- import 'macros/angles.sql' as angles %}
 {% macro evaluated(beliefs, oracle=false) -%}
 predicates as (
     select
@@ -29,8 +30,7 @@ final as (
         {%- for b in beliefs %}
         b_{{ b.name }}{% if oracle %} as oracle_b_{{ b.name }}{% endif %},
         {%- if b.type == 'angle' %}
-        sin(radians(b_{{ b.name }})) as {% if oracle %}oracle_{% endif %}b_{{ b.name }}_sin,
-        cos(radians(b_{{ b.name }})) as {% if oracle %}oracle_{% endif %}b_{{ b.name }}_cos,
+        {% call angles.sin_cos(('oracle_' if oracle else '') ~ 'b_' ~ b.name) %}b_{{ b.name }}{% endcall %},
         {%- endif %}
         {%- endfor %}
     from predicates

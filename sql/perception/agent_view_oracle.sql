@@ -5,6 +5,7 @@
     and "distance" (ord_tm<k>_*, ord_op<k>_*: the k-th nearest perceived agent, the thesis' reordering of 4.2).
     A slot whose agent is not perceived (domain agent_view.perceived) is NULL. Every angle also comes as _sin/_cos
     (thesis 3.2.2). Column names are a contract with the datasets and the learning flow. #}
+{%- import 'macros/angles.sql' as angles %}
 {%- set av = domain.agent_view %}
 {%- set feats = av.slot_features %}
 {%- set kinds = [('teammate', 'tm'), ('opponent', 'op')] %}
@@ -163,14 +164,11 @@ final as (
         o.s_vy as oracle_s_vy,
         o.s_speed as oracle_s_speed,
         o.s_body as oracle_s_body,
-        sin(radians(o.s_body)) as oracle_s_body_sin,
-        cos(radians(o.s_body)) as oracle_s_body_cos,
+        {% call angles.sin_cos('oracle_s_body') %}o.s_body{% endcall %},
         o.s_neck as oracle_s_neck,
-        sin(radians(o.s_neck)) as oracle_s_neck_sin,
-        cos(radians(o.s_neck)) as oracle_s_neck_cos,
+        {% call angles.sin_cos('oracle_s_neck') %}o.s_neck{% endcall %},
         o.s_face as oracle_s_face,
-        sin(radians(o.s_face)) as oracle_s_face_sin,
-        cos(radians(o.s_face)) as oracle_s_face_cos,
+        {% call angles.sin_cos('oracle_s_face') %}o.s_face{% endcall %},
         o.s_player_type as oracle_s_player_type,
         o.s_view_quality as oracle_s_view_quality,
         o.s_view_width as oracle_s_view_width,
@@ -188,16 +186,14 @@ final as (
         {%- for f in feats %}
         b.s_ball_{{ f.name }} as oracle_s_ball_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(b.s_ball_{{ f.name }})) as oracle_s_ball_{{ f.name }}_sin,
-        cos(radians(b.s_ball_{{ f.name }})) as oracle_s_ball_{{ f.name }}_cos,
+        {% call angles.sin_cos('oracle_s_ball_' ~ f.name) %}b.s_ball_{{ f.name }}{% endcall %},
         {%- endif %}
         {%- endfor %}
         {%- for goal in ['own_goal', 'opp_goal'] %}
         b.s_{{ goal }}_visible as oracle_s_{{ goal }}_visible,
         b.s_{{ goal }}_dist as oracle_s_{{ goal }}_dist,
         b.s_{{ goal }}_dir as oracle_s_{{ goal }}_dir,
-        sin(radians(b.s_{{ goal }}_dir)) as oracle_s_{{ goal }}_dir_sin,
-        cos(radians(b.s_{{ goal }}_dir)) as oracle_s_{{ goal }}_dir_cos,
+        {% call angles.sin_cos('oracle_s_' ~ goal ~ '_dir') %}b.s_{{ goal }}_dir{% endcall %},
         {%- endfor %}
         {%- if 'unum' in av.orders %}
         {%- for kind, tag in kinds %}
@@ -205,8 +201,7 @@ final as (
         {%- for f in feats %}
         s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}] as oracle_s_{{ tag }}{{ n }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as oracle_s_{{ tag }}{{ n }}_{{ f.name }}_sin,
-        cos(radians(s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}])) as oracle_s_{{ tag }}{{ n }}_{{ f.name }}_cos,
+        {% call angles.sin_cos('oracle_s_' ~ tag ~ n ~ '_' ~ f.name) %}s.{{ tag }}_{{ f.name }}[s.pos_{{ tag }}{{ n }}]{% endcall %},
         {%- endif %}
         {%- endfor %}
         {%- endfor %}
@@ -219,8 +214,7 @@ final as (
         {%- for f in feats %}
         s.{{ tag }}_{{ f.name }}[{{ k }}] as oracle_ord_{{ tag }}{{ k }}_{{ f.name }},
         {%- if f.angle %}
-        sin(radians(s.{{ tag }}_{{ f.name }}[{{ k }}])) as oracle_ord_{{ tag }}{{ k }}_{{ f.name }}_sin,
-        cos(radians(s.{{ tag }}_{{ f.name }}[{{ k }}])) as oracle_ord_{{ tag }}{{ k }}_{{ f.name }}_cos,
+        {% call angles.sin_cos('oracle_ord_' ~ tag ~ k ~ '_' ~ f.name) %}s.{{ tag }}_{{ f.name }}[{{ k }}]{% endcall %},
         {%- endif %}
         {%- endfor %}
         {%- endfor %}
