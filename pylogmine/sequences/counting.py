@@ -253,13 +253,13 @@ class PatternCounter:
         # An item whose frequent ancestors all lie above one of them, m (F(item) = F(m), m in F(item)), matches
         # exactly the frequent items m matches, so the windows carry m instead: the fine leaves of the taxonomy
         # (a turn by 37 degrees) become the class they are counted under, and far fewer distinct keys are grouped.
+        # (n by a window, not a CTE joined twice: DuckDB took 40x longer over the same 21k rows that way)
         steps.run(PREPARE, """
             create or replace temp table _mine_lift as
-            with n_freq as (select item, count(*) as n from _mine_fanc group by item)
+            with n_freq as (select item, ancestor, count(*) over (partition by item) as n from _mine_fanc)
             select a.item, min(a.ancestor) as lifted
-            from _mine_fanc as a
-            join n_freq as ni on ni.item = a.item
-            join n_freq as nm on nm.item = a.ancestor and nm.n = ni.n
+            from n_freq as a
+            join (select distinct item, n from n_freq) as nm on nm.item = a.ancestor and nm.n = a.n
             group by a.item
             having count(*) = 1
             """)
