@@ -116,6 +116,8 @@ def test_report_has_pictures_commands_and_a_legend_from_the_taxonomy(demo) -> No
     for command in ("pylogmine demo --out", "pylogmine ingest", "pylogmine mine --db", "pylogmine summarize --db",
                     "pylogmine learn --db", "from team_summary"):
         assert command in html, command
+    # each command on its own line with its own prompt: one summarize line per team
+    assert html.count('<span>pylogmine summarize --db') == len(demo.summaries) >= 2
     for team, rows in demo.summaries.items():
         assert all(f"<span class=\"sym\">{s}</span>" in html for p, _f in rows for s in p.split(" ")), team
     # every level the legend names is a level of the database's taxonomy, and each team_summary row is a column

@@ -61,6 +61,9 @@ def test_learning_report_has_the_best_model_plots_points_and_the_command(explain
     default = render_report(explained_run)
     assert "pylogmine learn --db DB --action kick --feature-sets S,S+B" in default
     assert "split 75/25" in default
+    # two teams: the sweep draws a point per team, and the heading says so; neither clustering nor states ran
+    assert "2 models on S, one point per team over teams" in html and "box over teams" not in html
+    assert html.count("Not computed in this run.") == 2 and "param_cluster" not in html
 
 
 def test_few_teams_are_points_and_five_are_boxes(monkeypatch):
@@ -94,6 +97,7 @@ def test_all_noise_clustering_is_said(explained_run):
         explained_run.cluster_runs.remove(run)
         del explained_run.clustering[-len(ALGORITHMS):]
     assert html.count("every point is noise") == 2  # the table's note and the list under it
+    assert html.count("Not computed in this run.") == 1 and "param_cluster" in html  # the states did not run
     assert "DBSCAN put all 50 rows in noise" in html
 
 
@@ -131,3 +135,17 @@ def test_taxonomy_legend_reads_levels_from_the_edges():
     assert [(lv["name"], lv["covers"]) for lv in legend["turn"]["scales"][0]["levels"]] == [("R", "30")]
     assert not re.search(r"\?", " ".join(lv["name"] for a in legend.values() for s in a["scales"]
                                          for lv in s["levels"]))
+
+
+def test_a_level_of_two_ranges_is_written_as_two_runs():
+    # Fwd joins FwdR (0-89) and FwdL (270-359); BwdR's values lie between them, so Fwd is two runs, not 0 .. 359
+    values = {"FwdR": range(0, 90, 10), "BwdR": range(90, 180, 10), "FwdL": range(270, 360, 10)}
+    edges = [(f"turn#{v}", f"turn#{name}") for name, vs in values.items() for v in vs]
+    edges += [("turn#FwdR", "turn#Fwd"), ("turn#FwdL", "turn#Fwd"), ("turn#BwdR", "turn#Bwd"), ("turn#Fwd", "turn#?")]
+    symbols = {"separator": "#", "wildcard": "?", "actions": {"turn": [{"column": "p1", "scale": "angle"}]}}
+    (turn,) = taxonomy_legend(pd.DataFrame(edges, columns=["child", "parent"]), symbols)
+    levels = {lv["name"]: lv["covers"] for lv in turn["scales"][0]["levels"]}
+    assert levels == {"FwdR": "0 .. 80 (9 values)", "Fwd": "0 .. 80, 270 .. 350 (18 values)",
+                      "BwdR": "90 .. 170 (9 values)", "Bwd": "90 .. 170 (9 values)",
+                      "FwdL": "270 .. 350 (9 values)"}
+    assert list(levels) == ["FwdR", "Fwd", "BwdR", "Bwd", "FwdL"]  # by the smallest value each covers

@@ -88,21 +88,33 @@ def taxonomy_legend(edges: pd.DataFrame | None, symbols: dict[str, Any]) -> list
         scales = []
         for i in range(1, len(params) + 1):
             levels = covers.get((action, i), {})
+            every = sorted(set().union(*levels.values()), key=float)
             scale = str(params[i - 1].get("scale", f"p{i}")) if i - 1 < len(params) else f"p{i}"
             scales.append({"scale": scale, "levels": [
-                {"name": name, "covers": _covered(vals)}
+                {"name": name, "covers": _covered(vals, every)}
                 for name, vals in sorted(levels.items(), key=lambda kv: min(float(v) for v in kv[1]) if kv[1]
                                          else 0.0)]})
         out.append({"action": action, "shape": shape, "scales": scales})
     return out
 
 
-def _covered(values: set[str]) -> str:
-    """The finest values a level covers: all of them when few, else the range and how many."""
+def _covered(values: set[str], every: list[str] | None = None) -> str:
+    """The finest values a level covers: all of them when few, else each run of them and how many.
+
+    A run is a stretch of the parameter's values (`every`, sorted) that the level holds without a break, so a
+    class made of two ranges (Fwd: 0 .. 89 and 270 .. 359) is not written as one range that seems to hold all."""
     ordered = sorted(values, key=float)
     if len(ordered) <= 6:
         return " ".join(ordered)
-    return f"{ordered[0]} .. {ordered[-1]} ({len(ordered)} values)"
+    position = {v: j for j, v in enumerate(every or ordered)}
+    runs: list[list[str]] = []
+    for value in ordered:
+        if runs and position[value] == position[runs[-1][-1]] + 1:
+            runs[-1].append(value)
+        else:
+            runs.append([value])
+    shown = ", ".join(run[0] if len(run) == 1 else f"{run[0]} .. {run[-1]}" for run in runs)
+    return f"{shown} ({len(ordered)} values)"
 
 
 def _patterns(r: Any) -> list[dict[str, Any]]:
