@@ -2,7 +2,7 @@
 
 Ingests ../shared/data/robocup/real/20180504161434-MT2018_2-vs-YuShan2018_0.rcl.gz (no rcg) into a fresh database,
 exports its sequences with `pylogmine export-sequences`, then times the whole CLI call
-`pylogmine mine --sequences .. --taxonomy .. --min-support 100 --gap 1 --max-len 3 --out ..` (start-up, reading,
+`pylogmine mine --sequences .. --taxonomy .. --min-support 100 --gap 1 --max-len 3 --patterns ..` (start-up, reading,
 counting and writing included; best of --repeat runs) and reports the peak RSS of that process. For comparison on
 this machine: DESQ-DFS (Java) 17.9 s, DESQ's counting baseline 104 s; the target is a quarter of DESQ-DFS, on the
 domain's nested taxonomy (1-unit / 1-degree leaves). Also times the fixture's second setting (hh.seq, sigma 150,
@@ -34,12 +34,12 @@ def main() -> None:
         work = Path(tmp)
         db = work / "real.duckdb"
         run.command("setup: ingest the real 2018 log", [*cli(), "ingest", REAL_2018, "--db", db])
-        run.command("setup: export-sequences", [*cli(), "export-sequences", "--db", db, "--out", work / "real"])
+        run.command("setup: export-sequences", [*cli(), "export-sequences", "--db", db, "--prefix", work / "real"])
 
         step, report = run.command(
             "real 2018 log, file mode, sigma 100 gamma 1 lambda 3",
             [*cli(), "mine", "--sequences", work / "real.seq", "--taxonomy", work / "real.tax",
-             "--min-support", "100", "--gap", "1", "--max-len", "3", "--out", work / "real.tsv"], repeat=args.repeat)
+             "--min-support", "100", "--gap", "1", "--max-len", "3", "--patterns", work / "real.tsv"], repeat=args.repeat)
         verdict = "ok" if step.wall <= TARGET_SECONDS and step.rss_mb < TARGET_RSS_MB else "OVER TARGET"
         print(f"  [{verdict}: <= {TARGET_SECONDS} s, <= {TARGET_RSS_MB} MB; DESQ-DFS 17.9 s]")
         print(f"  {report}")
@@ -47,7 +47,7 @@ def main() -> None:
         _, report = run.command(
             "fixture hh.seq, sigma 150 gamma 1 lambda 3",
             [*cli(), "mine", "--sequences", FIXTURE / "hh.seq.gz", "--taxonomy", FIXTURE / "hh.tax.gz",
-             "--min-support", "150", "--gap", "1", "--max-len", "3", "--out", work / "hh.tsv"], repeat=args.repeat)
+             "--min-support", "150", "--gap", "1", "--max-len", "3", "--patterns", work / "hh.tsv"], repeat=args.repeat)
         print(f"  {report}")
 
         _, report = run.command(

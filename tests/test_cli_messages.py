@@ -222,6 +222,30 @@ def test_enumerated_options_list_their_choices(args: list[str], option: str, cho
     assert option in err and choices in err
 
 
+def test_out_names_a_folder_in_every_command() -> None:
+    # one meaning per option name: a single output file or a prefix has its own option, never --out
+    import typer
+
+    _register_commands()
+
+    def commands(group, path=()):
+        for name, command in group.commands.items():
+            if hasattr(command, "commands"):
+                yield from commands(command, (*path, name))
+            else:
+                yield " ".join((*path, name)), command
+
+    outs = {name: p.help for name, command in commands(typer.main.get_command(app)) for p in command.params
+            if "--out" in p.opts}
+    assert {"learn", "demo", "export-jsonl", "export-parquet"} <= set(outs)
+    assert all("folder" in help for help in outs.values()), outs
+    for args, own in ((["mine", "--sequences", "a", "--taxonomy", "b", "--min-support", "1"], "--patterns"),
+                      (["summarize", "--sequences", "a", "--taxonomy", "b", "--k", "1"], "--summary"),
+                      (["export-sequences", "--db", "x.duckdb"], "--prefix")):
+        assert own in run(args[0], "-h").stdout
+        assert "No such option: --out" in one_error(run(*args, "--out", "o"), code=2)
+
+
 # -- output a user relies on --------------------------------------------------------------------------------------
 
 def test_version_and_short_help() -> None:

@@ -93,14 +93,14 @@ def test_cli_database_mode(shared_data: Path, tmp_path: Path) -> None:
         ws.ingest([shared_data / f"{SMALL}.rcl.gz"])
     prefix = tmp_path / "small"
     run = subprocess.run(
-        [sys.executable, "-m", "pylogmine", "export-sequences", "--db", str(db), "--out", str(prefix)],
+        [sys.executable, "-m", "pylogmine", "export-sequences", "--db", str(db), "--prefix", str(prefix)],
         capture_output=True, text=True, timeout=300,
     )
     assert run.returncode == 0, run.stderr
     out_db = tmp_path / "db.tsv"
     run = subprocess.run(
         [sys.executable, "-m", "pylogmine", "mine", "--db", str(db), "--min-support", "20", "--gap", "1",
-         "--max-len", "3", "--out", str(out_db)],
+         "--max-len", "3", "--patterns", str(out_db)],
         capture_output=True, text=True, timeout=300,
     )
     assert run.returncode == 0, run.stderr

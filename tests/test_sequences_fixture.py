@@ -33,7 +33,7 @@ def test_cli_file_mode(shared_data: Path, tmp_path: Path) -> None:
     result = subprocess.run(
         [sys.executable, "-m", "pylogmine", "mine", "--sequences", str(folder / "hh.seq.gz"),
          "--taxonomy", str(folder / "hh.tax.gz"), "--min-support", "300", "--gap", "0", "--max-len", "3",
-         "--out", str(out)],
+         "--patterns", str(out)],
         capture_output=True, text=True, timeout=300,
     )
     assert result.returncode == 0, result.stderr
@@ -46,7 +46,7 @@ def test_cli_reports_bad_line(tmp_path: Path) -> None:
     result = subprocess.run(
         [sys.executable, "-m", "pylogmine", "mine", "--sequences", str(tmp_path / "x.seq"),
          "--taxonomy", str(tmp_path / "x.tax"), "--min-support", "1", "--gap", "0", "--max-len", "2",
-         "--out", str(tmp_path / "o.tsv")],
+         "--patterns", str(tmp_path / "o.tsv")],
         capture_output=True, text=True, timeout=120,
     )
     assert result.returncode == 1

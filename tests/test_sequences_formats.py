@@ -41,7 +41,7 @@ def files(tmp_path: Path) -> dict[str, Path]:
 
 def _commands(seq: Path, tax: Path, summary: Path, out: Path) -> dict[str, list[str]]:
     return {
-        "mine": ["mine", "--sequences", str(seq), "--taxonomy", str(tax), "--min-support", "1", "--out", str(out)],
+        "mine": ["mine", "--sequences", str(seq), "--taxonomy", str(tax), "--min-support", "1", "--patterns", str(out)],
         "summarize": ["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--k", "2", "--length", "3"],
         "score-summary": ["score-summary", "--summary", str(summary), "--sequences", str(seq), "--taxonomy", str(tax),
                           "--length", "3"],

@@ -60,7 +60,7 @@ def test_too_many_ground_patterns_are_refused_with_settings_that_fit(small, monk
 def test_max_len_past_128_bits_says_the_longest_that_fits(small) -> None:
     seq, tax = small
     result = _cli(["mine", "--sequences", str(seq), "--taxonomy", str(tax), "--min-support", "1", "--max-len", "50",
-                   "--out", str(seq.with_suffix(".tsv"))])
+                   "--patterns", str(seq.with_suffix(".tsv"))])
     assert result.exit_code == 1
     assert "--max-len 50 is too long for 5 taxonomy nodes" in result.output
     assert "--max-len can be at most 42" in " ".join(result.output.split())
@@ -69,7 +69,7 @@ def test_max_len_past_128_bits_says_the_longest_that_fits(small) -> None:
 def test_mine_json(small, tmp_path) -> None:
     seq, tax = small
     result = _cli(["mine", "--sequences", str(seq), "--taxonomy", str(tax), "--min-support", "2", "--gap", "1",
-                   "--out", str(tmp_path / "p.tsv"), "--json"])
+                   "--patterns", str(tmp_path / "p.tsv"), "--json"])
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
     assert (report["sequences"], report["items"], report["taxonomy_nodes"]) == (3, 12, 5)
@@ -151,7 +151,7 @@ def test_the_first_ctrl_c_stops_a_long_count_at_once(tmp_path: Path) -> None:
     env = {**os.environ, "TMPDIR": str(temp)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "pylogmine", "mine", "--sequences", str(seq), "--taxonomy", str(tax),
-         "--min-support", "1", "--gap", "3", "--max-len", "4", "--out", str(tmp_path / "p.tsv")],
+         "--min-support", "1", "--gap", "3", "--max-len", "4", "--patterns", str(tmp_path / "p.tsv")],
         stderr=subprocess.PIPE, text=True, env=env,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # a background runner ignores SIGINT
     )

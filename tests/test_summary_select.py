@@ -122,7 +122,7 @@ def test_cli_score_and_summarize(tmp_path):
     assert round(scored["relative_coverage"], 4) == 0.2518 and scored["compactness"] == 0.25
     out = tmp_path / "out.tsv"
     result = _cli(["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--k", "2", "--method", "exact",
-                   "--out", str(out), "--json"])
+                   "--summary", str(out), "--json"])
     assert result.exit_code == 0, result.output
     chosen = json.loads(result.output)
     lines = out.read_text().splitlines()
@@ -145,7 +145,7 @@ def test_database_mode(tmp_path):
         ws.ingest(SMALL_LOG)
     out = tmp_path / "s.tsv"
     result = _cli(["summarize", "--db", str(db), "--team", "HELIOS_base", "--length", "2", "--k", "5",
-                   "--out", str(out), "--json"])
+                   "--summary", str(out), "--json"])
     assert result.exit_code == 0, result.output
     printed = json.loads(result.output)
     assert printed["k"] == 5 and len(out.read_text().splitlines()) == 5

@@ -26,7 +26,7 @@ def mine(
     closed: bool = typer.Option(
         False, "--closed", help="drop a pattern when a child on one position has the same support"
     ),
-    out: Optional[Path] = typer.Option(None, "--patterns", "--out",
+    out: Optional[Path] = typer.Option(None, "--patterns",
                                        help="write `items<TAB>support` lines to this file (.gz to compress)"),
     threads: Optional[int] = typer.Option(None, "--threads", min=1, help="DuckDB threads (default: all cores)"),
     as_json: bool = typer.Option(False, "--json", help="print the run's sizes as one JSON object on stdout"),
@@ -89,7 +89,7 @@ def mine(
 @app.command("export-sequences")
 def export_sequences(
     db: Path = typer.Option(..., "--db", help="DuckDB database file"),
-    out: Path = typer.Option(..., "--prefix", "--out", help="writes PREFIX.seq and PREFIX.tax"),
+    out: Path = typer.Option(..., "--prefix", help="writes PREFIX.seq and PREFIX.tax"),
     team: Optional[str] = typer.Option(None, "--team", help="only this team's players"),
 ) -> None:
     """Write the action_symbol sequences and their taxonomy in the LASH/DESQ input format."""

@@ -58,7 +58,7 @@ def summarize(
     min_accuracy: Optional[float] = typer.Option(
         None, "--min-accuracy", min=0.0, max=1.0, help="instead of --k: the smallest summary with this accuracy"
     ),
-    out: Optional[Path] = typer.Option(None, "--summary", "--out",
+    out: Optional[Path] = typer.Option(None, "--summary",
                                        help="write the summary to this file: `pattern<TAB>Freq` per line"),
     length: Optional[int] = typer.Option(
         None, "--length", min=1, help="elements of D are windows of this many consecutive items (required with --db)"

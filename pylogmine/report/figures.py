@@ -183,10 +183,10 @@ def cluster_grid(run: Any) -> str:
             ax.text(0.5, 0.5, "every point is noise:\nno cluster found", ha="center", va="center", fontsize=9,
                     color="#a33", transform=ax.transAxes, bbox={"facecolor": "white", "alpha": 0.85,
                                                                  "edgecolor": "#a33"})
-        else:
-            ax.text(0.98, 0.98, f"{run.n_clusters[algorithm]} clusters" + (
-                f", {run.noise[algorithm]} noise" if run.noise[algorithm] else ""),
-                ha="right", va="top", fontsize=7, transform=ax.transAxes)
+        else:  # in the title, where no point hides it
+            found = run.n_clusters[algorithm]
+            ax.set_title(f"{algorithm}: {found} cluster{'' if found == 1 else 's'}"
+                         + (f", {run.noise[algorithm]} noise" if run.noise[algorithm] else ""), fontsize=9)
     fig.suptitle(f"{run.action}: {run.team} ({run.role}), {len(values)} rows", fontsize=11)
     fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.28, hspace=0.38)
     return to_png(fig)

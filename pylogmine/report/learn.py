@@ -142,6 +142,8 @@ def render_report(result: Any, title: str = "pylogmine: learning action paramete
     if len(clusters) and {"status", "noise", "n_rows"} <= set(clusters.columns):
         every = (clusters["status"] == "ok") & (clusters["noise"] == clusters["n_rows"])
         clusters["note"] = every.map({True: "every point is noise", False: ""})
+        # the short note beside the counts it explains, the long error text last
+        clusters = clusters[[c for c in clusters.columns if c != "error"] + [c for c in ("error",) if c in clusters]]
         for column in ("n_clusters", "noise"):
             clusters[column] = clusters[column].astype("Int64")
     states = []
