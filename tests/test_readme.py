@@ -64,3 +64,18 @@ def test_the_tour_runs_literally(tmp_path: Path) -> None:
         run = subprocess.run(["bash", "-c", line], cwd=tmp_path, env=env, capture_output=True, text=True,
                              timeout=900)
         assert run.returncode == 0, f"README command failed ({run.returncode}): {command}\n{run.stderr[-2000:]}"
+
+
+def test_the_duckdb_cli_claim_is_the_cli_s_own_version() -> None:
+    import shutil
+
+    from pylogmine.db import STORAGE_COMPATIBILITY
+
+    text = " ".join((ROOT / "README.md").read_text().split())
+    claim = re.search(r"\(`pip install duckdb-cli`, (v[\d.]+) here; files are written with storage compatibility "
+                      r"(v[\d.]+) so the (\d+\.\d+)\.x CLI opens them\)", text)
+    assert claim, "the README's duckdb CLI sentence changed"
+    cli = shutil.which("duckdb") or str(Path(sys.executable).parent / "duckdb")
+    reported = subprocess.run([cli, "--version"], capture_output=True, text=True, check=True).stdout.split()[0]
+    assert reported == claim.group(1)
+    assert claim.group(2) == STORAGE_COMPATIBILITY and reported.startswith(f"v{claim.group(3)}.")
