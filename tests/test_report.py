@@ -62,7 +62,7 @@ def test_learning_report_has_the_best_model_plots_points_and_the_command(explain
     assert "pylogmine learn --db DB --action kick --feature-sets S,S+B" in default
     assert "split 75/25" in default
     # two teams: the sweep draws a point per team, and the heading says so; neither clustering nor states ran
-    assert "2 models on S, one point per team over teams" in html and "box over teams" not in html
+    assert "2 models on S, one point per team</h3>" in html and "box over teams" not in html
     assert html.count("Not computed in this run.") == 2 and "param_cluster" not in html
 
 
@@ -125,8 +125,12 @@ def test_taxonomy_legend_reads_levels_from_the_edges():
     ], columns=["child", "parent"])
     symbols = {"separator": "#", "wildcard": "?", "actions": {
         "kick": [{"column": "p1", "scale": "power"}, {"column": "p2", "scale": "angle"}],
-        "turn": [{"column": "p1", "scale": "angle"}]}}
+        "turn": [{"column": "p1", "scale": "angle"}],
+        "move": [{"column": "p1", "scale": "position"}, {"column": "p2", "scale": "position"}]}}
+    edges = pd.concat([edges, pd.DataFrame([("move#10#20", "move#?#20")], columns=["child", "parent"])])
     legend = {a["action"]: a for a in taxonomy_legend(edges, symbols)}
+    assert [s["scale"] for s in legend["move"]["scales"]] == ["position (p1)", "position (p2)"]
+    assert legend["move"]["shape"] == "move#position#position"
     assert legend["kick"]["shape"] == "kick#power#angle" and legend["turn"]["shape"] == "turn#angle"
     power, angle = legend["kick"]["scales"]
     assert [(lv["name"], lv["covers"]) for lv in power["levels"]] == [("Low", "10 30"), ("Any", "10 30"),

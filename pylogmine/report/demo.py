@@ -90,6 +90,8 @@ def taxonomy_legend(edges: pd.DataFrame | None, symbols: dict[str, Any]) -> list
             levels = covers.get((action, i), {})
             every = sorted(set().union(*levels.values()), key=float)
             scale = str(params[i - 1].get("scale", f"p{i}")) if i - 1 < len(params) else f"p{i}"
+            if [str(p.get("scale")) for p in params].count(scale) > 1:  # move's x and y share a scale
+                scale += f" ({params[i - 1].get('column', f'p{i}')})"
             scales.append({"scale": scale, "levels": [
                 {"name": name, "covers": _covered(vals, every)}
                 for name, vals in sorted(levels.items(), key=lambda kv: min(float(v) for v in kv[1]) if kv[1]

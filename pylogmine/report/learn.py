@@ -69,7 +69,8 @@ def _task_sections(records: pd.DataFrame, meta: dict[str, Any],
         sections.append({
             "action": action, "task": task, "targets": ", ".join(part["targets"].iloc[0]),
             "metric": key, "sweep_feature_set": first_fs, "n_models": int(sweep["model"].nunique()),
-            "sweep_kind": "box" if sweep["team"].nunique() >= MIN_TEAMS_FOR_BOX else "one point per team",
+            "sweep_kind": ("box over teams" if sweep["team"].nunique() >= MIN_TEAMS_FOR_BOX
+                           else "one point per team"),
             "sweep_images": sweep_images, "comparison_images": comparison_images,
             "table": table.round(3).to_html(classes="scores", na_rep="-"),
             "models": models.to_html(classes="scores", na_rep="-"),
