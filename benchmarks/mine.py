@@ -39,7 +39,8 @@ def main() -> None:
         step, report = run.command(
             "real 2018 log, file mode, sigma 100 gamma 1 lambda 3",
             [*cli(), "mine", "--sequences", work / "real.seq", "--taxonomy", work / "real.tax",
-             "--min-support", "100", "--gap", "1", "--max-len", "3", "--patterns", work / "real.tsv"], repeat=args.repeat)
+             "--min-support", "100", "--gap", "1", "--max-len", "3", "--patterns", work / "real.tsv"],
+            repeat=args.repeat)
         verdict = "ok" if step.wall <= TARGET_SECONDS and step.rss_mb < TARGET_RSS_MB else "OVER TARGET"
         print(f"  [{verdict}: <= {TARGET_SECONDS} s, <= {TARGET_RSS_MB} MB; DESQ-DFS 17.9 s]")
         print(f"  {report}")
