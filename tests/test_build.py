@@ -111,6 +111,22 @@ def test_learn_runs_every_requested_feature_set(cli_db: Path, tmp_path: Path) ->
         (team, fs) for team in ("Cyrus2DBase", "HELIOS_base") for fs in ("S", "S+B", "S+B+FF-Perfect")}
 
 
+def test_learn_on_an_ingest_only_database_builds_what_it_reads(tmp_path: Path) -> None:
+    # the walk that once ended in a worker's BrokenPipeError: ingest --no-build, then learn with the goal features
+    db = tmp_path / "raw.duckdb"
+    assert pylogmine_cli("ingest", *files(SHORT), "--db", str(db), "--no-build").returncode == 0
+    run = pylogmine_cli("learn", "--db", str(db), "--feature-sets", "S,S+B+FF-Perfect", "--models",
+                        "RandomForestRegressor", "--no-states", "--no-write", "--out", str(tmp_path / "out"),
+                        timeout=900)
+    assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr
+    records = json.loads((tmp_path / "out" / "results.json").read_text())["records"]
+    assert sorted((r["team"], r["feature_set"], r["status"]) for r in records) == [
+        (team, fs, "ok") for team in ("Cyrus2DBase", "HELIOS_base") for fs in ("S", "S+B+FF-Perfect")]
+    with pylogmine.open(db, read_only=True) as ws:
+        fresh = {s.name for s in build.status(ws.con, ws.domain) if s.state == "fresh"}
+    assert {"see_event", "sighting", "belief", "kick_outcome"} <= fresh and "team_summary" not in fresh
+
+
 def test_learn_refuses_a_set_it_cannot_build_before_any_fit(cli_db: Path, tmp_path: Path) -> None:
     run = pylogmine_cli("learn", "--db", str(cli_db), "--action", "dash", "--feature-sets", "S+FF-Perfect",
                         "--out", str(tmp_path / "out"))
