@@ -15,6 +15,7 @@ import jinja2
 import pandas as pd
 
 from .figures import (
+    MIN_TEAMS_FOR_BOX,
     all_noise,
     box_over_teams,
     cluster_grid,
@@ -68,6 +69,8 @@ def _task_sections(records: pd.DataFrame, meta: dict[str, Any],
         sections.append({
             "action": action, "task": task, "targets": ", ".join(part["targets"].iloc[0]),
             "metric": key, "sweep_feature_set": first_fs, "n_models": int(sweep["model"].nunique()),
+            "sweep_kind": ("box over teams" if sweep["team"].nunique() >= MIN_TEAMS_FOR_BOX
+                           else "one point per team"),
             "sweep_images": sweep_images, "comparison_images": comparison_images,
             "table": table.round(3).to_html(classes="scores", na_rep="-"),
             "models": models.to_html(classes="scores", na_rep="-"),
@@ -140,6 +143,8 @@ def render_report(result: Any, title: str = "pylogmine: learning action paramete
     if len(clusters) and {"status", "noise", "n_rows"} <= set(clusters.columns):
         every = (clusters["status"] == "ok") & (clusters["noise"] == clusters["n_rows"])
         clusters["note"] = every.map({True: "every point is noise", False: ""})
+        # the short note beside the counts it explains, the long error text last
+        clusters = clusters[[c for c in clusters.columns if c != "error"] + [c for c in ("error",) if c in clusters]]
         for column in ("n_clusters", "noise"):
             clusters[column] = clusters[column].astype("Int64")
     states = []
