@@ -28,9 +28,11 @@ from harness import ROBOCUP, Run, parser
 
 import pylogmine
 import pylogmine.db
+from pylogmine.db import release_memory
 from pylogmine.domain import load_domain
 from pylogmine.learn import evaluate_groups, load_config
-from pylogmine.learn.data import groups, load_dataset
+from pylogmine.learn.config import ActionSpec, LearnConfig
+from pylogmine.learn.data import StagedDataset, groups, load_dataset
 from pylogmine.learn.flow import LearnResult, best_by_team, run_learning
 from pylogmine.learn.pool import WorkerPool
 
@@ -178,22 +180,28 @@ def model_table(records: pd.DataFrame, fits: pd.DataFrame) -> pd.DataFrame:
 def check(run: Run, cache: Path) -> None:
     """Per team, best fast model, on the agent's own S_t / B_t (world model): does distance order help (thesis:
     ~0.4 -> just under 0.6), do beliefs and the Perfect goal feature help, and how far the omniscient S+B+oracle
-    (the true state, as the views gave before the world model) is above the honest S+B."""
+    (the true state, as the views gave before the world model) is above the honest S+B.
+
+    The rows are staged as the learning flow stages them (data.StagedDataset: a match per query into a temp
+    table, then one team at a time), so the load holds one match's chain and the fits one team's rows; the
+    records are those of fitting every team at once (each fit is seeded, records come in team order)."""
     db = database(run, "full_league", FULL + LEAGUE, cache)
     domain = load_domain()
     config = load_config(domain)
     spec = config.action("kick")
     with duckdb.connect(str(db), read_only=True) as con:
-        with run.measure(f"kick dataset with the oracle columns, {len(FULL + LEAGUE)} matches") as step:
-            frame = load_dataset(con, spec, config, oracle=True)
-            step.extra.update(kicks=len(frame), columns=frame.shape[1])
-    teams = groups(frame)
-    with run.measure(f"fits: {len(CHECK_SETS)} feature sets x the fast models") as step:
-        result = evaluate_groups(teams, spec, config, CHECK_SETS, "fast")
-        step.extra.update(fits=len(result.records), teams=len(teams))
+        with run.measure(f"kick dataset with the oracle columns, {len(FULL + LEAGUE)} matches, "
+                         "staged a match per query") as step:
+            staged = StagedDataset(con, domain, spec, config, oracle=True)
+            teams = list(staged.roles())
+            step.extra.update(teams=len(teams), **staged_size(con, staged))
+        release_memory(con)  # what the chains left in DuckDB's cache, before the fits (as the flow does)
+        with staged, run.measure(f"fits: {len(CHECK_SETS)} feature sets x the fast models, a team at a time") as step:
+            result, kicks = check_fits(staged, teams, spec, config)
+            step.extra.update(fits=len(result.records), teams=len(kicks), kicks=sum(kicks.values()))
+    kicks = pd.Series(kicks)
     best = (best_by_team(result.records).pivot_table(index="team", columns="feature_set", values="r2")
-            .reindex(index=[g.team for g in teams], columns=CHECK_SETS))
-    kicks = pd.Series({g.team: len(g.frame) for g in teams})
+            .reindex(index=list(kicks.index), columns=CHECK_SETS))
     for column, this, other in CHECK_GAINS:
         best[column] = best[this] - best[other]
     print("kick R^2 on the 25 % test split, best of HistGradientBoosting / ExtraTrees / RandomForest per team:")
@@ -213,6 +221,27 @@ def check(run: Run, cache: Path) -> None:
     out = cache / "check_results.json"
     out.write_text(json.dumps(result.to_json(), indent=1, sort_keys=True))
     print(f"records: {out}")
+
+
+def check_fits(staged: StagedDataset, teams: list[str], spec: ActionSpec, config: LearnConfig,
+               models: str | list[str] = "fast") -> tuple[LearnResult, dict[str, int]]:
+    """The check's fits: each team's outfield rows read from the staged dataset and scored on CHECK_SETS, one team
+    at a time in one worker pool; the records (in team order) and each team's kicks, as `evaluate_groups` gives on
+    every team's rows at once."""
+    result, kicks = LearnResult(meta={}), {}
+    with WorkerPool(config.workers) as pool:
+        for team in teams:
+            for group in groups(staged.team(team)):
+                kicks[group.team] = len(group.frame)
+                evaluate_groups([group], spec, config, CHECK_SETS, models, pool=pool, result=result)
+    return result, kicks
+
+
+def staged_size(con: duckdb.DuckDBPyConnection, staged: StagedDataset) -> dict[str, int]:
+    """The staged rows (before the per-team sample) and their columns."""
+    rows = con.execute(f"select count(*) from temp.{staged.table}").fetchone()[0]
+    columns = con.execute(f"select count(*) from (describe temp.{staged.table})").fetchone()[0]
+    return {"rows": int(rows), "columns": int(columns)}
 
 
 def main() -> None:

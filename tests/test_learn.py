@@ -176,6 +176,30 @@ def test_policy_fit_predict_save_load(tmp_path, frame):
     assert (mirrored.predict(test)["p2_mirror"] >= 0).all()
 
 
+def test_policy_reads_only_what_an_agent_has(frame):
+    """predict's inputs are the fitted set's state columns (own state, world-model slots, beliefs); a missing one is
+    named; a policy that reads the omniscient oracle_ columns or a Perfect label is refused at predict."""
+    train, test = frame.iloc[:450], frame.iloc[450:]
+    policy = ActionPolicy("kick", feature_set="S+B", model="ExtraTreesRegressor").fit(train)
+    assert policy.input_columns_ == ["s_self_x", "s_self_stamina", "s_view_quality", "s_tm_1_dist", "s_tm_1_dir",
+                                     "b_goal_dist", "b_goal_angle", "b_ball_in_box"]
+    inputs_only = test[policy.input_columns_]  # no keys, targets or labels: still predicts
+    # equal up to the order in which parallel trees add their predictions
+    assert np.allclose(policy.predict(inputs_only).to_numpy(), policy.predict(test).to_numpy(), rtol=1e-12, atol=0)
+    with pytest.raises(ValueError, match=r"input columns b_goal_angle \(1 missing\)"):
+        policy.predict(test.drop(columns=["b_goal_angle"]))
+    ordered = ActionPolicy("kick", feature_set="S+order+B", model="ExtraTreesRegressor").fit(train)
+    assert "ord_tm_1_dist" in ordered.input_columns_ and "s_tm_1_dist" not in ordered.input_columns_
+    perfect = ActionPolicy("kick", feature_set="S+B+FF-Perfect", model="ExtraTreesRegressor").fit(train)
+    with pytest.raises(ValueError, match="no agent has at run time"):
+        perfect.predict(test)
+    omniscient = frame.assign(**{f"oracle_{c}": frame[c] for c in policy.input_columns_})
+    oracle = ActionPolicy("kick", feature_set="S+B+oracle", model="ExtraTreesRegressor").fit(omniscient.iloc[:450])
+    assert oracle.input_columns_ == [f"oracle_{c}" for c in policy.input_columns_]
+    with pytest.raises(ValueError, match="no agent has at run time"):
+        oracle.predict(omniscient.iloc[450:])
+
+
 def test_classifiers_on_bins_are_scored_like_regressors(frame, config):
     spec = config.action("kick")
     result = evaluate_group(Group("Alpha", "outfield", frame), spec, config, ["S+B"],

@@ -98,6 +98,30 @@ def test_team_by_team_gives_the_records_of_every_team_at_once(league: Path) -> N
     assert ours["goal_classifiers"] == theirs["goal_classifiers"] and ours["goal_classifiers"]
 
 
+def test_the_benchmark_check_stages_and_gives_the_records_of_every_team_at_once(built_league: Path) -> None:
+    """benchmarks/learn.py check reads the league as the flow does (a match per query, a team at a time) and its
+    records and kicks are those of its former whole-league load (load_dataset with the oracle columns, every
+    team's datasets in one evaluate_groups), on all of its feature sets (S+order, FF-Perfect and oracle among them)."""
+    from benchmark_scripts import load
+
+    learn = load("learn")
+    models = ["ExtraTreesRegressor", "DummyRegressor"]
+    with pylogmine.open(built_league) as ws:
+        config = load_config(ws.domain, seed=5, workers=0)
+        spec = config.action("kick")
+        queries: list[list[str]] = []
+        with StagedDataset(ws.con, ws.domain, spec, config, oracle=True, on_query=queries.append) as staged:
+            result, kicks = learn.check_fits(staged, list(staged.roles()), spec, config, models)
+        whole = groups(load_dataset(ws.con, spec, config, oracle=True))
+        reference = evaluate_groups(whole, spec, config, learn.CHECK_SETS, models)
+    assert len(queries) == 2  # one per match
+    assert kicks == {g.team: len(g.frame) for g in whole} and min(kicks.values()) >= 50
+    ours, theirs = result.to_json()["records"], reference.to_json()["records"]
+    assert ours == theirs
+    assert {(r["feature_set"], r["status"]) for r in ours} == {(fs, "ok") for fs in learn.CHECK_SETS}
+    assert len(ours) == len(kicks) * len(learn.CHECK_SETS) * len(models)
+
+
 def test_each_team_is_read_after_the_previous_teams_fits(league: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The flow never holds two teams: the dataset view is only ever computed one match per query (never the
     whole league), each team's rows are read by one query of that team alone, and the pool has run the previous

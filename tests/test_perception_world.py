@@ -296,3 +296,51 @@ def test_three_random_rows_against_the_raw_rows(features_con: duckdb.DuckDBPyCon
         dq, dirq = _reported(d), float(round(direction))
         assert (x, y) == pytest.approx((flip * (sx + dq * math.cos(math.radians(sbody + sneck + dirq))),
                                         flip * (sy + dq * math.sin(math.radians(sbody + sneck + dirq)))), abs=1e-9)
+
+
+def _focused(d: float, f: float) -> float:
+    """rcssserver QuantizeObservation::calcDistImpl (protocol 18+): the distance quantised around the focus point,
+    Q(d - ((f - Q'(f)) + (d - Q'(d))) / 2, 0.1), Q' the log quantisation, f the object's distance to the point."""
+    def log_q(x: float) -> float:
+        return math.exp(round(math.log(x + 1e-10) / 0.1) * 0.1)
+    return round(max(0.0, d - ((f - log_q(f)) + (d - log_q(d))) / 2) / 0.1) * 0.1
+
+
+def test_a_focus_point_quantises_around_it(full_match_db: Path, tmp_path: Path) -> None:
+    """The real logs carry (fp 0 0) only, so one observer's show is given a focus point 15 m ahead, 20 degrees left
+    of its face (rcg (fp DIST DIR), relative to the face): every player it sees then has the server's focused
+    distance, which differs from the plain quantisation for some; the other observers keep the plain one (players
+    and the ball; goals are landmarks, quantised on the finer step)."""
+    shutil.copy(full_match_db, tmp_path / "focus.duckdb")
+    con = duckdb.connect(str(tmp_path / "focus.duckdb"))
+    for table in ("env_state", "agent_state", "agent_action"):
+        con.execute(f"delete from {table} where cycle > 60")
+    build(con, load_domain(), ("see_event", "perception"), plain=True)
+    side, unum, cycle = con.execute(
+        "select side, unum, cycle from see_event where cycle between 30 and 60 and stopped = 0 "
+        "order by side, unum, cycle limit 1").fetchone()
+    con.execute("update agent_state set focus_dist = 15.0, focus_dir = 20.0 where side = ? and unum = ? "
+                "and cycle = ? and stopped = 0", [side, unum, cycle])
+    ox, oy, _, _, body, neck, width = _raw(con, side, unum, cycle, 0)
+    fx = ox + 15.0 * math.cos(math.radians(body + neck + 20.0))
+    fy = oy + 15.0 * math.sin(math.radians(body + neck + 20.0))
+    rows = con.execute(
+        "select p.object_id, p.reported_distance, a.x, a.y from perception as p inner join agent_state as a "
+        "on a.cycle = p.cycle and a.stopped = p.stopped and a.side = p.object_side and a.unum = p.object_unum "
+        "where p.observer_side = ? and p.observer_unum = ? and p.cycle = ? and p.stopped = 0 and p.seen "
+        "and p.object_kind in ('teammate', 'opponent')", [side, unum, cycle]).fetchall()
+    assert len(rows) >= 5
+    moved = 0
+    for object_id, reported, x, y in rows:
+        d, f = math.hypot(x - ox, y - oy), math.hypot(x - fx, y - fy)
+        assert reported == pytest.approx(_focused(d, f), abs=1e-9), object_id
+        moved += abs(_focused(d, f) - _reported(d)) > 1e-9
+    assert moved >= 1
+    plain = con.execute(
+        "select count(*), count(*) filter (where abs(p.reported_distance - round_even(exp(round_even(ln(p.distance "
+        "+ 1e-10) / 0.1, 0) * 0.1) / 0.1, 0) * 0.1) > 1e-9) from perception as p where p.seen and p.cycle = ? "
+        "and p.stopped = 0 and not (p.observer_side = ? and p.observer_unum = ?) and p.reported_distance is not null "
+        "and p.object_kind <> 'goal'",
+        [cycle, side, unum]).fetchone()
+    assert plain[0] > 100 and plain[1] == 0
+    con.close()
