@@ -108,3 +108,13 @@ def test_dataset_sampling_and_team_filter_are_seeded_sql(synthetic_db):
     assert set(beta["team"]) == {"Beta"} and beta[keys].reset_index(drop=True).equals(
         a[a["team"] == "Beta"][keys].reset_index(drop=True))
     assert a["ff_label"].notna().all()
+
+
+def test_help_names_every_feature_set_part() -> None:
+    """`learn --help` lists every part a feature set may join (S, order, unum, B, oracle, ... as FeatureSet parses
+    them), so none of them is known only to the code."""
+    from pylogmine.learn.features import PARTS
+
+    shown = "".join(invoke("--help").output.split())  # the help wraps its lines, also inside a name
+    listed = shown[shown.index("partsjoinedby'+':") + len("partsjoinedby'+':"):shown.index("(default:the")]
+    assert listed.split(",") == list(PARTS)

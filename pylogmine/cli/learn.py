@@ -19,8 +19,9 @@ def learn(
     out: Path = typer.Option(..., "--out", help="folder for results.json, timings.json and report.html"),
     team: Optional[list[str]] = typer.Option(None, "--team", help="only this team (repeat for several)"),
     feature_sets: Optional[str] = typer.Option(
-        None, "--feature-sets", help="comma-separated, parts joined by '+': S, order, B, mirror, FF-Perfect, FF-AUTO, "
-                                     "Cluster-Perfect, Cluster-AUTO (default: the domain's list, thesis Fig. 6-1)"),
+        None, "--feature-sets", help="comma-separated, parts joined by '+': S, order, unum, B, oracle, mirror, prior, "
+                                     "FF-Perfect, FF-AUTO, Cluster-Perfect, Cluster-AUTO (default: the domain's list, "
+                                     "thesis Fig. 6-1)"),
     models: str = typer.Option("fast", "--models", help="fast (HistGradientBoosting, ExtraTrees, RandomForest), all "
                                                         "(the >= 30-estimator sweep) or a comma-separated list"),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, max=SEED, help="split, sampling and model seed "
