@@ -344,3 +344,38 @@ def test_a_focus_point_quantises_around_it(full_match_db: Path, tmp_path: Path) 
         [cycle, side, unum]).fetchone()
     assert plain[0] > 100 and plain[1] == 0
     con.close()
+
+
+def test_ball_dead_reckoning_moves_the_remembered_ball_on(full_match_db: Path, tmp_path: Path) -> None:
+    """With perception.world_model.ball_dead_reckoning on, the ball the agent does not see at a show is where its
+    last sighting puts it after `age` cycles of the reported velocity decayed by ball_decay:
+    x0 + vx0 (1 - decay^n) / (1 - decay), velocity vx0 decay^n; off (the default) it stays at x0 with vx0."""
+    text = load_domain().path.read_text()
+    assert text.count("ball_dead_reckoning = false") == 1
+    edited = tmp_path / "robocup.toml"
+    edited.write_text(text.replace("ball_dead_reckoning = false", "ball_dead_reckoning = true"))
+    shutil.copy(full_match_db, tmp_path / "reckoning.duckdb")
+    con = duckdb.connect(str(tmp_path / "reckoning.duckdb"))
+    for table in ("env_state", "agent_state", "agent_action"):
+        con.execute(f"delete from {table} where cycle > 300")
+    compare = """
+        select count(*),
+               max(abs(w.x - (s.seen_x + s.seen_vx * (1 - power(m.ball_decay, w.age)) / (1 - m.ball_decay)))),
+               max(abs(w.vx - s.seen_vx * power(m.ball_decay, w.age))),
+               max(abs(w.y - (s.seen_y + s.seen_vy * (1 - power(m.ball_decay, w.age)) / (1 - m.ball_decay)))),
+               max(abs(w.x - s.seen_x)), max(abs(w.vy - s.seen_vy))
+        from world_model as w
+        inner join sighting as s
+            on s.observer_side = w.observer_side and s.observer_unum = w.observer_unum and s.object_id = 'ball'
+            and s.cycle = w.seen_cycle and s.stopped = w.seen_stopped
+        inner join match_param as m on m.log_id = w.log_id
+        where w.object_kind = 'ball' and not w.seen and w.age >= 3 and s.seen_vx is not null
+            and abs(s.seen_vx) > 0.1
+    """
+    build(con, load_domain(edited), ("see_event", "sighting", "world_model"), plain=True)
+    n, dx, dvx, dy, moved, _ = con.execute(compare).fetchone()
+    assert n > 100 and dx < 1e-9 and dvx < 1e-9 and dy < 1e-9 and moved > 0.3
+    build(con, load_domain(), ("see_event", "sighting", "world_model"), plain=True)
+    n_off, _, _, _, stays, velocity = con.execute(compare).fetchone()
+    assert n_off == n and stays == 0 and velocity == 0
+    con.close()
