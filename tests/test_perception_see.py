@@ -162,3 +162,26 @@ def test_a_command_log_alone_gives_the_view_width(shared_data: Path, tmp_path: P
                     + [(c, 0, 1) for c in range(3, 18, 2)] + [(c, 0, 1) for c in range(18, 32)] + [(33, 0, 1)]
                     + [(c, 0, 1) for c in range(34, 40)])
         assert sends(ws.con, "l", 2, (0, 0), (39, 0)) == expected
+
+
+def test_low_quality_asked_right_after_the_init_is_refused_in_synch_mode(full_match_db: Path, tmp_path: Path) -> None:
+    """(l 2) asks for (change_view narrow low) on its init's line, right after the (init ...): in synch_see mode
+    (protocol 18, from the init) the server refuses it, so nothing changes; a protocol-15 client (the asynchronous
+    sensor) gets it: interval 2 // 2 = 1 tick from step 41, so 2 visuals at (0, 41) (2 ticks) and 3 at (0, 42)
+    (3 ticks) where normal high would send 1, at (0, 42). Its change_view wide at (0, 42) then applies from 43."""
+    path = tmp_path / "low.duckdb"
+    shutil.copy(full_match_db, path)
+    con = duckdb.connect(str(path))
+    build(con, load_domain(), ["see_event"], plain=True)
+    synch_before = sends(con, "l", 2, (0, 0), (10, 0))
+    con.execute("update log set protocol_l = 15")
+    async_before = sends(con, "l", 2, (0, 0), (0, 42))
+    con.execute("""insert into agent_action by name
+        select * replace (1 as cmd_index, 'change_view' as action, 'narrow low' as arg,
+                          '(change_view narrow low)' as raw)
+        from agent_action where side = 'l' and unum = 2 and action = 'init'""")
+    assert async_before == [(0, 42, 1)]
+    assert sends(con, "l", 2, (0, 0), (0, 42)) == [(0, 41, 2), (0, 42, 3)]
+    con.execute("update log set protocol_l = 18")
+    assert sends(con, "l", 2, (0, 0), (10, 0)) == synch_before
+    con.close()

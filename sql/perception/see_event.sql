@@ -90,9 +90,12 @@ effective as (
         and s.step_key > c.step_key
 ),
 
+-- each player's init and (synch_see): the step they count from, and where they stand in the log (line, command)
 connected as (
     select log_id, side, unum, min(from_step) filter (where action = 'init') as init_step,
         min(from_step) filter (where action = 'synch_see') as synch_see_step,
+        min(line_no * 100 + cmd_index) filter (where action = 'init') as init_order,
+        min(line_no * 100 + cmd_index) filter (where action = 'synch_see') as synch_see_order,
     from effective
     group by log_id, side, unum
 ),
@@ -118,6 +121,13 @@ players as (
                 then coalesce(c.init_step, w.first_show_step)
             else c.synch_see_step
         end as synch_from,
+        -- the command from which the server is in synch_see mode (a later change_view to low quality is refused)
+        case
+            when coalesce(case side when 'l' then l.protocol_l else l.protocol_r end, {{ p.default_protocol }})
+                >= {{ see.synch_min_protocol }}
+                then c.init_order
+            else c.synch_see_order
+        end as synch_order,
     from shown as w
     full outer join connected as c using (log_id, side, unum)
     inner join log as l using (log_id)
@@ -143,7 +153,7 @@ asked as (
     where e.action = 'change_view'
         and regexp_extract(e.raw, '^\(change_view\s+([a-z]+)', 1) in ('narrow', 'normal', 'wide')
         and not (
-            e.from_step - 1 >= coalesce(p.synch_from, 2147483647)
+            e.line_no * 100 + e.cmd_index > coalesce(p.synch_order, 9223372036854775807)
             and regexp_extract(e.raw, '^\(change_view\s+[a-z]+\s+([a-z]+)', 1) = 'low'
         )
     group by e.log_id, e.side, e.unum, e.from_step
