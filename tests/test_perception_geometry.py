@@ -145,7 +145,7 @@ def test_direction_range_and_visibility_rule(features_con: duckdb.DuckDBPyConnec
     bad = features_con.execute(
         """
         select count(*) filter (where direction < -180 or direction >= 180),
-               count(*) filter (where in_cone <> (abs(direction) <= view_width / 2)),
+               count(*) filter (where in_cone <> (abs(direction) < view_width / 2)),  -- strictly, as the server
                count(*) filter (where visible <> (in_cone or distance <= 3.0)),
                count(*) filter (where not visible and reported_distance is not null),
                count(*) filter (where not in_cone and (p_identity_known > 0 or p_team_known > 0))

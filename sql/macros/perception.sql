@@ -271,7 +271,7 @@ sensed as (
     select
         *,
         raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0) as direction,
-        abs(raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0)) <= view_width / 2.0 as in_cone,
+        abs(raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0)) < view_width / 2.0 as in_cone,  -- strictly inside, as the server tests it
         exp(round_even(ln(distance + {{ p.eps }}) / quantize_step, 0) * quantize_step) as log_quantised,
         exp(round_even(ln(focus_distance + {{ p.eps }}) / quantize_step, 0) * quantize_step) as focus_log_quantised,
     from geometry
