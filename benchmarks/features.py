@@ -8,7 +8,8 @@ a copy of the ingested file). Each build is a step of benchmarks/harness.py (wal
 threads, peak RSS, load average, beside the reference loop, so figures from days with other load compare); per
 stored table it prints its rows, the CPU and wall seconds of its part of the build (from the previous table's end
 to its own, so the views it alone needs, such as perception for agent_view, count with it) and the MB it occupies
-in the database file. Results go to benchmarks/results/features.json.
+in the database file. Then it times SHELL_QUERIES in the duckdb CLI on the built file (target: under 1 s each).
+Results go to benchmarks/results/features.json.
 """
 
 from __future__ import annotations
@@ -99,6 +100,11 @@ def spent(relation: dict[str, Any], what: str) -> float:
     return relation.get(f"compute_{what}", 0.0) + relation.get(f"store_{what}", 0.0)
 
 
+#: shell reads of the built file, each timed as a whole `duckdb -readonly FILE -c QUERY` (the CLI's start-up included)
+SHELL_QUERIES = ("select * from kick_dataset limit 5", "select count(*) from perception")
+SHELL_TARGET_S = 1.0
+
+
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--match", type=Path, default=FULL_MATCH, help="match file stem (.rcg.gz and .rcl.gz)")
@@ -135,6 +141,10 @@ def main() -> None:
             step.extra.update(raw_mb=round(raw_mb, 1), stored_mb=round(built_mb - raw_mb, 1), relations=relations)
             print(f"  database {raw_mb:.0f} MB raw -> {built_mb:.0f} MB built (+{built_mb - raw_mb:.0f} MB)")
             print_relations(relations)
+        shell = shutil.which("duckdb") or str(Path(sys.executable).parent / "duckdb")
+        for query in SHELL_QUERIES:  # what a user types first in the duckdb shell on the built file
+            step, _ = run.command(f"duckdb shell: {query}", [shell, "-readonly", path, "-c", query], repeat=3)
+            print(f"  [{'ok' if step.wall <= SHELL_TARGET_S else 'OVER TARGET'}: <= {SHELL_TARGET_S} s]")
     builds = [s for s in run.steps if s.label.startswith("build")]
     best = min(builds, key=lambda s: s.cpu)
     print(f"\nbest build of one full match: {best.wall:.2f} s wall, {best.cpu:.2f} s CPU, "
