@@ -345,7 +345,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
             report.created.append(view.name)
             report_progress(progress, VIEWS, i + 1, len(built.views))
         for view in built.views:  # a match that left the database leaves nothing behind
-            if built.kind(view) == "table" and view.name not in foreign:
+            if built.kind(view) == "table" and view.name not in foreign and _has_orphans(con, view):
                 con.execute(f"delete from {view.qualified} where log_id not in (select log_id from log)")
                 con.execute("delete from built_log where name = ? and log_id not in (select log_id from log)",
                             [view.name])
@@ -356,6 +356,16 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
         con.execute("rollback")
         raise
     report_progress(progress, VIEWS, len(built.views), len(built.views))
+
+
+def _has_orphans(con: duckdb.DuckDBPyConnection, view: RenderedView) -> bool:
+    """Whether the table (or built_log) keeps rows of a match no longer loaded. Asked before deleting them: a
+    delete that removes nothing still rewrites the file, and a read must leave it byte for byte as it was."""
+    return con.execute(
+        f"""select exists (select 1 from {view.qualified} where log_id not in (select log_id from log))
+            or exists (select 1 from built_log where name = ? and log_id not in (select log_id from log))""",
+        [view.name],
+    ).fetchone()[0]
 
 
 def _inline(built: Plan, view: RenderedView, log_id: str) -> str:

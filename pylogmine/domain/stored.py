@@ -35,12 +35,13 @@ def record_domain(con: duckdb.DuckDBPyConnection, domain: Domain) -> None:
     """Keep `domain` as the one the database's views are rendered from (inside the build's transaction)."""
     if not _kept(con):
         return
+    row = [_shipped_name(domain), str(Path(domain.path).resolve()), domain.sha256,
+           json.dumps(dict(domain.sections), default=str)]
+    kept = con.execute("select shipped, path, sha256, sections from build_domain").fetchall()
+    if kept == [tuple(row)]:
+        return  # unchanged: a command that only reads leaves the file byte for byte as it was
     con.execute("delete from build_domain")
-    con.execute(
-        "insert into build_domain values (?, ?, ?, ?, now())",
-        [_shipped_name(domain), str(Path(domain.path).resolve()), domain.sha256,
-         json.dumps(dict(domain.sections), default=str)],
-    )
+    con.execute("insert into build_domain values (?, ?, ?, ?, now())", row)
 
 
 def stored_domain(con: duckdb.DuckDBPyConnection) -> Domain | None:

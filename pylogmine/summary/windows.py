@@ -28,32 +28,41 @@ WINDOWS = "select windows"
 PRIVATE = "copy D to a private database"
 
 
-def _no_windows(con: duckdb.DuckDBPyConnection, team: str, length: int) -> NotFoundError:
+def _no_windows(con: duckdb.DuckDBPyConnection, team: str, length: int, log_id: str | None) -> NotFoundError:
+    if log_id is not None and not con.execute("select count(*) from log where log_id = ?", [log_id]).fetchone()[0]:
+        logs = [l for (l,) in con.execute("select log_id from log order by log_id").fetchall()]
+        return NotFoundError(f"no match with log id {log_id!r}; log ids: {', '.join(logs) or 'none'}")
     teams = con.execute("select distinct team || ' (' || side || ')' from action_symbol order by 1").fetchall()
     return NotFoundError(
         f"team {team!r} has no window of {length} symbols"
+        + (f" in match {log_id}" if log_id is not None else "")
         + (f"; teams: {', '.join(t for (t,) in teams)}" if teams else " (ingest an rcl first)")
     )
 
 
 def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str, length: int,
                 log_id: str | None = None, progress: Progress | None = None) -> int:
-    """Create the summary views in the database, register a run and fill its D from the team's windows.
+    """Create the summary views in the database, then register a run and fill its D from the team's windows in
+    a transaction the caller ends: commit once the summary is stored, rollback on any failure (a refused or
+    stopped run leaves the file byte for byte as it was, which deleting the rows again would not).
 
     `progress` hears of WINDOWS (2 steps: the views, the windows) and, when views are not built yet, of the
     build's stages as "build <stage>"."""
     steps = Steps(con, progress, {WINDOWS: 2})
     create_views(con, domain, store.summary_view_names(), progress=prefixed(progress, BUILD))
     steps.advance(WINDOWS)
-    run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
-    with tracking(con, progress):
-        steps.run(WINDOWS, "insert into summary_element select run_id, seq from summary_action_window "
-                  "where run_id = ?", [run_id])
-    n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
-    if n == 0:
-        error = _no_windows(con, team, length)
-        con.execute("delete from summary_run where run_id = ?", [run_id])
-        raise error
+    con.execute("begin transaction")
+    try:
+        run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
+        with tracking(con, progress):
+            steps.run(WINDOWS, "insert into summary_element select run_id, seq from summary_action_window "
+                      "where run_id = ?", [run_id])
+        n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
+        if n == 0:
+            raise _no_windows(con, team, length, log_id)
+    except BaseException:
+        con.execute("rollback")
+        raise
     return run_id
 
 
@@ -70,7 +79,7 @@ def read_windows(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: s
     finally:
         con.execute("drop table if exists temp._summary_request")
     if not elements:
-        raise _no_windows(con, team, length)
+        raise _no_windows(con, team, length, log_id)
     return elements
 
 
@@ -101,24 +110,25 @@ def summarize_connection(con: duckdb.DuckDBPyConnection, domain: dict[str, Any],
         result = _choose(con, read_windows(con, domain, team, length, log_id), length, options, progress)
         return api.SummaryResult(None, result.summary, result.measures, result.selection)
     run_id = prepare_run(con, domain, team, length, log_id, progress)
-    try:
+    try:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
         elements = [s for (s,) in con.execute(
             "select seq from summary_element where run_id = ?", [run_id]).fetchall()]
         result = _choose(con, elements, length, options, progress)
-    except BaseException:  # refused as too large, failed, or Ctrl-C: the database keeps no half-made run
-        for table in ("summary_tuple", "summary_element", "summary_run"):
-            con.execute(f"delete from {table} where run_id = ?", [run_id])
+        frame = result.summary
+        store.put_summary(con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
+        sel = result.selection
+        con.execute(
+            "update summary_run set method = ?, k = ?, budget = ?, min_accuracy = ?, accuracy = ?, "
+            "optimum_bound = ? where run_id = ?",
+            [sel.method, options.get("k"), options.get("budget"), options.get("min_accuracy"),
+             result.measures["accuracy"],
+             None if sel.optimum is None or options.get("min_accuracy") is not None else sel.optimum / sel.n,
+             run_id],
+        )
+        con.execute("commit")
+    except BaseException:
+        con.execute("rollback")
         raise
-    frame = result.summary
-    store.put_summary(con, run_id, zip(frame["pattern"], frame["freq"]), gains=frame["gain"])
-    sel = result.selection
-    con.execute(
-        "update summary_run set method = ?, k = ?, budget = ?, min_accuracy = ?, accuracy = ?, "
-        "optimum_bound = ? where run_id = ?",
-        [sel.method, options.get("k"), options.get("budget"), options.get("min_accuracy"),
-         result.measures["accuracy"],
-         None if sel.optimum is None or options.get("min_accuracy") is not None else sel.optimum / sel.n, run_id],
-    )
     return api.SummaryResult(run_id, frame, result.measures, sel)
 
 
