@@ -77,6 +77,23 @@ def test_a_cyclic_taxonomy_is_refused(command: str, files: dict[str, Path], tmp_
     assert not (tmp_path / "o.tsv").exists()
 
 
+@pytest.mark.parametrize("command", ["mine", "summarize", "score-summary"])
+def test_a_cycle_below_a_root_is_named(command: str, files: dict[str, Path], tmp_path: Path) -> None:
+    """A cycle whose nodes have a parent outside it (A -> Top): the ancestors of a cycle are left over too, and a
+    search that walked up from them ended at the root with a StopIteration traceback."""
+    cyclic = tmp_path / "above.tax"
+    cyclic.write_text("a X\nX Y\nY X\nX Top\nb Top\n")  # Top sorts before X and Y
+    result = _cli(_commands(files["seq"], cyclic, files["summary"], tmp_path / "o.tsv")[command])
+    _one_line_error(result, f"{cyclic}:2: the taxonomy has a cycle X -> Y -> X (lines 2, 3)")
+    assert not (tmp_path / "o.tsv").exists()
+
+
+def test_find_cycle_names_the_cycle_not_what_is_above_it() -> None:
+    assert formats.find_cycle([("a", "X"), ("X", "Y"), ("Y", "Z"), ("Z", "X"), ("Z", "Top"), ("Top", "Root")]) \
+        == ["Z", "X", "Y", "Z"]  # each node's parent follows it
+    assert formats.find_cycle([("a", "A"), ("A", "Top")]) is None
+
+
 @pytest.mark.parametrize(("line", "message"), [
     ("a b c\t-3", ":1: the count must be a non-negative integer, got '-3'"),
     ("a b c\t1.5", ":1: the count must be a non-negative integer, got '1.5'"),

@@ -232,12 +232,16 @@ def check_taxonomy_shape(path: Path, edges: dict[tuple[str, str], int]) -> None:
 def find_cycle(pairs: Iterable[tuple[Node, Node]]) -> list[Node] | None:
     """A cycle of (child, parent) edges as its nodes, first repeated last, or None for a DAG.
 
-    Kahn's algorithm; when nodes remain, walk parents among them until one repeats.
+    Kahn's algorithm from the items up; when nodes remain, walk down among them until one repeats. Each remaining
+    node still has a remaining child (that is why it remains), so the walk down always closes a cycle; walking up
+    would not: the ancestors of a cycle remain too, and the walk would end at a root above it.
     """
     parents: dict[Node, list[Node]] = defaultdict(list)
+    children: dict[Node, list[Node]] = defaultdict(list)
     indegree: dict[Node, int] = defaultdict(int)
     for child, parent in pairs:
         parents[child].append(parent)
+        children[parent].append(child)
         indegree[parent] += 1
         indegree.setdefault(child, 0)
     ready = [node for node, d in indegree.items() if d == 0]
@@ -256,8 +260,9 @@ def find_cycle(pairs: Iterable[tuple[Node, Node]]) -> list[Node] | None:
     seen: list[Node] = []
     while node not in seen:
         seen.append(node)
-        node = next(p for p in parents[node] if p in remaining)
-    return seen[seen.index(node):] + [node]
+        node = min(c for c in children[node] if c in remaining)
+    down = seen[seen.index(node):] + [node]
+    return down[::-1]  # child -> parent order
 
 
 def _refuse_cycles(path: Path, edges: dict[tuple[str, str], int]) -> None:
