@@ -125,6 +125,21 @@ def test_summary_work_is_estimated_before_it_starts(small, monkeypatch) -> None:
     assert result.exit_code == 1 and "stopped at its memory bound" in result.output
 
 
+def test_the_search_stops_at_its_measured_memory_too(small, monkeypatch) -> None:
+    """The estimate leaves out Python's own cost per probed pattern (windows of 10 on one match held 4.8 GB at an
+    estimate under 2 GB): the process's peak growth is checked as well. Here it is made to grow 3 GB at the first
+    check, with an estimate far below the bound."""
+    seq, tax = small
+    peaks = iter([10**9, 4 * 10**9])
+    monkeypatch.setattr(integrated, "_peak_rss", lambda: next(peaks, 4 * 10**9))
+    monkeypatch.setattr(integrated, "RSS_EVERY", 1)
+    result = _cli(["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--length", "3", "--k", "2"])
+    assert result.exit_code == 1 and "stopped at its memory bound (2 GB) after counting 1 patterns" in result.output
+    monkeypatch.setattr(integrated, "_peak_rss", lambda: 10**9)  # no growth: the same search ends normally
+    assert _cli(["summarize", "--sequences", str(seq), "--taxonomy", str(tax), "--length", "3", "--k", "2"]
+                ).exit_code == 0
+
+
 def test_spill_files_go_to_the_system_temp_dir_and_are_removed(tmp_path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     con = private_connection()

@@ -22,6 +22,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -34,8 +35,12 @@ from .select import CHOOSE, GREEDY_BOUND, Selection, exact_gain
 
 #: The memory one search may hold, so that it ends with a message instead of growing until the kernel kills it
 #: (windows of 100 items on one match grew past 15 GB): a covered element kept costs PAIR_BYTES (its row and its
-#: weight), a queued pattern about ENTRY_BYTES plus a pointer an item.
+#: weight), a queued pattern about ENTRY_BYTES plus a pointer an item. That estimate leaves out what each probed
+#: pattern costs in Python (its tuple, its set and dict slots, two arrays' headers), which for windows of 10 was most
+#: of it (4.8 GB held at an estimate under 2 GB), so the process's own peak growth is checked too, every
+#: RSS_EVERY patterns probed.
 MAX_BYTES = 2_000_000_000
+RSS_EVERY = 1_000
 #: The most most-general patterns a search may start from.
 MAX_ROOTS = 1_000_000
 PAIR_BYTES = 16
@@ -46,6 +51,16 @@ POSTINGS = "read posting lists"
 ROOTS = "count most general patterns"
 ON_DEMAND = "count patterns on demand"
 COUNT_EVERY = 10_000
+
+
+def _peak_rss() -> int:
+    """The process's peak resident memory in bytes so far (0 where the system does not say)."""
+    try:
+        import resource
+    except ImportError:  # not a POSIX system: the estimate alone bounds the search
+        return 0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak if sys.platform == "darwin" else peak * 1024  # bytes on macOS, kilobytes elsewhere
 
 
 @dataclass
@@ -184,11 +199,19 @@ def integrated_greedy(con: duckdb.DuckDBPyConnection, run_id: int, k: int, min_f
     roots = lat.root_patterns()
     steps = Steps(con, progress, {ROOTS: len(roots), ON_DEMAND: None, CHOOSE: k})
 
+    baseline = _peak_rss()
+
+    def held() -> int:
+        estimate = stats.pairs * PAIR_BYTES + stats.heap_pushes * (ENTRY_BYTES + 8 * lat.length)
+        if stats.patterns_counted % RSS_EVERY:
+            return estimate
+        return max(estimate, _peak_rss() - baseline)
+
     def evaluate(pattern: tuple[str, ...], rows: np.ndarray) -> bool:
         stats.patterns_counted += 1
         if stats.patterns_counted % COUNT_EVERY == 0:
             steps.advance(ON_DEMAND, COUNT_EVERY)
-        if stats.pairs * PAIR_BYTES + stats.heap_pushes * (ENTRY_BYTES + 8 * lat.length) > MAX_BYTES:
+        if held() > MAX_BYTES:
             raise InputError(
                 f"the top-{k} search over windows of {lat.length} items stopped at its memory bound "
                 f"({MAX_BYTES / 1e9:.0f} GB) after counting {stats.patterns_counted:,} patterns "
