@@ -8,7 +8,8 @@ Every connection is opened the same way (`duckdb_connection`): DuckDB never inst
 by itself (a `--db md:x` or `s3://...` would otherwise reach the network), its memory is capped
 (`memory_limit`: PYLOGMINE_MEMORY_LIMIT, default half the machine's memory and at most 8 GB) and it spills
 into this process's folder of the system temp directory (pylogmine.spill: removed on any exit; DuckDB's default
-is `.tmp` in the working directory). A command that only reads opens a file it may not write read-only
+is `.tmp` in the working directory). A command that reads only its database opens every connection without
+access to other files (`set_external_access`). A command that only reads opens a file it may not write read-only
 (`connect_reading`), so reads work on a write-protected file or folder. Code that changes a setting for one
 step does it with `settings(...)`, which puts back what it changed, also after a failure.
 """
@@ -45,6 +46,8 @@ _OTHER_FORMATS = {".sqlite", ".sqlite3", ".db3", ".parquet", ".csv", ".json", ".
 #: bytes 8-11 of every DuckDB database file
 _DUCKDB_MAGIC = b"DUCK"
 _memory_override: str | None = None
+#: whether the connections opened from now on may read and write files besides their database (set_external_access)
+_external_access = True
 #: every connection this process opened and has not dropped: what Ctrl-C interrupts
 _open: "weakref.WeakSet[duckdb.DuckDBPyConnection]" = weakref.WeakSet()
 
@@ -55,6 +58,14 @@ def set_memory_limit(limit: str | None) -> None:
     if limit is not None and not _MEMORY.match(limit):
         raise OptionError(f"memory limit {limit!r}: give a size such as 2GB or 512MB")
     _memory_override = limit
+
+
+def set_external_access(allowed: bool) -> None:
+    """Let the connections opened from now on read and write files besides their database and spill folder
+    (DuckDB's enable_external_access), or not. A command that reads only its database turns it off, so that no
+    SQL it runs, a domain expression that got past the checks included, can read or write any other file."""
+    global _external_access
+    _external_access = allowed
 
 
 def chosen_memory_limit() -> str | None:
@@ -123,8 +134,10 @@ def _middle(shown: str) -> str:
     return f"{value:.{digits + 1}f}{match.group(3)}"
 
 
-def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.DuckDBPyConnection:
-    """A DuckDB connection with pylogmine's base settings (no extension autoload, memory cap, spill folder)."""
+def duckdb_connection(database: str | None = ":memory:", **config: object) -> duckdb.DuckDBPyConnection:
+    """A DuckDB connection with pylogmine's base settings (no extension autoload, memory cap, spill folder, and no
+    access to other files when the command reads only its database). None: an in-memory one the caller attaches
+    its database to first, then calls `close_files`."""
     base: dict[str, object] = {
         "autoinstall_known_extensions": False,
         "autoload_known_extensions": False,
@@ -132,10 +145,20 @@ def duckdb_connection(database: str = ":memory:", **config: object) -> duckdb.Du
         "temp_directory": str(spill_folder()),
     }
     base.update(config)
-    con = duckdb.connect(database, config=base)
+    con = duckdb.connect(database or ":memory:", config=base)
     _open.add(con)
     con.execute("set enable_progress_bar = false")  # commands draw their own progress; stdout may be JSON or CSV
+    if database == ":memory:" and not _external_access:
+        close_files(con)
     return con
+
+
+def close_files(con: duckdb.DuckDBPyConnection) -> None:
+    """Turn off the connection's access to files other than its databases and spill folder, for good (DuckDB
+    refuses to turn it back on), when the command reads only its database (`set_external_access`). After the
+    attach: attaching the database file is itself a file access."""
+    if not _external_access:
+        con.execute("set enable_external_access = false")
 
 
 def interrupt_all() -> None:
@@ -244,7 +267,7 @@ def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.D
         path = check_location(path)
         if not read_only:
             _check_writable(path)
-    con = duckdb_connection()
+    con = duckdb_connection(None)
     name = "memory"
     if path is not None:
         name = re.sub(r"\W", "_", path.stem) or "db"
@@ -260,6 +283,7 @@ def connect(path: str | Path | None = None, read_only: bool = False) -> duckdb.D
             con.close()
             raise DatabaseError(f"{path}: {_first_line(error)}") from error
         con.execute(f'use "{name}"')
+    close_files(con)
     if read_only:
         check_version(con)
     else:

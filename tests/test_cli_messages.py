@@ -279,6 +279,45 @@ def test_connections_cap_memory_spill_to_the_temp_dir_and_never_autoload(tmp_pat
     assert bad.exit_code == 2 and "--memory-limit" in bad.stderr
 
 
+def test_commands_that_read_only_their_database_cannot_touch_other_files(tmp_path: Path,
+                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """No SQL a reading command runs (a domain expression past the checks included) may read or write a file;
+    commands that read logs (ingest) or run the user's SQL keep the access, and a caller's connections after a
+    command are as before."""
+    path = tmp_path / "s.duckdb"
+    secret = tmp_path / "secret.txt"
+    secret.write_text("x\n")
+    database.connect(path).close()
+    seen: dict[str, bool] = {}
+    opened = database.duckdb_connection
+
+    def observed(*args, **kwargs):
+        con = opened(*args, **kwargs)
+        seen.setdefault("external", database._external_access)
+        return con
+
+    monkeypatch.setattr(database, "duckdb_connection", observed)
+    for command, external in (["info", False], ["export-sequences", False], ["sql", True]):
+        seen.clear()
+        args = {"info": ["info", "--db", str(path)], "sql": ["sql", "select 1", "--db", str(path)],
+                "export-sequences": ["export-sequences", "--db", str(path), "--out", str(tmp_path / "o")]}[command]
+        run(*args)
+        assert seen == {"external": external}, command
+        assert database._external_access is True
+    database.set_external_access(False)
+    try:
+        con = database.connect(path)
+        with pytest.raises(duckdb.PermissionException):
+            con.execute(f"select content from read_text('{secret}')").fetchall()
+        with pytest.raises(duckdb.PermissionException):
+            con.execute(f"copy (select 1) to '{tmp_path / 'out.csv'}'")
+        assert con.execute("select count(*) from range(10)").fetchone() == (10,)
+        con.close()
+    finally:
+        database.set_external_access(True)
+    assert not (tmp_path / "out.csv").exists()
+
+
 def test_the_spill_folder_is_removed_when_the_process_ends(tmp_path: Path) -> None:
     code = "from pylogmine import db; con = db.connect(None); print(db.spill_folder()); con.close()"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)

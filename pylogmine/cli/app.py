@@ -187,8 +187,16 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
+#: the commands whose DuckDB connections read and write nothing but their database (and the spill folder): they
+#: run without DuckDB's external access. ingest and demo read logs, export-parquet and spark write Parquet, sql runs
+#: the user's own SQL, which may read a file.
+DATABASE_ONLY = {"info", "build", "features", "render", "mine", "export-sequences", "summarize", "score-summary",
+                 "learn", "export-jsonl"}
+
+
 @app.callback()
 def options(
+    ctx: typer.Context,
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                  help="print the version and exit"),
     memory_limit: Optional[str] = typer.Option(
@@ -203,6 +211,9 @@ def options(
         db.set_memory_limit(memory_limit)
     except PylogmineError as error:
         raise typer.BadParameter(str(error), param_hint="--memory-limit") from None
+    if ctx.invoked_subcommand in DATABASE_ONLY:
+        db.set_external_access(False)
+        ctx.call_on_close(lambda: db.set_external_access(True))  # a caller's own connections afterwards: as before
 
 
 #: the largest seed an option takes: numpy and scikit-learn seeds are 32-bit
