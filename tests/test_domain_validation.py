@@ -114,6 +114,16 @@ OUT_OF_RANGE = {
                              '{ name = "y", column = "y", angle = false }, '
                              '{ name = "y2", column = "y", angle = false },',
                              "agent_view.slot_features[4] 'y2': column 'y' is already slot_features[3]"),
+    "a negative seed": ("seed = 0\n", "seed = -1\n", "learning.seed: an integer from 0 to 4294967295 (numpy and "
+                        "scikit-learn seeds are 32-bit), got -1"),
+    "a test share over 1": ("test_size = 0.25", "test_size = 2.0", "learning.test_size: the share of rows held out, "
+                            "a number between 0 and 1, got 2.0"),
+    "a million folds": ("cv_folds = 3 ", "cv_folds = 1000000 ", "learning.cv_folds: an integer from 2 to 20, "
+                        "got 1000000"),
+    "negative rows": ("min_rows = 40 ", "min_rows = -5 ", "learning.min_rows: an integer of at least 2 (a train and "
+                      "a test row at least), got -5"),
+    "a budget of nan": ("sweep_time_budget = 120 ", "sweep_time_budget = nan ", "learning.sweep_time_budget: "
+                        "seconds per fit, a positive number, got nan"),
 }
 
 

@@ -231,6 +231,33 @@ def check_layout(domain: Mapping[str, Any], path: Path) -> None:
     if unknown:
         raise DomainError(f"{path}: learning.{unknown[0]}: unknown key; [learning] has "
                           f"{', '.join(sorted(LEARNING_SETTINGS))}")
+    check_learning_numbers(domain.get("learning", {}), path)
+
+
+#: the largest seed: numpy and scikit-learn seeds are 32-bit (the --seed option's bound too)
+MAX_SEED = 2**32 - 1
+#: cross-fitting folds: each fold fits every goal classifier once more
+MAX_CV_FOLDS = 20
+
+
+def check_learning_numbers(learning: Mapping[str, Any], path: Path) -> None:
+    """The numbers of [learning] within the range each means something in (a test_size of 2, a seed of -1 or
+    a million folds would otherwise fail inside scikit-learn, or run for ever, well after the command started)."""
+    where = f"{path}: learning"
+    if "seed" in learning:
+        _integer(learning["seed"], f"{where}.seed", 0, MAX_SEED, "numpy and scikit-learn seeds are 32-bit")
+    if "cv_folds" in learning:
+        _integer(learning["cv_folds"], f"{where}.cv_folds", 2, MAX_CV_FOLDS)
+    if "min_rows" in learning:
+        _integer(learning["min_rows"], f"{where}.min_rows", 2, None, "a train and a test row at least")
+    if "workers" in learning:
+        _integer(learning["workers"], f"{where}.workers", 0, None, "0 fits in the learning process")
+    size = learning.get("test_size", 0.25)
+    if not is_number(size) or not 0 < size < 1:
+        raise DomainError(f"{where}.test_size: the share of rows held out, a number between 0 and 1, got {size!r}")
+    budget = learning.get("sweep_time_budget", 1)
+    if not is_number(budget) or budget <= 0:
+        raise DomainError(f"{where}.sweep_time_budget: seconds per fit, a positive number, got {budget!r}")
 
 
 def check_actions(domain: Mapping[str, Any], path: Path) -> None:
