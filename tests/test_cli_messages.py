@@ -205,6 +205,32 @@ def test_identifiers_from_users_are_refused_and_the_database_is_unchanged(league
     assert after == before
 
 
+def test_a_refused_read_leaves_the_database_byte_for_byte(short_match_db: Path, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    """A read of views that are fresh writes nothing, and a refused summary keeps no trace: the file's bytes, not
+    only its rows (a build that re-recorded its domain, or a run inserted then deleted, changed them every time)."""
+    from pylogmine.summary import store
+
+    path = tmp_path / "s.duckdb"
+    shutil.copy(short_match_db, path)
+    one_error(run("mine", "--db", str(path), "--min-support", "2", "--team", "Nope"))  # the first may migrate
+    before = digest(path)
+    hostile = "x'; delete from agent_action; --"
+    for args in (["mine", "--db", str(path), "--min-support", "2", "--team", hostile],
+                 ["export-sequences", "--db", str(path), "--out", str(tmp_path / "o"), "--team", hostile],
+                 ["summarize", "--db", str(path), "--k", "3", "--length", "3", "--team", hostile]):
+        assert f"team {hostile!r}" in one_error(run(*args)), args
+        assert digest(path) == before, args
+    assert run("info", "--db", str(path)).exit_code == 0 and digest(path) == before
+    err = one_error(run("summarize", "--db", str(path), "--k", "3", "--length", "3", "--team", "l", "--log", hostile))
+    assert f"no match with log id {hostile!r}; log ids: " in err and digest(path) == before
+    monkeypatch.setattr(store, "MAX_POSTING_ROWS", 10)  # refused after its run and D were inserted
+    assert "rows to be measured" in one_error(run("summarize", "--db", str(path), "--k", "3", "--length", "3",
+                                                  "--team", "l"))
+    assert digest(path) == before
+    assert not list(tmp_path.glob("o*"))
+
+
 def test_summarize_prints_one_error_not_two(tmp_path: Path) -> None:
     one_error(run("summarize", "--db", str(tmp_path / "x.duckdb"), "--k", "3"))
     one_error(run("summarize", "--sequences", str(tmp_path / "none.seq"), "--k", "3"))
