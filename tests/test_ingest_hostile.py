@@ -72,10 +72,11 @@ def refused(base_db: Path, tmp_path: Path, files: list[Path], line: int | None, 
     """Ingest must raise one one-line LogFormatError naming the file and line, and leave the database as it was."""
     db = tmp_path / "db.duckdb"
     db.write_bytes(base_db.read_bytes())
-    before = _digest(db)
+    before, present = _digest(db), set(tmp_path.rglob("*"))
     with pylogmine.open(db) as ws, pytest.raises(LogFormatError) as info:
         ws.ingest(files)
     assert _digest(db) == before
+    assert set(tmp_path.rglob("*")) == present  # no file written beside the inputs (a .wal, a spill, a copy)
     error = info.value
     assert error.path.name in {f.name for f in files}
     assert (error.line, message in error.reason) == (line, True), str(error)
