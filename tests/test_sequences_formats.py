@@ -122,7 +122,7 @@ def test_empty_inputs(files: dict[str, Path], tmp_path: Path) -> None:
 def test_deep_and_wide_taxonomies_are_refused_before_any_closure(tmp_path: Path) -> None:
     chain = tmp_path / "chain.tax"
     chain.write_text("".join(f"n{i} n{i + 1}\n" for i in range(5000)))
-    with pytest.raises(formats.InputError, match=r"chain.tax: the taxonomy is more than 64 levels deep"):
+    with pytest.raises(formats.InputError, match=r"chain.tax:4936: the taxonomy is more than 64 levels deep above 'n4935'"):
         formats.taxonomy_edges(chain)
     wide = tmp_path / "wide.tax"
     wide.write_text("".join(f"a P{i}\n" for i in range(3000)))

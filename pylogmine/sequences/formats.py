@@ -221,9 +221,11 @@ def check_taxonomy_shape(path: Path, edges: dict[tuple[str, str], int]) -> None:
                 stack.pop()
                 depth[node] = 1 + max((depth.get(p, 0) for p in parents.get(node, [])), default=-1)
                 if depth[node] > MAX_TAXONOMY_DEPTH:
+                    deepest = max(parents[node], key=lambda p: depth.get(p, 0))
                     raise InputError(
-                        f"{path}: the taxonomy is more than {MAX_TAXONOMY_DEPTH} levels deep above {node!r} (at most "
-                        f"{MAX_TAXONOMY_DEPTH}): every window would generalise into too many patterns"
+                        f"{path}:{edges[(node, deepest)]}: the taxonomy is more than {MAX_TAXONOMY_DEPTH} levels deep "
+                        f"above {node!r} (at most {MAX_TAXONOMY_DEPTH}): every window would generalise into too many "
+                        "patterns"
                     )
             elif parent not in depth and parent in parents:
                 stack.append((parent, iter(parents[parent])))
