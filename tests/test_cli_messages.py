@@ -205,6 +205,32 @@ def test_identifiers_from_users_are_refused_and_the_database_is_unchanged(league
     assert after == before
 
 
+def test_a_refused_read_leaves_the_database_byte_for_byte(short_match_db: Path, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    """A read of views that are fresh writes nothing, and a refused summary keeps no trace: the file's bytes, not
+    only its rows (a build that re-recorded its domain, or a run inserted then deleted, changed them every time)."""
+    from pylogmine.summary import store
+
+    path = tmp_path / "s.duckdb"
+    shutil.copy(short_match_db, path)
+    one_error(run("mine", "--db", str(path), "--min-support", "2", "--team", "Nope"))  # the first may migrate
+    before = digest(path)
+    hostile = "x'; delete from agent_action; --"
+    for args in (["mine", "--db", str(path), "--min-support", "2", "--team", hostile],
+                 ["export-sequences", "--db", str(path), "--out", str(tmp_path / "o"), "--team", hostile],
+                 ["summarize", "--db", str(path), "--k", "3", "--length", "3", "--team", hostile]):
+        assert f"team {hostile!r}" in one_error(run(*args)), args
+        assert digest(path) == before, args
+    assert run("info", "--db", str(path)).exit_code == 0 and digest(path) == before
+    err = one_error(run("summarize", "--db", str(path), "--k", "3", "--length", "3", "--team", "l", "--log", hostile))
+    assert f"no match with log id {hostile!r}; log ids: " in err and digest(path) == before
+    monkeypatch.setattr(store, "MAX_POSTING_ROWS", 10)  # refused after its run and D were inserted
+    assert "rows to be measured" in one_error(run("summarize", "--db", str(path), "--k", "3", "--length", "3",
+                                                  "--team", "l"))
+    assert digest(path) == before
+    assert not list(tmp_path.glob("o*"))
+
+
 def test_summarize_prints_one_error_not_two(tmp_path: Path) -> None:
     one_error(run("summarize", "--db", str(tmp_path / "x.duckdb"), "--k", "3"))
     one_error(run("summarize", "--sequences", str(tmp_path / "none.seq"), "--k", "3"))
@@ -301,6 +327,45 @@ def test_connections_cap_memory_spill_to_the_temp_dir_and_never_autoload(tmp_pat
         database.connect(None)
     bad = run("--memory-limit", "lots", "info", "--db", str(tmp_path / "s.duckdb"))
     assert bad.exit_code == 2 and "--memory-limit" in bad.stderr
+
+
+def test_commands_that_read_only_their_database_cannot_touch_other_files(tmp_path: Path,
+                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """No SQL a reading command runs (a domain expression past the checks included) may read or write a file;
+    commands that read logs (ingest) or run the user's SQL keep the access, and a caller's connections after a
+    command are as before."""
+    path = tmp_path / "s.duckdb"
+    secret = tmp_path / "secret.txt"
+    secret.write_text("x\n")
+    database.connect(path).close()
+    seen: dict[str, bool] = {}
+    opened = database.duckdb_connection
+
+    def observed(*args, **kwargs):
+        con = opened(*args, **kwargs)
+        seen.setdefault("external", database._external_access)
+        return con
+
+    monkeypatch.setattr(database, "duckdb_connection", observed)
+    for command, external in (["info", False], ["export-sequences", False], ["sql", True]):
+        seen.clear()
+        args = {"info": ["info", "--db", str(path)], "sql": ["sql", "select 1", "--db", str(path)],
+                "export-sequences": ["export-sequences", "--db", str(path), "--out", str(tmp_path / "o")]}[command]
+        run(*args)
+        assert seen == {"external": external}, command
+        assert database._external_access is True
+    database.set_external_access(False)
+    try:
+        con = database.connect(path)
+        with pytest.raises(duckdb.PermissionException):
+            con.execute(f"select content from read_text('{secret}')").fetchall()
+        with pytest.raises(duckdb.PermissionException):
+            con.execute(f"copy (select 1) to '{tmp_path / 'out.csv'}'")
+        assert con.execute("select count(*) from range(10)").fetchone() == (10,)
+        con.close()
+    finally:
+        database.set_external_access(True)
+    assert not (tmp_path / "out.csv").exists()
 
 
 def test_the_spill_folder_is_removed_when_the_process_ends(tmp_path: Path) -> None:
