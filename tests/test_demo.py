@@ -23,13 +23,46 @@ from typer.testing import CliRunner
 PROGRESS: list[tuple[str, float, int | None, str]] = []
 
 
+#: run_demo's own defaults, the league `pylogmine demo` runs when given no option but --out
+DEFAULT_LEAGUE = {"matches": 2, "seed": 0, "cycles": 6000, "n_teams": 2}
+
+
 @pytest.fixture(scope="module")
-def demo(tmp_path_factory: pytest.TempPathFactory):
-    from pylogmine.pipeline import run_demo
+def demo_run(tmp_path_factory: pytest.TempPathFactory):
+    """`pylogmine demo --out DIR` run once, in this process (typer's runner): the DemoResult that run_demo returned
+    to the command, each progress call on its way to the command's bars, and the command's result. One run of the
+    default league serves the figures below and the command's own output (a second demo took a minute of CPU)."""
+    import pylogmine.pipeline as pipeline
+    from pylogmine.cli import _register_commands
+    from pylogmine.cli.app import app
+
+    run_demo, calls, results = pipeline.run_demo, [], []
+
+    def recorded(out, *, progress, **options):
+        def both(stage: str, done: float, total: int | None, step: str) -> None:
+            PROGRESS.append((stage, done, total, step))
+            progress(stage, done, total, step)
+
+        calls.append(options)
+        results.append(run_demo(out, progress=both, **options))
+        return results[-1]
 
     PROGRESS.clear()
-    return run_demo(tmp_path_factory.mktemp("demo"), matches=2, seed=0,
-                    progress=lambda stage, done, total, step: PROGRESS.append((stage, done, total, step)))
+    _register_commands()
+    out = tmp_path_factory.mktemp("demo") / "d"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pipeline, "run_demo", recorded)
+        cli = CliRunner().invoke(app, ["demo", "--out", str(out)])
+    assert cli.exit_code == 0, cli.output
+    assert calls == [DEFAULT_LEAGUE]  # the command's defaults are the league this module's figures are about
+    (result,) = results
+    assert result.out == out
+    return result, cli
+
+
+@pytest.fixture(scope="module")
+def demo(demo_run):
+    return demo_run[0]
 
 
 def _screenshots():
@@ -179,13 +212,32 @@ def test_reports_in_headless_chromium(demo, tmp_path: Path) -> None:
         assert shots.overflow(page) == 0, f"{page}: text wider than a {shots.WIDTH} px window"
 
 
-def test_cli_demo_runs(tmp_path: Path) -> None:
+def test_cli_demo_runs(demo_run) -> None:
+    result, cli = demo_run
+    assert (result.out / "demo.duckdb").exists() and (result.out / "report.html").exists()
+    assert "Try next" in cli.output and "duckdb " in cli.output and "pylogmine learn" in cli.output
+    # the headline the command prints is the run's own figure
+    assert f"planted intent for {result.agreement_rate:.1%} of" in cli.output
+
+
+def test_cli_demo_passes_its_options_to_the_pipeline(tmp_path: Path, monkeypatch) -> None:
+    """--matches, --seed, --cycles (rounded up to even) and --teams reach run_demo (here a stand-in that returns an
+    empty result, so the options are checked without running a second demo)."""
+    import pylogmine.pipeline as pipeline
     from pylogmine.cli import _register_commands
     from pylogmine.cli.app import app
 
+    calls = []
+
+    def recorded(out, *, progress, **options):
+        calls.append((out, options))
+        return pipeline.DemoResult(out=out, db=out / "demo.duckdb", report=out / "report.html", matches=[])
+
+    monkeypatch.setattr(pipeline, "run_demo", recorded)
     _register_commands()
     out = tmp_path / "d"
-    result = CliRunner().invoke(app, ["demo", "--out", str(out), "--matches", "1", "--cycles", "1200"])
-    assert result.exit_code == 0, result.output
-    assert (out / "demo.duckdb").exists() and (out / "report.html").exists()
-    assert "Try next" in result.output and "duckdb " in result.output and "pylogmine learn" in result.output
+    cli = CliRunner().invoke(app, ["demo", "--out", str(out), "--matches", "1", "--seed", "3", "--cycles", "1201",
+                                   "--teams", "3"])
+    assert cli.exit_code == 0, cli.output
+    assert calls == [(out, {"matches": 1, "seed": 3, "cycles": 1202, "n_teams": 3})]
+    assert "Try next" in cli.output
