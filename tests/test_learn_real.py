@@ -12,7 +12,7 @@ import duckdb
 import pytest
 
 from pylogmine.domain import load_domain
-from pylogmine.learn import evaluate_group, load_config
+from pylogmine.learn import evaluate_groups, load_config
 from pylogmine.learn.data import groups, load_dataset
 
 MODEL = "RandomForestRegressor"
@@ -38,10 +38,12 @@ def test_kick_dataset_is_one_outfield_dataset_per_team(kick_groups):
 def test_fast_forward_labels_lift_kick_and_beliefs_do_not_hurt(kick_groups):
     config, found = kick_groups
     spec = config.action("kick")
+    sets = ["S", "S+B", "S+B+oracle", "S+B+FF-Perfect+oracle"]
+    # both teams' fits in one worker pool (records in team order, each fit seeded: the numbers of one team alone)
+    result = evaluate_groups(found, spec, config, sets, [MODEL])
+    assert [r["team"] for r in result.records] == [g.team for g in found for _fs in sets], result.records
     for group in found:
-        sets = ["S", "S+B", "S+B+oracle", "S+B+FF-Perfect+oracle"]
-        result = evaluate_group(group, spec, config, sets, [MODEL])
-        r2 = {r["feature_set"]: r["r2"] for r in result.records if r["status"] == "ok"}
+        r2 = {r["feature_set"]: r["r2"] for r in result.records if r["status"] == "ok" and r["team"] == group.team}
         assert len(r2) == 4, result.records
         assert 0.05 < r2["S"] < 0.6, (group.team, r2)
         assert r2["S+B"] >= r2["S"] - 0.03, (group.team, r2)
