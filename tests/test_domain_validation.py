@@ -124,6 +124,8 @@ OUT_OF_RANGE = {
                       "a test row at least), got -5"),
     "a budget of nan": ("sweep_time_budget = 120 ", "sweep_time_budget = nan ", "learning.sweep_time_budget: "
                         "seconds per fit, a positive number, got nan"),
+    "stored as text": ('goal_view = "kick_outcome"\nstored = true', 'goal_view = "kick_outcome"\nstored = "yes"',
+                       "actions.kick.learning.stored: true or false, got 'yes'"),
 }
 
 

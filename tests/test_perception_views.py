@@ -44,8 +44,10 @@ def test_views_exist_in_the_ingested_database(full_match_db: Path) -> None:
         kept = dict(con.execute("select name, kind from rendered_view").fetchall())
     assert set(MINE) <= have | tables and set(MINE) <= set(kept)
     # the header of each file decides: what is costly to compute and small to keep is stored (the visuals, the
-    # sightings, B_t, the targets), the wide S_t and the datasets that repeat it are views
-    assert {n for n in MINE if kept[n] == "table"} == {"see_event", "sighting", "belief", "action_target"}
+    # sightings, B_t, the targets, and the datasets of the rare actions the domain marks stored), the wide S_t and
+    # the datasets that repeat it at every show a player acts are views
+    assert {n for n in MINE if kept[n] == "table"} == {"see_event", "sighting", "belief", "action_target",
+                                                        "kick_dataset"}
     assert all((n in tables) == (kept[n] == "table") for n in MINE)
 
 

@@ -33,7 +33,7 @@ ACTION_PARAM_COLUMNS = ("p1", "p2", "arg")
 #: The keys an [actions.<name>] table, one of its params and its learning table may have.
 ACTION_KEYS = frozenset({"description", "params", "learning"})
 PARAM_KEYS = frozenset({"name", "meaning", "column", "min", "max", "angle", "default", "flag", "scale"})
-LEARNING_KEYS = frozenset({"goal_view", "tasks", "discretisations", "sample", "same_cycle_as"})
+LEARNING_KEYS = frozenset({"goal_view", "tasks", "discretisations", "sample", "same_cycle_as", "stored"})
 TASK_KINDS = ("regression", "classification")
 
 _FLAG = re.compile(r"^[A-Za-z0-9_]+$")
@@ -330,6 +330,8 @@ def _check_learning(learning: Any, params: set[str], actions: Mapping[str, Any],
     same = learning.get("same_cycle_as")
     if same is not None and (not isinstance(same, str) or "learning" not in actions.get(same, {})):
         raise DomainError(f"{where}.same_cycle_as: {same!r} is not a learned action")
+    if not isinstance(learning.get("stored", False), bool):
+        raise DomainError(f"{where}.stored: true or false, got {learning['stored']!r}")
     sample = learning.get("sample")
     if sample is not None and (not isinstance(sample, int) or isinstance(sample, bool) or sample < 1):
         raise DomainError(f"{where}.sample: a positive integer, got {sample!r}")

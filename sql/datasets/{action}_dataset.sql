@@ -1,9 +1,16 @@
 -- {{ action }}_dataset: one row per executed {{ action }}: the agent's S_t (agent_view) and B_t (belief) at the show it decided on, with its parameters ({% for p in spec.params %}{{ p.name }} {{ p.get('meaning', p.name) | comment }}{{ ', ' if not loop.last }}{% endfor %}) raw, mirrored and cyclic.
 {#- A blueprint: one view per [actions.<name>] table that has a learning table, named <name>_dataset (the view names
     the learning flow reads); `action` is the name and `spec` the table. A new action in the domain file gets its
-    dataset view without a new SQL file. A view: its S_t columns come from the agent_view chain run on the dataset's
-    own decision shows only (sql/macros/agent_view.sql), and B_t and the targets from the stored belief and
-    action_target, so a dataset costs one pass over its own rows and nothing stored. #}
+    dataset view without a new SQL file. Its S_t columns come from the agent_view chain run on the dataset's own
+    decision shows only (sql/macros/agent_view.sql), and B_t and the targets from the stored belief and
+    action_target, so a dataset costs one pass over its own rows. An action whose learning table says
+    `stored = true` (a rare action, read often: kick) keeps its rows as a table, built one match at a time,
+    so a read costs no planning of the wide chain (about 0.6 s) and no computing; the others stay views (a dash or
+    turn dataset repeats S_t for every show a player acts at, a hundred times the rows; a tackle's are read
+    seldom). #}
+{%- if spec.learning.get('stored', false) %}
+-- build: table, incremental by log_id
+{%- endif %}
 {%- import 'macros/agent_view.sql' as agent_view %}
 -- COLUMN NAMING CONTRACT (the learning flow depends on it; every *_dataset view follows it):
 -- identity   log_id, cycle, stopped (the show the agent decided on: a command logged at (T, s) is decided on show
