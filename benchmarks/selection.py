@@ -131,7 +131,7 @@ def benchmark(run: Run, args: argparse.Namespace, tmp: Path) -> None:
     with run.measure("   separate: counting every pattern, then selection") as step:
         full = store.candidates(con, sel_run)
         flat = select.greedy(full, args.k)
-        n_pairs = con.execute("select count(*) from summary_generalisation where run_id = ?",
+        n_pairs = con.execute("select count(*) from internal.summary_generalisation where run_id = ?",
                               [sel_run]).fetchall()[0][0]
         step.extra.update(patterns_counted=full.size, pairs=n_pairs, greedy_s=round(flat.seconds, 2))
     with run.measure("   integrated") as step:

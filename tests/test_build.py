@@ -232,10 +232,37 @@ def test_summary_views_read_the_built_action_symbols(cli_db: Path, tmp_path: Pat
                        "--json")
     assert run.returncode == 0, run.stderr
     printed = json.loads(run.stdout)
-    names = ["summary_candidate_weight", "summary_generalisation", "summary_ground", "internal.summary_gts",
-             "summary_leaves", "summary_minimal", "summary_pattern_count"]
+    names = [f"internal.{n}" for n in ("summary_candidate_weight", "summary_generalisation", "summary_ground",
+                                        "summary_gts", "summary_leaves", "summary_minimal", "summary_pattern_count")]
     with duckdb.connect(str(db), read_only=True) as con:
         counts = {n: con.execute(f"select count(*) from {n}").fetchone()[0] for n in names}
         accuracy = con.execute("select accuracy from summary_measure").fetchone()[0]
+        kept = dict(con.execute("select view_name, schema_name from duckdb_views() "
+                                "where view_name like 'summary%'").fetchall())
     assert all(n > 0 for n in counts.values()), counts
     assert accuracy == pytest.approx(printed["accuracy"])
+    # the user's view in main, its helpers out of the way: the same split `info --views` shows
+    assert kept["summary_measure"] == "main" and len(kept) == 18
+    assert {n for n, schema in kept.items() if schema == "internal"} == set(kept) - {"summary_measure"}
+    listed = pylogmine_cli("info", "--db", str(db), "--views", "--json")
+    assert listed.returncode == 0, listed.stderr
+    shown = {v["name"]: v["schema"] for v in json.loads(listed.stdout)["views"] if v["name"].startswith("summary")}
+    assert shown == kept
+
+
+def test_the_documented_views_stay_in_main_and_the_summary_helpers_leave_it() -> None:
+    """A name the README or docs/ show as code is the user's: it stays in main. Of the summary views only
+    summary_measure is shown; every other is a helper kept in the schema internal."""
+    import re
+
+    from pylogmine import views
+
+    root = Path(__file__).resolve().parents[1]
+    text = " ".join(p.read_text() for p in (root / "README.md", *sorted((root / "docs").glob("*.md"))))
+    files = views.catalog()
+    documented = set(re.findall(r"`([a-z_0-9]+)`", text)) & set(files)
+    assert {"summary_measure", "team_summary", "kick_dataset"} <= documented
+    assert {n: files[n].build.schema for n in documented} == {n: "main" for n in documented}
+    summary = {n: f.build.schema for n, f in files.items() if f.stage == "summary"}
+    assert len(summary) == 19 and {n for n, schema in summary.items() if schema == "main"} == {"summary_measure"}
+    assert views.qualified("summary_ground_count") == "internal.summary_ground_count"

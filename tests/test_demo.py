@@ -90,7 +90,7 @@ def test_planted_macro_explains_the_team_s_kick_turn_dash_windows(demo) -> None:
         for team, (macro,) in demo.macros.items():
             (run,) = ws.con.execute("select max(run_id) from summary_run where team = ?", [team]).fetchone()
             freq = dict(ws.con.execute(
-                "select pattern, freq from summary_pattern_count where run_id = ? and pattern in (?, ?)",
+                "select pattern, freq from internal.summary_pattern_count where run_id = ? and pattern in (?, ?)",
                 [run, macro, "kick#?#? turn#? dash#?#?"]).fetchall())
             assert freq.get(macro, 0) >= 0.8 * freq["kick#?#? turn#? dash#?#?"] > 0, (macro, freq)
 

@@ -321,7 +321,8 @@ def test_next_action_prior_becomes_prior_columns():
     con.execute("create table summary_tuple (run_id integer, tuple_id integer, pattern varchar, cnt double)")
     con.execute("insert into summary_tuple values (1, 1, 'dash#A kick#X', 2), (1, 2, 'turn#B kick#Y', 1)")
     con.execute("create table taxonomy_closure (item varchar, ancestor varchar)")
-    con.execute("create table summary_node_leaf (node varchar, leaf varchar)")
+    con.execute("create schema internal")
+    con.execute("create table internal.summary_node_leaf (node varchar, leaf varchar)")
     kicks = pd.DataFrame({"log_id": "L", "line_no": [101, 103, 105, 106], "cmd_index": 0, "p1": [1.0, 2, 3, 4]})
     out, info = attach_prior(con, kicks, "kick", "Alpha")
     assert info["run_id"] == 1 and info["candidates"] == ["kick#X", "kick#Y"]

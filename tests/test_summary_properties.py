@@ -81,19 +81,19 @@ def test_sql_measures_equal_the_definitions(instance):
     for key in ("compactness", "relative_coverage", "accuracy"):
         assert got[key] == pytest.approx(float(expected[key]), abs=1e-9), key
     # the sets of eq. 8.5-8.8, not just the sums
-    leaves = con.execute("select tuple_id, seq from summary_leaves where run_id = ?", [run]).fetchall()
+    leaves = con.execute("select tuple_id, seq from internal.summary_leaves where run_id = ?", [run]).fetchall()
     for tuple_id, (pattern, _) in enumerate(summary, 1):
         mine = {tuple(s.split(" ")) for t, s in leaves if t == tuple_id}
         assert mine == ref.leaves(pattern, tax)
     ground = {(tuple(s.split(" ")), c) for s, c in con.execute(
-        "select seq, cnt from summary_ground where run_id = ?", [run]).fetchall()}
+        "select seq, cnt from internal.summary_ground where run_id = ?", [run]).fetchall()}
     assert sorted((s, round(c, 9)) for s, c in ground) == \
         sorted((s, round(float(c), 9)) for s, c in ref.ground(summary, tax))
     minimal = {tuple(s.split(" ")): c for s, c in con.execute(
-        "select seq, cnt from summary_minimal where run_id = ?", [run]).fetchall()}
+        "select seq, cnt from internal.summary_minimal where run_id = ?", [run]).fetchall()}
     assert {s: round(float(c), 9) for s, c in ref.minimal(summary, d, tax).items()} == \
         {s: round(c, 9) for s, c in minimal.items()}
-    full_route = con.execute("select coalesce(sum(psi_1), 0) from summary_minimal where run_id = ?", [run]).fetchall()
+    full_route = con.execute("select coalesce(sum(psi_1), 0) from internal.summary_minimal where run_id = ?", [run]).fetchall()
     assert full_route[0][0] == pytest.approx(float(expected["accuracy"]), abs=1e-9)
 
 
@@ -106,7 +106,7 @@ def test_pattern_counts_and_weights_equal_the_definitions(instance):
     tax = ref.Taxonomy.from_edges(edges)
     d = ref.dataset(data)
     counted = {tuple(p.split(" ")): (f, nl) for p, f, nl in con.execute(
-        "select pattern, freq, n_leaves from summary_pattern_count where run_id = ?", [run]).fetchall()}
+        "select pattern, freq, n_leaves from internal.summary_pattern_count where run_id = ?", [run]).fetchall()}
     every = {tuple(p) for s in d for p in itertools.product(*(sorted(tax.ancestors(i)) for i in s))}
     assert set(counted) == every
     for pattern, (freq, n_leaves) in counted.items():
@@ -114,7 +114,7 @@ def test_pattern_counts_and_weights_equal_the_definitions(instance):
         assert n_leaves == len(ref.leaves(pattern, tax))
     cands = store.candidates(con, run)
     view = {(p, q): w for p, q, w in con.execute(
-        "select pattern, seq, weight from summary_candidate_weight where run_id = ? and weight > 0", [run]).fetchall()}
+        "select pattern, seq, weight from internal.summary_candidate_weight where run_id = ? and weight > 0", [run]).fetchall()}
     matrix = cands.weights.tocoo()
     assert view == {(cands.patterns[c], cands.ground[r]): w for r, c, w in zip(matrix.row, matrix.col, matrix.data)}
     sel = select.greedy(cands, 3)

@@ -70,7 +70,7 @@ def test_table_8_5_ground_of_row_5(the_run):
     """Ground(SDS) of {(t'h'e', 31668)}: eight tuples of 31668 / 8 each, whatever their frequency in D."""
     con, run = the_run
     store.put_summary(con, run, [("t' h' e'", 31668)])
-    ground = con.execute("select seq, cnt from summary_ground where run_id = ? order by seq", [run]).fetchall()
+    ground = con.execute("select seq, cnt from internal.summary_ground where run_id = ? order by seq", [run]).fetchall()
     assert len(ground) == 8 and {c for _, c in ground} == {31668 / 8}
     assert {s.replace(" ", "") for s, _ in ground} == set(THE)
 
@@ -79,7 +79,7 @@ def test_minimal_prefers_the_most_accurate_count(the_run):
     """Adding (the, 3915) to row 5: `the` keeps its exact count, the other seven keep 3958.5."""
     con, run = the_run
     store.put_summary(con, run, [("t h e", 3915), ("t' h' e'", 31668)])
-    minimal = dict(con.execute("select seq, cnt from summary_minimal where run_id = ?", [run]).fetchall())
+    minimal = dict(con.execute("select seq, cnt from internal.summary_minimal where run_id = ?", [run]).fetchall())
     assert minimal["t h e"] == 3915 and minimal["T h e"] == 3958.5
     # 31182 - (7830 - 3958.5) + 3915 = 31225.5
     assert store.measures(con, run)["accuracy"] == pytest.approx(31225.5 / 31668, abs=1e-12)
@@ -92,7 +92,7 @@ def test_leaves_counts_of_the_examples():
     run = store.new_run(con, data)
     store.put_summary(con, run, [("T h e", 1), ("t' h e", 1), ("c' h'", 1), ("B g'", 1), ("t' h' e'", 1)])
     counts = [r[0] for r in con.execute(
-        "select n_leaves from summary_tuple_leaf_count where run_id = ? order by tuple_id", [run]).fetchall()]
+        "select n_leaves from internal.summary_tuple_leaf_count where run_id = ? order by tuple_id", [run]).fetchall()]
     assert counts == [1, 2, 4, 2, 8]
 
 

@@ -61,10 +61,15 @@ def render_with(name: str, domain: dict[str, Any], relations: dict[str, str]) ->
     """A view file's SQL with some of its `ref()`s pointed at other relations.
 
     Counting reuses the views' own SQL on a selection (one team's commands, a taxonomy read from a file) instead of
-    restating it, so the database's views and what `mine` counts cannot drift apart.
+    restating it, so the database's views and what `mine` counts cannot drift apart. A ref() not redirected names
+    the relation as the database keeps it (`internal.x` for a helper out of main).
     """
     template = views._environment().from_string(views.catalog()[name].path.read_text())
-    return template.render(ref=lambda target: relations.get(target, target), domain=domain, params={}).strip()
+
+    def ref(target: str) -> str:
+        return relations.get(target, views.qualified(target))
+
+    return template.render(ref=ref, domain=domain, params={}).strip()
 
 
 def closure_sql(edges: str) -> str:

@@ -1,9 +1,10 @@
 """Summaries of sequence datasets (thesis ch. 8-10): quality measures in SQL, selection in Python.
 
 - sql/summary/: the measures as views keyed by run (compactness, coverage, relative coverage, accuracy in
-  summary_measure; the sets Leaves, gts, Ground, Minimal of eq. 8.5-8.8 in summary_leaves, summary_gts,
-  summary_ground, summary_minimal), the Freq(s, D) of every generalised window (summary_pattern_count) and
-  the candidate weights the selection works on (summary_candidate_weight);
+  summary_measure, the one users query; the helpers it is computed from are kept in the schema `internal`: the
+  sets Leaves, gts, Ground, Minimal of eq. 8.5-8.8 in internal.summary_leaves, summary_gts, summary_ground,
+  summary_minimal, the Freq(s, D) of every generalised window (internal.summary_pattern_count) and the
+  candidate weights the selection works on (internal.summary_candidate_weight));
 - :mod:`.store`: files and runs in and out of those tables, candidates as a sparse matrix;
 - :mod:`.reference`: the same formulas in plain Python with exact fractions, for the property tests;
 - :mod:`.select`: top-K (lazy greedy), knapsack, exact MILP with a Lagrangian bound, Minimal Accuracy

@@ -173,7 +173,7 @@ def summarize_run(
     MILP), then MEASURE (storing the tuples, measuring them)."""
     check_options(k=k, budget=budget, min_accuracy=min_accuracy, time_limit=time_limit)
     with tracking(con, progress):
-        one_length = con.execute("select count(distinct length) from summary_ground_count where run_id = ?",
+        one_length = con.execute("select count(distinct length) from internal.summary_ground_count where run_id = ?",
                                  [run_id]).fetchall()[0][0] == 1
         integrated_path = (method == "greedy" and k is not None and min_accuracy is None and budget is None
                            and candidates is None and not gap and cost == "unit" and one_length)

@@ -84,7 +84,7 @@ class _Lattice:
     def __init__(self, con: duckdb.DuckDBPyConnection, run_id: int, steps: Steps) -> None:
         con.execute(
             "create or replace temp table lattice_ground as select row_number() over (order by seq) - 1 as row, "
-            "seq, freq, length from summary_ground_count where run_id = ?",
+            "seq, freq, length from internal.summary_ground_count where run_id = ?",
             [run_id],
         )
         ground = con.execute("select freq, length from lattice_ground order by row").fetchnumpy()
@@ -123,7 +123,7 @@ class _Lattice:
             has_parent.add(item)
         for kids in self.children.values():
             kids.sort()
-        self.leaves = dict(con.execute("select node, n_leaves from summary_node_leaf_count").fetchall())
+        self.leaves = dict(con.execute("select node, n_leaves from internal.summary_node_leaf_count").fetchall())
         self.roots = {node for (_, node) in self.posting if node not in has_parent}
 
     def count(self, pattern: tuple[str, ...]) -> np.ndarray:

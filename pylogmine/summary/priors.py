@@ -59,12 +59,12 @@ class NextActionPrior:
 
     @classmethod
     def from_connection(cls, con: duckdb.DuckDBPyConnection, tuples: Iterable[tuple[str, float]]) -> "NextActionPrior":
-        """Taxonomy from the connection's taxonomy_closure / summary_node_leaf views."""
+        """Taxonomy from the connection's taxonomy_closure / internal.summary_node_leaf views."""
         ancestors: dict[str, set[str]] = defaultdict(set)
         for item, ancestor in con.execute("select item, ancestor from taxonomy_closure").fetchall():
             ancestors[item].add(ancestor)
         leaves: dict[str, list[str]] = defaultdict(list)
-        for node, leaf in con.execute("select node, leaf from summary_node_leaf order by node, leaf").fetchall():
+        for node, leaf in con.execute("select node, leaf from internal.summary_node_leaf order by node, leaf").fetchall():
             leaves[node].append(leaf)
         return cls(tuples, dict(ancestors), dict(leaves))
 
@@ -110,7 +110,7 @@ def priors_for_run(con: duckdb.DuckDBPyConnection, run_id: int,
                          [run_id]).fetchall()
     prior = NextActionPrior.from_connection(con, tuples)
     if prefixes is None:
-        seqs = con.execute("select distinct seq from summary_ground_count where run_id = ?", [run_id]).fetchall()
+        seqs = con.execute("select distinct seq from internal.summary_ground_count where run_id = ?", [run_id]).fetchall()
         prefixes = sorted({tuple(s.split(" ")[:-1]) for (s,) in seqs})
     rows = []
     for prefix in prefixes:

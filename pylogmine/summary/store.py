@@ -173,7 +173,7 @@ def check_work(con: duckdb.DuckDBPyConnection, run_id: int, generalisations: boo
         CHECK,
         """
         with anc as (select item, count(*) as n from taxonomy_closure group by item),
-        ground as (select seq, length from summary_ground_count where run_id = ?),
+        ground as (select seq, length from internal.summary_ground_count where run_id = ?),
         slot as (select seq, length, unnest(string_split(seq, ' ')) as item from ground),
         per_element as (
             select seq, any_value(length) as length, sum(coalesce(a.n, 1)) as posting,
@@ -272,7 +272,7 @@ def candidates(
     steps.run(
         CANDIDATES,
         "create or replace temp table candidate_gen as "
-        "select seq, freq, pattern, n_leaves from summary_generalisation where run_id = ?",
+        "select seq, freq, pattern, n_leaves from internal.summary_generalisation where run_id = ?",
         [run_id],
     )
     steps.run(
@@ -299,7 +299,7 @@ def candidates(
     )
     picked = con.execute("select pattern, freq, n_leaves from candidate_pick order by col").fetchnumpy()
     ground = con.execute(
-        "select seq, freq from summary_ground_count where run_id = ? order by seq", [run_id]
+        "select seq, freq from internal.summary_ground_count where run_id = ? order by seq", [run_id]
     ).fetchnumpy()
     n = int(ground["freq"].sum())
     con.register("ground_order", pd.DataFrame({"seq": ground["seq"], "row": np.arange(len(ground["seq"]))}))

@@ -55,7 +55,7 @@ def prepare_run(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: st
     try:
         run_id = store.new_run(con, None, source="db", log_id=log_id, team=team, length=length)
         with tracking(con, progress):
-            steps.run(WINDOWS, "insert into summary_element select run_id, seq from summary_action_window "
+            steps.run(WINDOWS, "insert into summary_element select run_id, seq from internal.summary_action_window "
                       "where run_id = ?", [run_id])
         n = con.execute("select count(*) from summary_element where run_id = ?", [run_id]).fetchall()[0][0]
         if n == 0:

@@ -1,4 +1,5 @@
 -- summary_action_window: one row per database summary run per window of `length` consecutive symbols of one player in one play segment, for the run's team (name or side) and log (all logs when null).
+-- build: view, schema internal
 with
 
 summary_run as (select * from {{ ref('summary_run') }}),

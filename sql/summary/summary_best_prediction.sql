@@ -1,4 +1,5 @@
 -- summary_best_prediction: one row per run per ground sequence of D the summary covers; its most accurate implied count (Minimal, eq. 8.8, restricted to D).
+-- build: view, schema internal
 with
 
 summary_match as (select * from {{ ref('summary_match') }}),

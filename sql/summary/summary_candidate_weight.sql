@@ -1,4 +1,5 @@
 -- summary_candidate_weight: one row per run per pattern per ground sequence of D it covers; the correct predictions (psi_1 x |D|) the tuple (s, Freq(s, D)) makes for it.
+-- build: view, schema internal
 with
 
 summary_generalisation as (select * from {{ ref('summary_generalisation') }}),

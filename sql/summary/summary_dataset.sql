@@ -1,4 +1,5 @@
 -- summary_dataset: one row per run; |D| and |SDS_GT| (the number of distinct ground sequences of D).
+-- build: view, schema internal
 with
 
 summary_ground_count as (select * from {{ ref('summary_ground_count') }}),

@@ -1,4 +1,5 @@
 -- summary_generalisation: one row per run per distinct ground sequence of D per pattern that equals or generalises it (every position replaced by itself or an ancestor), with |Leaves| of the pattern.
+-- build: view, schema internal
 {%- import 'macros/patterns.sql' as patterns %}
 with recursive
 

@@ -1,4 +1,5 @@
 -- summary_ground_count: one row per run per distinct ground sequence of D; its frequency Freq(t, D).
+-- build: view, schema internal
 {%- import 'macros/patterns.sql' as patterns %}
 with
 

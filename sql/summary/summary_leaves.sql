@@ -1,4 +1,5 @@
 -- summary_leaves: one row per summary tuple per ground sequence in Leaves(s) (eq. 8.5), in D or not; every combination of the leaves under each position.
+-- build: view, schema internal
 {%- import 'macros/patterns.sql' as patterns %}
 with recursive
 

@@ -1,4 +1,5 @@
 -- summary_match: one row per summary tuple per distinct ground sequence of D it equals or generalises; the count gts (eq. 8.6) gives it and its psi_1 (eq. 8.4).
+-- build: view, schema internal
 with
 
 summary_tuple as (select * from {{ ref('summary_tuple') }}),

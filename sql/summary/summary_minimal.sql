@@ -1,4 +1,5 @@
 -- summary_minimal: one row per run per ground sequence of Ground(SDS); its most accurate count (eq. 8.8, ties to the smaller count) and psi_1 (eq. 8.4).
+-- build: view, schema internal
 with
 
 summary_ground as (select * from {{ ref('summary_ground') }}),

@@ -1,4 +1,5 @@
 -- summary_node_leaf: one row per taxonomy node per ground symbol (a node with no child) it generalises or equals.
+-- build: view, schema internal
 with
 
 taxonomy_closure as (select * from {{ ref('taxonomy_closure') }}),

@@ -1,4 +1,5 @@
 -- summary_pattern_count: one row per run per pattern generalising some element of D; Freq(s, D), |Leaves(s)| and how many distinct elements of D it covers.
+-- build: view, schema internal
 with
 
 summary_generalisation as (select * from {{ ref('summary_generalisation') }}),

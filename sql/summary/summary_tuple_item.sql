@@ -1,4 +1,5 @@
 -- summary_tuple_item: one row per summary tuple per position of its pattern; the item there.
+-- build: view, schema internal
 {%- import 'macros/patterns.sql' as patterns %}
 with
 

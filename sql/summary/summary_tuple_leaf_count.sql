@@ -1,4 +1,5 @@
 -- summary_tuple_leaf_count: one row per summary tuple; |Leaves(s)| (eq. 8.5), the product over positions of the leaves under each item.
+-- build: view, schema internal
 with
 
 summary_tuple_item as (select * from {{ ref('summary_tuple_item') }}),
