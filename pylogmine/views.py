@@ -33,97 +33,19 @@ from .domain import Domain, load_domain
 from .domain.sql import BARE_WORD, Sql, comment, ident, literal, number
 from .errors import NotFoundError, ViewError
 from .resources import sql_dir
+from .view_files import BLUEPRINT, MAIN, BuildSpec, ViewFile, files_under, parse_build
 
 if TYPE_CHECKING:
     import duckdb
     import jinja2
 
-#: A file named with this placeholder is a blueprint: one view per learned action of the domain
-#: (sql/datasets/{action}_dataset.sql gives kick_dataset, tackle_dataset, ...), so a new action needs no new file.
-BLUEPRINT = "{action}"
-#: Folders of sql/ that hold jinja macros (imported by the views), not views.
-MACRO_FOLDERS = frozenset({"macros"})
 #: Template strings that may stand in a view as they are besides bare words: the list separators of the loops.
 SEPARATORS = frozenset({",", ", "})
 
-MAIN = "main"
-_BUILD_LINE = re.compile(r"^--\s*build:\s*(.*?)\s*$", re.M)
-_SCHEMA_NAME = re.compile(r"^[a-z_][a-z0-9_]*$")
 # a ref() renders as this marker, resolved afterwards: the same rendering serves the views in the database
 # (plain names), a one-match build (filtered sub-queries) and a from-scratch check
 _MARK = "\u27e6{}\u27e7"
 _MARKS = re.compile("\u27e6([A-Za-z0-9_]+)\u27e7")
-
-
-@dataclass(frozen=True)
-class BuildSpec:
-    """How a view is kept: `view` or `table` (incremental by `key`), in which schema."""
-
-    kind: str = "view"
-    schema: str = MAIN
-    key: str | None = None
-
-    @property
-    def qualified_prefix(self) -> str:
-        return "" if self.schema == MAIN else f"{self.schema}."
-
-
-def parse_build(text: str, where: str) -> BuildSpec:
-    """The `-- build:` header line of a view file (its first such line), or the default: a view in main."""
-    found = _BUILD_LINE.search(text)
-    if found is None:
-        return BuildSpec()
-    parts = [p.strip() for p in found.group(1).split(",") if p.strip()]
-    if not parts or parts[0] not in ("view", "table"):
-        raise ViewError(f"{where}: `-- build:` starts with view or table, got {found.group(1)!r}")
-    kind, schema, key = parts[0], MAIN, None
-    for part in parts[1:]:
-        words = part.split()
-        if words[:2] == ["incremental", "by"] and len(words) == 3 and kind == "table":
-            key = words[2]
-        elif words[:1] == ["schema"] and len(words) == 2 and _SCHEMA_NAME.match(words[1]):
-            schema = words[1]
-        else:
-            raise ViewError(f"{where}: unknown `-- build:` option {part!r} (incremental by log_id, schema NAME)")
-    if kind == "table" and key != "log_id":
-        raise ViewError(f"{where}: a table is built `incremental by log_id` (one match at a time)")
-    return BuildSpec(kind, schema, key)
-
-
-@dataclass(frozen=True)
-class ViewFile:
-    name: str
-    stage: str
-    path: Path
-    #: the action a blueprint view is rendered for (None for a plain view file)
-    action: str | None = None
-
-    @property
-    def build(self) -> BuildSpec:
-        """How the file says its view is kept, read from the file's text without rendering it."""
-        return _file_build(self.path)
-
-
-@lru_cache(maxsize=None)
-def _file_build(path: Path) -> BuildSpec:
-    return parse_build(path.read_text(), str(path))
-
-
-@lru_cache(maxsize=1)
-def _files(root: Path) -> tuple[dict[str, ViewFile], tuple[ViewFile, ...]]:
-    found: dict[str, ViewFile] = {}
-    blueprints: list[ViewFile] = []
-    for path in sorted(root.rglob("*.sql")):
-        if path.relative_to(root).parts[0] in MACRO_FOLDERS:
-            continue
-        name = path.stem
-        if BLUEPRINT in name:
-            blueprints.append(ViewFile(name, path.parent.name, path))
-            continue
-        if name in found:
-            raise ValueError(f"two view files are named {name}: {found[name].path} and {path}")
-        found[name] = ViewFile(name, path.parent.name, path)
-    return found, tuple(blueprints)
 
 
 @lru_cache(maxsize=1)
@@ -134,7 +56,7 @@ def _default_domain() -> Domain:
 def catalog(domain: Mapping[str, Any] | None = None) -> dict[str, ViewFile]:
     """Every view of the package, by view name: the view files, and each blueprint once per learned action of
     `domain` (the shipped domain when None; a plain mapping without [actions] gives no blueprint views)."""
-    files, blueprints = _files(sql_dir())
+    files, blueprints = files_under(sql_dir())
     found = dict(files)
     if domain is None:
         domain = _default_domain()

@@ -143,6 +143,10 @@ def test_no_build_leaves_the_database_stale_and_reads_say_what_to_run(tmp_path: 
     assert info.returncode == 0 and "not built or stale" in info.stdout and "kick_dataset (missing)" in info.stdout
     query = pylogmine_cli("sql", "--db", str(db), "select count(*) from kick_outcome")
     assert query.returncode == 1 and f"run `pylogmine build --db {db}` first" in query.stderr
+    shouted = pylogmine_cli("sql", "--db", str(db), 'SELECT count(*) FROM "Kick_Outcome"')  # names have no case
+    assert shouted.returncode == 1 and "kick_outcome (missing)" in shouted.stderr
+    plain = pylogmine_cli("sql", "--db", str(db), "select 41 + 1 as answer")  # names no view: nothing to check
+    assert plain.returncode == 0 and "42" in plain.stdout.split(), plain.stderr
     raw = pylogmine_cli("sql", "--db", str(db), "select count(*) as n from env_state", "--csv")
     assert raw.returncode == 0 and raw.stdout.split() == ["n", "343"]
     with pylogmine.open(db) as ws:  # a Python read builds what it reads first
@@ -248,6 +252,18 @@ def test_summary_views_read_the_built_action_symbols(cli_db: Path, tmp_path: Pat
     assert listed.returncode == 0, listed.stderr
     shown = {v["name"]: v["schema"] for v in json.loads(listed.stdout)["views"] if v["name"].startswith("summary")}
     assert shown == kept
+
+
+def test_the_words_that_may_name_a_view_are_read_from_the_file_names() -> None:
+    """`pylogmine sql` checks only the views a query may name, found without a domain or a renderer: the view
+    files' names, and for a blueprint any action's name (the domain's catalog then says which exist)."""
+    from pylogmine.view_files import words_naming_views
+
+    assert words_naming_views("select 1") == set() and words_naming_views("select * from log, env_state") == set()
+    assert words_naming_views('SELECT * FROM "Kick_Dataset" join internal.summary_minimal using (x)') == {
+        "kick_dataset", "summary_minimal"}
+    assert words_naming_views("from catch_dataset") == {"catch_dataset"}  # a domain may learn `catch`
+    assert words_naming_views("select 'kick_outcome_x', summary_measures") == set()
 
 
 def test_the_documented_views_stay_in_main_and_the_summary_helpers_leave_it() -> None:

@@ -108,13 +108,19 @@ def _relations_table(raw: list[tuple[str, str]], states: list) -> Table:
 
 
 def _refuse_stale(ws: "Workspace", query: str, db: Path) -> None:
-    """A query that names a view which is not built or is stale is refused with the command that builds it."""
-    import re
+    """A query that names a view which is not built or is stale is refused with the command that builds it.
 
+    Which words could be views is read from sql/'s file names, so a query that names none ("select 1", a raw
+    table) loads no domain and no renderer; the others are looked up in the catalog of the database's domain
+    (its actions give the dataset views)."""
+    from ..view_files import words_naming_views
+
+    words = words_naming_views(query)
+    if not words:
+        return
     from ..views import catalog
 
-    words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", query))
-    named = sorted(words & set(catalog()))
+    named = sorted(words & set(catalog(ws.domain)))
     if not named:
         return
     from ..build import require_fresh
@@ -166,7 +172,10 @@ def sql(
                 return
             if limit is not None:
                 relation = relation.limit(limit)
-            frame = relation.df()
+            # CSV and JSON are pandas' writers; the table needs only the rows, and not importing pandas
+            # (numpy with it) is most of what a small query costs
+            frame = relation.df() if csv or as_json else None
+            columns, rows = relation.columns, relation.fetchall() if frame is None else []
         except duckdb.Error as error:
             raise fail(str(error))
     if csv:
@@ -176,8 +185,8 @@ def sql(
         print(frame.to_json(orient="records", date_format="iso", default_handler=str, indent=2))
         return
     table = Table(show_lines=False)
-    for column in frame.columns:
+    for column in columns:
         table.add_column(Text(str(column)))
-    for row in frame.itertuples(index=False):
+    for row in rows:
         table.add_row(*[Text("NULL" if _missing(v) else str(v)) for v in row])
     console.print(table)
