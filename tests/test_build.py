@@ -143,6 +143,10 @@ def test_no_build_leaves_the_database_stale_and_reads_say_what_to_run(tmp_path: 
     assert info.returncode == 0 and "not built or stale" in info.stdout and "kick_dataset (missing)" in info.stdout
     query = pylogmine_cli("sql", "--db", str(db), "select count(*) from kick_outcome")
     assert query.returncode == 1 and f"run `pylogmine build --db {db}` first" in query.stderr
+    shouted = pylogmine_cli("sql", "--db", str(db), 'SELECT count(*) FROM "Kick_Outcome"')  # names have no case
+    assert shouted.returncode == 1 and "kick_outcome (missing)" in shouted.stderr
+    plain = pylogmine_cli("sql", "--db", str(db), "select 41 + 1 as answer")  # names no view: nothing to check
+    assert plain.returncode == 0 and "42" in plain.stdout.split(), plain.stderr
     raw = pylogmine_cli("sql", "--db", str(db), "select count(*) as n from env_state", "--csv")
     assert raw.returncode == 0 and raw.stdout.split() == ["n", "343"]
     with pylogmine.open(db) as ws:  # a Python read builds what it reads first
@@ -232,10 +236,49 @@ def test_summary_views_read_the_built_action_symbols(cli_db: Path, tmp_path: Pat
                        "--json")
     assert run.returncode == 0, run.stderr
     printed = json.loads(run.stdout)
-    names = ["summary_candidate_weight", "summary_generalisation", "summary_ground", "internal.summary_gts",
-             "summary_leaves", "summary_minimal", "summary_pattern_count"]
+    names = [f"internal.{n}" for n in ("summary_candidate_weight", "summary_generalisation", "summary_ground",
+                                        "summary_gts", "summary_leaves", "summary_minimal", "summary_pattern_count")]
     with duckdb.connect(str(db), read_only=True) as con:
         counts = {n: con.execute(f"select count(*) from {n}").fetchone()[0] for n in names}
         accuracy = con.execute("select accuracy from summary_measure").fetchone()[0]
+        kept = dict(con.execute("select view_name, schema_name from duckdb_views() "
+                                "where view_name like 'summary%'").fetchall())
     assert all(n > 0 for n in counts.values()), counts
     assert accuracy == pytest.approx(printed["accuracy"])
+    # the user's view in main, its helpers out of the way: the same split `info --views` shows
+    assert kept["summary_measure"] == "main" and len(kept) == 18
+    assert {n for n, schema in kept.items() if schema == "internal"} == set(kept) - {"summary_measure"}
+    listed = pylogmine_cli("info", "--db", str(db), "--views", "--json")
+    assert listed.returncode == 0, listed.stderr
+    shown = {v["name"]: v["schema"] for v in json.loads(listed.stdout)["views"] if v["name"].startswith("summary")}
+    assert shown == kept
+
+
+def test_the_words_that_may_name_a_view_are_read_from_the_file_names() -> None:
+    """`pylogmine sql` checks only the views a query may name, found without a domain or a renderer: the view
+    files' names, and for a blueprint any action's name (the domain's catalog then says which exist)."""
+    from pylogmine.view_files import words_naming_views
+
+    assert words_naming_views("select 1") == set() and words_naming_views("select * from log, env_state") == set()
+    assert words_naming_views('SELECT * FROM "Kick_Dataset" join internal.summary_minimal using (x)') == {
+        "kick_dataset", "summary_minimal"}
+    assert words_naming_views("from catch_dataset") == {"catch_dataset"}  # a domain may learn `catch`
+    assert words_naming_views("select 'kick_outcome_x', summary_measures") == set()
+
+
+def test_the_documented_views_stay_in_main_and_the_summary_helpers_leave_it() -> None:
+    """A name the README or docs/ show as code is the user's: it stays in main. Of the summary views only
+    summary_measure is shown; every other is a helper kept in the schema internal."""
+    import re
+
+    from pylogmine import views
+
+    root = Path(__file__).resolve().parents[1]
+    text = " ".join(p.read_text() for p in (root / "README.md", *sorted((root / "docs").glob("*.md"))))
+    files = views.catalog()
+    documented = set(re.findall(r"`([a-z_0-9]+)`", text)) & set(files)
+    assert {"summary_measure", "team_summary", "kick_dataset"} <= documented
+    assert {n: files[n].build.schema for n in documented} == {n: "main" for n in documented}
+    summary = {n: f.build.schema for n, f in files.items() if f.stage == "summary"}
+    assert len(summary) == 19 and {n for n, schema in summary.items() if schema == "main"} == {"summary_measure"}
+    assert views.qualified("summary_ground_count") == "internal.summary_ground_count"
