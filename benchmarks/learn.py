@@ -2,6 +2,7 @@
 
     python benchmarks/learn.py fast    # kick, fast models, Fig. 6-1's feature sets, the two full matches (3 teams)
     python benchmarks/learn.py sweep   # kick, the >= 30-estimator sweep on S, the two full matches, timed per model
+    python benchmarks/learn.py load    # the flow's load of the kick rows of the two full matches (target <= 1 s)
     python benchmarks/learn.py check   # kick, full + league matches, per team best fast model: S, S+order, S+B,
                                        # S+order+B, S+B+FF-Perfect, S+B+oracle (the agent's S_t / B_t vs omniscient)
 
@@ -27,7 +28,6 @@ import pandas as pd
 from harness import ROBOCUP, Run, parser
 
 import pylogmine
-import pylogmine.db
 from pylogmine.db import release_memory
 from pylogmine.domain import load_domain
 from pylogmine.learn import evaluate_groups, load_config
@@ -42,17 +42,20 @@ CHECK_SETS = ["S", "S+order", "S+B", "S+order+B", "S+B+FF-Perfect", "S+B+oracle"
 #: the check's differences: (column, the set, the set it is compared with)
 CHECK_GAINS = [("order gain", "S+order", "S"), ("order+B gain", "S+order+B", "S+B"), ("B gain", "S+B", "S"),
                ("FF-Perfect gain", "S+B+FF-Perfect", "S+B"), ("oracle gain", "S+B+oracle", "S+B")]
+#: the load of the kick rows of the two full matches, in seconds
+LOAD_TARGET_S = 1.0
 #: a difference at least this large counts as "above" (the forests' noise between runs is ~0.02)
 CLEAR = 0.03
 
 
 def database(run: Run, name: str, rcgs: list[Path], cache: Path) -> Path:
-    """Ingest the matches (rcg + rcl) and create the views, once; later runs reuse the file, migrated to this
-    checkout's schema first (the flows connect to it without pylogmine.open, which would migrate it)."""
+    """Ingest the matches (rcg + rcl) and build them, once; later runs reuse the file, migrated to this checkout's
+    schema and rebuilt where its relations are stale (the flows connect to it without pylogmine.open)."""
     path = cache / f"{name}.duckdb"
     if path.exists():
         print(f"reusing {path} ({len(rcgs)} matches)")
-        pylogmine.db.connect(path).close()
+        with pylogmine.open(path) as ws:
+            ws.build_views()
         return path
     cache.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
@@ -137,6 +140,20 @@ def fast(run: Run, cache: Path, feature_sets: list[str] | None, workers: int | N
     print(best.round(3))
     keep_frame(run, "r2", best, "feature set")
     failures(result.records)
+
+
+def load(run: Run, cache: Path) -> None:
+    """The learning flow's load of the kick rows of the two full matches (a built database), best of three."""
+    db = database(run, "full2", FULL, cache)
+    config = load_config(load_domain())
+    with duckdb.connect(str(db), read_only=True) as con:
+        for attempt in range(3):
+            with run.measure(f"kick rows of 2 full matches, loaded ({attempt + 1} of 3)") as step:
+                frame = load_dataset(con, config.action("kick"), config)
+                step.extra.update(kicks=len(frame), columns=frame.shape[1])
+    best = min((s for s in run.steps if s.label.startswith("kick rows")), key=lambda s: s.wall)
+    print(f"load: {best.wall:.2f} s wall, {best.cpu:.2f} s CPU (target <= {LOAD_TARGET_S} s: "
+          f"{'met' if best.wall <= LOAD_TARGET_S else 'NOT met'})")
 
 
 def sweep(run: Run, cache: Path, budget: float | None, matches: int) -> None:
@@ -246,7 +263,7 @@ def staged_size(con: duckdb.DuckDBPyConnection, staged: StagedDataset) -> dict[s
 
 def main() -> None:
     p = parser(__doc__, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("what", choices=["fast", "sweep", "check"])
+    p.add_argument("what", choices=["fast", "sweep", "check", "load"])
     p.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "pylogmine-bench")
     p.add_argument("--feature-sets", help="fast: comma-separated (default: the domain's Fig. 6-1 list)")
     p.add_argument("--budget", type=float, help="sweep: seconds per fit (default: the domain's)")
@@ -258,6 +275,8 @@ def main() -> None:
         fast(run, args.cache, args.feature_sets.split(",") if args.feature_sets else None, args.workers)
     elif args.what == "sweep":
         sweep(run, args.cache, args.budget, args.matches)
+    elif args.what == "load":
+        load(run, args.cache)
     else:
         check(run, args.cache)
     run.save(args.json, args.results)

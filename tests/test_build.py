@@ -93,12 +93,14 @@ def test_duckdb_cli_reads_the_built_relations(cli_db: Path, tmp_path: Path) -> N
     assert got == expected
     with duckdb.connect(str(cli_db), read_only=True) as con:  # under the names the README documents
         stored = dict(con.execute("select table_name, comment from duckdb_tables() "
-                                  "where table_name in ('kick_dataset', 'kick_outcome')").fetchall())
+                                  "where table_name in ('kick_dataset', 'kick_outcome', 'dash_dataset')").fetchall())
         computed = dict(con.execute("select view_name, comment from duckdb_views() "
-                                    "where view_name in ('kick_dataset', 'kick_outcome')").fetchall())
-    assert set(stored) == {"kick_outcome"} and set(computed) == {"kick_dataset"}  # S_t is too wide to store
+                                    "where view_name in ('kick_dataset', 'kick_outcome', 'dash_dataset')").fetchall())
+    # kick's rows are few and every learning run reads them (the domain marks the action stored); a dash dataset
+    # repeats the wide S_t at every show a player dashes, so it is computed at each read
+    assert set(stored) == {"kick_outcome", "kick_dataset"} and set(computed) == {"dash_dataset"}
     assert stored["kick_outcome"].startswith("one row per executed kick")
-    assert computed["kick_dataset"].startswith("one row per executed kick: the agent's S_t")
+    assert stored["kick_dataset"].startswith("one row per executed kick: the agent's S_t")
 
 
 def test_learn_runs_every_requested_feature_set(cli_db: Path, tmp_path: Path) -> None:

@@ -123,7 +123,7 @@ def test_the_benchmark_check_stages_and_gives_the_records_of_every_team_at_once(
 
 
 def test_each_team_is_read_after_the_previous_teams_fits(league: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The flow never holds two teams: the dataset view is only ever computed one match per query (never the
+    """The flow never holds two teams: the dataset is only ever read or computed one match per query (never the
     whole league), each team's rows are read by one query of that team alone, and the pool has run the previous
     team's fits before the next team is read. Loading every team before fitting fails the order check."""
     events: list[tuple[str, Any]] = []
@@ -145,7 +145,11 @@ def test_each_team_is_read_after_the_previous_teams_fits(league: Path, monkeypat
     assert len(staged) == len(logs) == 2
     for sql, log in zip(staged, logs):  # every raw or stored relation it reads is restricted to that one match
         assert set(re.findall(r"where log_id in \('([0-9a-f]+)'\)", sql)) == {log}
-    assert not any(re.search(r'from "?kick_dataset"?\b', sql) for sql, _params in statements)  # never whole
+    # never whole: the rows of the stored kick_dataset are read one match at a time too (a whole read is the flow's
+    # unscoped `from kick_dataset as d`); only its team and log_id columns are scanned whole (the teams, the build's
+    # check for rows of removed matches)
+    assert not any(re.search(r'from "?kick_dataset"? as d\b', sql) for sql, _params in statements)
+    assert sum(bool(re.search(r'from "?kick_dataset"? where log_id in \(', sql)) for sql, _ in statements) == 2
     order = []  # the team reads and the pool's runs, in the order they happened
     for kind, value in events:
         if kind == "run":
