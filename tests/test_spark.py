@@ -18,6 +18,7 @@ import duckdb
 import pytest
 
 from pylogmine.engines.parquet import RAW_TABLES, export_parquet
+from pylogmine.sequences.counting import MiningParams
 
 
 #: the views behind the construct classes, with what they need (compared too): ASOF (executed_action, see_event),
@@ -147,3 +148,61 @@ def test_view_on_spark_gives_duckdbs_rows(view: str, spark_chain, short_match_db
         assert parity.rows > 100  # a comparison of two empty relations proves nothing
     if view == "kick_dataset":
         assert parity.rows > 10
+
+
+@pytest.mark.spark
+@pytest.mark.parametrize("params", [
+    MiningParams(3, 1, 3),
+    MiningParams(3, 0, 4, occurrences=True, closed=True),
+], ids=["gap1-len3", "occurrences-closed"])
+def test_counting_on_spark_gives_duckdbs_patterns(params: MiningParams, spark, short_match_db: Path,
+                                                  tmp_path: Path) -> None:
+    """The apriori's SQL on Spark finds DuckDB's patterns with DuckDB's supports, on the short match's sequences."""
+    import pylogmine
+    from pylogmine.engines.spark_counting import count_on_spark
+    from pylogmine.sequences.counting import PatternCounter
+    from pylogmine.sequences.from_database import load_input
+
+    copy = tmp_path / "short.duckdb"
+    shutil.copy(short_match_db, copy)
+    with pylogmine.open(copy) as ws:
+        n_nodes = load_input(ws.con, ws.domain)
+        counter = PatternCounter(ws.con, n_nodes, params)
+        duck = counter.run()
+        want = ws.con.execute(f"select pattern, length, support from ({counter.decoded()})").fetchall()
+        stats, local = count_on_spark(ws.con, spark, n_nodes, params)
+        got = ws.con.execute(f"select pattern, length, support from ({local.decoded()})").fetchall()
+    assert stats.patterns_by_length == duck.patterns_by_length
+    assert (stats.n_sequences, stats.frequent_items) == (duck.n_sequences, duck.frequent_items)
+    assert sorted(got) == sorted(want)
+    assert len(want) > 100 and {length for _, length, _ in want} >= {2, 3}
+
+
+def test_parity_pairs_values_a_rounding_step_apart_and_counts_the_rest(tmp_path: Path) -> None:
+    """Two values a last bit apart that round apart pair up; a real difference and an extra row still count."""
+    from pylogmine.engines.parity import compare
+
+    con = duckdb.connect()
+    con.execute("create table v (k integer, a double, l double[])")
+    con.execute("insert into v values (1, 114.0980708045, [1.0]), (2, 2.5, [0.1]), (3, 7.0, null), (3, 7.0, null)")
+    other = tmp_path / "v"
+    other.mkdir()
+    # 1: a last bit above (rounds to ...805, not ...804); 2: the list a last bit off; 3: once, not twice; 4: extra
+    con.execute(f"""copy (select * from (values
+        (1, 114.09807080450001, [1.0]), (2, 2.5, [0.10000000000000002]), (3, 7.0, null), (4, 2.5, [0.1]))
+        as t(k, a, l)) to '{other}/part.parquet'""")
+    assert round(114.0980708045, 9) != round(114.09807080450001, 9)
+    parity = compare(con, "v", other, digits=9)
+    assert (parity.rows, parity.other_rows, parity.only_here, parity.only_there) == (4, 4, 1, 1)
+    con.execute("update v set a = 3.5 where k = 1")
+    assert compare(con, "v", other, digits=9).only_here == 2
+
+
+def test_spark_counting_refuses_keys_wider_than_63_bits() -> None:
+    """Spark's keys are signed BIGINT: 5,077 nodes take 13 bits an item, so four items fit (52 bits), five do not."""
+    from pylogmine.engines.spark_counting import SparkPatternCounter
+    from pylogmine.errors import OptionError
+
+    assert SparkPatternCounter(None, 5077, MiningParams(100, 1, 4)).key_type == "bigint"
+    with pytest.raises(OptionError, match="packed into 63 bits, 13 bits an item, so --max-len can be at most 4"):
+        SparkPatternCounter(None, 5077, MiningParams(100, 1, 5))

@@ -3,13 +3,18 @@
 Order-insensitive (EXCEPT ALL both ways, so duplicates count), NULLs equal, floating-point values rounded to a
 number of digits (float sums differ in the last bits even between two DuckDB runs), the other engine's columns
 cast to DuckDB's types first (Spark writes DECIMAL(38,0) where DuckDB has HUGEINT, BIGINT for INTEGER, ...).
+Two values a last bit apart can round apart (114.0980708045 rounds to ...804 on one engine and ...805 on the
+other): the rows left over on both sides are then paired, one to one, when every other column is equal and each
+float is at most one rounding step from its partner's; only the rows left unpaired count as differing.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import duckdb
 
@@ -44,6 +49,38 @@ def _rounded(name: str, kind: str, digits: int) -> str:
     return column
 
 
+#: the most rows left over on a side that are paired one by one (more: a real difference; they all count)
+MAX_PAIRED = 10_000
+
+
+def _near(a: Any, b: Any, step: float) -> bool:
+    if a is None or b is None:
+        return a is b
+    if isinstance(a, float) or isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= step
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_near(x, y, step) for x, y in zip(a, b))
+    return a == b
+
+
+def _unpaired(here: list[tuple], there: list[tuple], floats: list[bool], step: float) -> tuple[int, int]:
+    """How many rows of each side are left when rows one rounding step apart are paired (greedily, one to one)."""
+    exact = [i for i, f in enumerate(floats) if not f]
+    waiting: dict[tuple, list[tuple]] = {}
+    for row in there:
+        waiting.setdefault(tuple(repr(row[i]) for i in exact), []).append(row)
+    left = 0
+    for row in here:
+        candidates = waiting.get(tuple(repr(row[i]) for i in exact), [])
+        match = next((k for k, other in enumerate(candidates) if all(
+            _near(x, y, step) for x, y in zip(row, other))), None)
+        if match is None:
+            left += 1
+        else:
+            candidates.pop(match)
+    return left, sum(len(rows) for rows in waiting.values())
+
+
 def compare(con: duckdb.DuckDBPyConnection, view: str, parquet: Path, digits: int = 9) -> Parity:
     """Compare DuckDB's `view` with the rows in the Parquet folder `parquet` (one file or many); a view of sql/ kept
     in another schema (internal.touch_lookahead) is read there."""
@@ -72,4 +109,10 @@ def compare(con: duckdb.DuckDBPyConnection, view: str, parquet: Path, digits: in
     b = f"select {theirs} from {source}"
     only_here = con.execute(f"select count(*) from ({a} except all {b})").fetchone()[0]
     only_there = con.execute(f"select count(*) from ({b} except all {a})").fetchone()[0]
+    if 0 < only_here <= MAX_PAIRED and 0 < only_there <= MAX_PAIRED:
+        floats = [bool(_FLOAT.match(kinds[n]) or _FLOAT_LIST.match(kinds[n])) for n, _ in columns]
+        only_here, only_there = _unpaired(
+            con.execute(f"{a} except all {b}").fetchall(), con.execute(f"{b} except all {a}").fetchall(), floats,
+            1.5 * 10.0 ** -digits,
+        )
     return Parity(view, rows, other, only_here, only_there, there_columns == [n for n, _ in columns])

@@ -6,6 +6,7 @@
     and who is nearest the ball are computed among those). The omniscient version of the same columns is
     belief_context_oracle. #}
 {%- import 'macros/world_model.sql' as wm %}
+{%- import 'macros/floats.sql' as floats %}
 {%- macro known(o) -%}
 ({{ o }}.team_known and {{ wm.column(domain, o, 'x') }} is not null)
 {%- endmacro %}
@@ -29,7 +30,8 @@ own as (
 
 {{ wm.believed(domain, 'own_frame') }},
 
--- the believed players of each team whose team the agent knew and where it saw them, teammates nearest first
+-- the believed players of each team whose team the agent knew and where it saw them, teammates nearest first (by
+-- distance, x and y as compared: the same order on every engine)
 believed_players as (
     select
         log_id,
@@ -48,6 +50,11 @@ believed_players as (
         {% if team == 'teammates' %}list_sort({% endif %}list_transform(
             list_filter({{ team }}, lambda o: {{ known('o') }}),
             lambda o: struct_pack(
+                {%- if team == 'teammates' %}
+                {%- for name in ['distance', 'x', 'y'] %}
+                by_{{ name }} := {% call floats.compared() %}{{ wm.column(domain, 'o', name) }}{% endcall %},
+                {%- endfor %}
+                {%- endif %}
                 d := {{ wm.column(domain, 'o', 'distance') }},
                 x := {{ wm.column(domain, 'o', 'x') }},
                 y := {{ wm.column(domain, 'o', 'y') }}
@@ -98,6 +105,8 @@ marked as (
     from believed_ball as p
 ),
 
+-- what was computed from believed positions is given as compared (macros/floats.sql): a predicate's threshold
+-- (an opponent nearer than 3 m, seen at 3.0 m) reads it alike on every engine
 final as (
     select
         o.log_id,
@@ -116,23 +125,27 @@ final as (
         o.face,
         o.stamina,
         o.kickable_area,
-        k.ball_x,
-        k.ball_y,
-        k.ball_vx,
-        k.ball_vy,
+        {% call floats.compared() %}k.ball_x{% endcall %} as ball_x,
+        {% call floats.compared() %}k.ball_y{% endcall %} as ball_y,
+        {% call floats.compared() %}k.ball_vx{% endcall %} as ball_vx,
+        {% call floats.compared() %}k.ball_vy{% endcall %} as ball_vy,
         coalesce(k.ball_visible, false) as ball_visible,
-        k.nearest_opponent_dist,
-        k.nearest_teammate_dist,
-        k.teammates[1].d as nearest_perceived_teammate_dist,
-        case when k.marking[1] < 1.0e9 then k.marking[1] end as nearest_perceived_teammate_marking_dist,
-        coalesce(len(list_filter(k.marking, lambda m: m >= {{ domain.landmarks.open_for_pass_distance }})), 0)
+        {% call floats.compared() %}k.nearest_opponent_dist{% endcall %} as nearest_opponent_dist,
+        {% call floats.compared() %}k.nearest_teammate_dist{% endcall %} as nearest_teammate_dist,
+        {% call floats.compared() %}k.teammates[1].d{% endcall %} as nearest_perceived_teammate_dist,
+        case when k.marking[1] < 1.0e9 then {% call floats.compared() %}k.marking[1]{% endcall %} end
+            as nearest_perceived_teammate_marking_dist,
+        coalesce(len(list_filter(
+            k.marking, lambda m: {% call floats.compared() %}m{% endcall %} >= {{ domain.landmarks.open_for_pass_distance }}
+        )), 0)
             as perceived_open_teammates,
-        k.second_last_opponent_x,
+        {% call floats.compared() %}k.second_last_opponent_x{% endcall %} as second_last_opponent_x,
+        -- a tie (a teammate and an opponent as near) goes to the own team
         case when k.ball_x is not null then
-            least(
+            {% call floats.compared() %}least(
                 sqrt(power(k.ball_x - o.x, 2) + power(k.ball_y - o.y, 2)),
                 coalesce(k.teammate_ball_dist, 1.0e9)
-            ) <= coalesce(k.opponent_ball_dist, 1.0e9)
+            ){% endcall %} <= {% call floats.compared() %}coalesce(k.opponent_ball_dist, 1.0e9){% endcall %}
         end as nearest_to_ball_is_own_team,
         o.goal_width,
         {%- for lm in domain.compiled.landmarks %}

@@ -8,6 +8,7 @@
     column means is in sql/perception/agent_view.sql. -#}
 {%- import 'macros/world_model.sql' as wm %}
 {%- import 'macros/angles.sql' as angles %}
+{%- import 'macros/floats.sql' as floats %}
 
 {%- macro chain(domain, keys, every_show=true) -%}
 {%- set av = domain.agent_view %}
@@ -90,7 +91,8 @@ av_goals as (
 ),
 
 -- the players the agent believes in (those whose team it knew), by team, as lists sorted most recently seen first
--- (`recency`; ties: nearer first, then the other fields); each world_model column the slots read computed once
+-- (`recency`; ties: nearer first, then the other fields; the distance as compared, macros/floats.sql, so two players
+-- seen equally far order alike on every engine); each world_model column the slots read computed once
 av_slots as (
     select
         log_id,
@@ -107,8 +109,8 @@ av_slots as (
                 {%- endfor %}
             )),
             lambda p: struct_pack(
-                recency := p.age * 1000.0 + coalesce(p.distance, 999.0),
-                near := coalesce(p.distance, 1.0e9),
+                recency := {% call floats.compared() %}p.age * 1000.0 + coalesce(p.distance, 999.0){% endcall %},
+                near := {% call floats.compared() %}coalesce(p.distance, 1.0e9){% endcall %},
                 unum := p.unum,
                 {%- for f in feats %}
                 {{ f.name }} := p.{{ f.column }},
