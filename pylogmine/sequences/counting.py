@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import itertools
 import time
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 
 import duckdb
@@ -140,7 +141,18 @@ class PatternCounter:
       `_mine_anc(item, ancestor)` the reflexive-transitive closure of the taxonomy over every node,
       `_mine_edge(child, parent)` the taxonomy edges (only read for `closed`).
     Output: `_mine_result(key, length, support)`, one row per frequent pattern.
+
+    Every statement goes through `_create`, `_value` and `_drop`, and every type through `key_types`,
+    `word_type` and `small_type`: another engine (pylogmine.engines.spark_counting) runs the same SQL by
+    overriding those alone.
     """
+
+    #: the key types by the widest key each holds, narrowest first
+    key_types: tuple[tuple[int, str], ...] = ((64, "ubigint"), (128, "uhugeint"))
+    #: a bitmap word and a count
+    word_type = "ubigint"
+    #: a sequence's rank and a block number
+    small_type = "uinteger"
 
     def __init__(self, con: duckdb.DuckDBPyConnection, n_nodes: int, params: MiningParams) -> None:
         params.check()
@@ -148,15 +160,14 @@ class PatternCounter:
         self.params = params
         self.bits = max(1, n_nodes.bit_length())
         width = self.bits * params.max_len
-        if width <= 64:
-            self.key_type = "ubigint"
-        elif width <= 128:
-            self.key_type = "uhugeint"
-        else:
+        fitting = [name for widest, name in self.key_types if width <= widest]
+        if not fitting:
+            widest = self.key_types[-1][0]
             raise OptionError(
                 f"--max-len {params.max_len} is too long for {n_nodes:,} taxonomy nodes: a pattern is packed into "
-                f"128 bits, {self.bits} bits an item, so --max-len can be at most {128 // self.bits}"
+                f"{widest} bits, {self.bits} bits an item, so --max-len can be at most {widest // self.bits}"
             )
+        self.key_type = fitting[0]
         self.item_mask = (1 << self.bits) - 1
         self.stats = MiningStats(n_nodes=n_nodes)
         self._allowed_tables: set[str] = set()
@@ -173,7 +184,7 @@ class PatternCounter:
     def _payload(self) -> tuple[str, str]:
         """(columns carried per row, their aggregate), for the support and the occurrence count."""
         if self.params.occurrences:
-            return "cnt", "sum(cnt)::ubigint as cnt"
+            return "cnt", f"sum(cnt)::{self.word_type} as cnt"
         words = range(self.words)
         return "w, " + ", ".join(f"b{i}" for i in words), "w, " + ", ".join(f"bit_or(b{i}) as b{i}" for i in words)
 
@@ -181,6 +192,32 @@ class PatternCounter:
         if self.params.occurrences:
             return "sum(cnt)"
         return "sum(" + " + ".join(f"bit_count(b{i})" for i in range(self.words)) + ")"
+
+    # -- the engine: every statement runs through these ---------------------------------------------------------
+    def _create(self, name: str, query: str, steps: Steps | None = None, stage: str = "") -> None:
+        """Materialise `query` as the work table `name` (one step of `stage` when `steps` counts them)."""
+        sql = f"create or replace temp table {name} as {query}"
+        if steps is None:
+            self.con.execute(sql)
+        else:
+            steps.run(stage, sql)
+
+    def _rows(self, sql: str) -> list[tuple]:
+        """The rows of a (small) query."""
+        return self.con.execute(sql).fetchall()
+
+    def _value(self, sql: str) -> tuple:
+        """The first row of a query."""
+        return self._rows(sql)[0]
+
+    def _drop(self, name: str) -> None:
+        self.con.execute(f"drop table {name}")
+
+    def _tracking(self, progress: Progress | None) -> AbstractContextManager[None]:
+        return tracking(self.con, progress)
+
+    def _steps(self, progress: Progress | None, totals: dict[str, int | None]) -> Steps:
+        return Steps(self.con, progress, totals)
 
     # -- steps ---------------------------------------------------------------------------------------------------
     def run(self, progress: Progress | None = None) -> MiningStats:
@@ -191,22 +228,19 @@ class PatternCounter:
         supports; a length ends at once when the one before it found nothing) and "closed patterns" with --closed.
         """
         started = time.perf_counter()
-        con = self.con
         p = self.params
-        n_seq, n_items, longest = con.execute(
+        n_seq, n_items, longest = self._value(
             "select count(distinct sid), count(*), coalesce(max(pos) + 1, 0) from _mine_seq"
-        ).fetchone()
+        )
         self.stats.n_sequences, self.stats.n_items = int(n_seq), int(n_items)
         p = self.params = bounded(p, int(n_items), int(longest))
-        kt = self.key_type
         totals: dict[str, int | None] = {PREPARE: 6, **{length_stage(k): k + 1 for k in range(2, p.max_len + 1)}}
         if p.closed:
             totals[CLOSED] = 1
-        steps = Steps(con, progress, totals)
+        steps = self._steps(progress, totals)
 
-        with tracking(con, progress):
+        with self._tracking(progress):
             self._prepare(steps)
-            con.execute(f"create or replace temp table _mine_result (key {kt}, length integer, support ubigint)")
             for k in range(2, p.max_len + 1):
                 found = self._level(k, steps)
                 self.stats.patterns_by_length[k] = found
@@ -214,24 +248,26 @@ class PatternCounter:
                     for rest in range(k + 1, p.max_len + 1):
                         steps.finish(length_stage(rest))
                     break
+            levels = " union all ".join(
+                f"select key, {k}::integer as length, support from _mine_f{k}" for k in self.stats.patterns_by_length
+            )
+            self._create("_mine_result", levels)
             if p.closed:
                 self._keep_closed(steps)
                 self.stats.patterns_by_length = {
-                    int(k): int(n)
-                    for k, n in con.execute("select length, count(*) from _mine_result group by length").fetchall()
+                    int(k): int(n) for k, n in self._rows("select length, count(*) from _mine_result group by length")
                 }
         self.stats.seconds = time.perf_counter() - started
         return self.stats
 
     def _prepare(self, steps: Steps) -> None:
         """The frequent items, their lifted classes and one row of windows per position (stage PREPARE)."""
-        con, p, kt = self.con, self.params, self.key_type
+        p, kt = self.params, self.key_type
         # Longest sequences first, so the patterns they share fall into few bitmap words.
-        steps.run(PREPARE, """
-            create or replace temp table _mine_rank as
-            select sid, (row_number() over (order by count(*) desc, sid) - 1)::uinteger as rid
+        self._create("_mine_rank", f"""
+            select sid, (row_number() over (order by count(*) desc, sid) - 1)::{self.small_type} as rid
             from _mine_seq group by sid
-            """)
+            """, steps, PREPARE)
         if p.occurrences:
             item_counts = "select a.ancestor as key, count(*) as support from _mine_seq as s " \
                           "join _mine_anc as a on a.item = s.item group by a.ancestor"
@@ -239,22 +275,19 @@ class PatternCounter:
             item_counts = "select ancestor as key, count(*) as support from (select distinct s.sid, a.ancestor " \
                           "from (select distinct sid, item from _mine_seq) as s join _mine_anc as a " \
                           "on a.item = s.item) group by ancestor"
-        steps.run(
-            PREPARE,
-            f"create or replace temp table _mine_f1 as select key::{kt} as key, support from ({item_counts}) "
-            f"where support >= {p.min_support}"
+        self._create(
+            "_mine_f1", f"select key::{kt} as key, support from ({item_counts}) where support >= {p.min_support}",
+            steps, PREPARE,
         )
-        steps.run(PREPARE, f"""
-            create or replace temp table _mine_fanc as
+        self._create("_mine_fanc", f"""
             select a.item::{kt} as item, a.ancestor::{kt} as ancestor
             from _mine_anc as a semi join _mine_f1 as f on f.key = a.ancestor
-            """)
-        self.stats.frequent_items = con.execute("select count(*) from _mine_f1").fetchone()[0]
+            """, steps, PREPARE)
+        self.stats.frequent_items = self._value("select count(*) from _mine_f1")[0]
         # An item whose frequent ancestors all lie above one of them, m (F(item) = F(m), m in F(item)), matches
         # exactly the frequent items m matches, so the windows carry m instead: the fine leaves of the taxonomy
         # (a turn by 37 degrees) become the class they are counted under, and far fewer distinct keys are grouped.
-        steps.run(PREPARE, """
-            create or replace temp table _mine_lift as
+        self._create("_mine_lift", """
             with n_freq as (select item, count(*) as n from _mine_fanc group by item)
             select a.item, min(a.ancestor) as lifted
             from _mine_fanc as a
@@ -262,26 +295,28 @@ class PatternCounter:
             join n_freq as nm on nm.item = a.ancestor and nm.n = ni.n
             group by a.item
             having count(*) = 1
-            """)
+            """, steps, PREPARE)
 
         # One row per position with the items 1..D positions later; items without a frequent ancestor are NULL
         # (they still take their place, so the gaps stay right, but no pattern can use them).
         span = (p.max_len - 1) * (p.gap + 1)
         leads = ",\n".join(f"lead(item, {d}) over w as i{d}" for d in range(1, span + 1))
-        steps.run(PREPARE, f"""
-            create or replace temp table _mine_win as
-            select r.rid, item as i0{',' if leads else ''}
-            {leads}
-            from (
-                select s.sid, s.pos, case when exists (select 1 from _mine_fanc as a where a.item = s.item)
-                    then coalesce(l.lifted, s.item::{kt}) end as item
-                from _mine_seq as s
-                left join _mine_lift as l on l.item = s.item::{kt}
-            ) as t
-            join _mine_rank as r on r.sid = t.sid
-            window w as (partition by t.sid order by t.pos)
-            """)
-        steps.run(PREPARE, "delete from _mine_win where i0 is null")
+        # (the rows without a first item are dropped after the window, which needs them for the gaps)
+        self._create("_mine_win", f"""
+            select * from (
+                select r.rid, item as i0{',' if leads else ''}
+                {leads}
+                from (
+                    select s.sid, s.pos, case when f.item is not null then coalesce(l.lifted, s.item::{kt}) end as item
+                    from _mine_seq as s
+                    left join (select distinct item from _mine_fanc) as f on f.item = s.item::{kt}
+                    left join _mine_lift as l on l.item = s.item::{kt}
+                ) as t
+                join _mine_rank as r on r.sid = t.sid
+                window w as (partition by t.sid order by t.pos)
+            ) as windows
+            where i0 is not null
+            """, steps, PREPARE)
 
     def _ground(self, k: int) -> str:
         """The ground k-tuples with gaps <= gamma, packed, one union branch per gap vector."""
@@ -299,14 +334,15 @@ class PatternCounter:
                 branches.append(f"select {key} as key, rid from _mine_win where {not_null}")
         tuples = "\nunion all\n".join(branches)
         if p.occurrences:
-            return f"select key, count(*)::ubigint as cnt from ({tuples}) group by key"
+            return f"select key, count(*)::{self.word_type} as cnt from ({tuples}) group by key"
         block_shift = 6 + (self.words - 1).bit_length()
         words = ", ".join(
-            f"bit_or(case when (rid >> 6) & {self.words - 1} = {i} then 1::ubigint << (rid & 63) else 0::ubigint end)"
+            f"bit_or(case when (rid >> 6) & {self.words - 1} = {i} then 1::{self.word_type} << (rid & 63) "
+            f"else 0::{self.word_type} end)"
             f" as b{i}"
             for i in range(self.words)
         )
-        return f"select key, (rid >> {block_shift})::uinteger as w, {words} from ({tuples}) group by key, w"
+        return f"select key, (rid >> {block_shift})::{self.small_type} as w, {words} from ({tuples}) group by key, w"
 
     def _allowed(self, m: int) -> str:
         """A table mapping a window of m items whose first is still ground to the frequent patterns it can become.
@@ -318,14 +354,12 @@ class PatternCounter:
         name = f"_mine_allow{m}"
         if name not in self._allowed_tables:
             if m == 1:
-                self.con.execute(
-                    f"create or replace temp table {name} as select item as from_key, ancestor as to_key from _mine_fanc"
-                )
+                self._create(name, "select item as from_key, ancestor as to_key from _mine_fanc")
             else:
                 rest = (m - 1) * self.bits
-                self.con.execute(
+                self._create(
+                    name,
                     f"""
-                    create or replace temp table {name} as
                     select (a.item << {rest}) | {self._low('f.key', m - 1)} as from_key, f.key as to_key
                     from _mine_f{m} as f
                     join _mine_fanc as a on a.ancestor = (f.key >> {rest})
@@ -357,26 +391,25 @@ class PatternCounter:
         return f"select key, {aggregate} from ({expanded}) group by all"
 
     def _level(self, k: int, steps: Steps) -> int:
-        con = self.con
         stage = length_stage(k)
-        steps.run(stage, f"create or replace temp table _mine_cur as {self._ground(k)}")
+        current = f"_mine_g{k}_{k}"  # the level's rows with positions k+1.. generalised (none yet)
+        self._create(current, self._ground(k), steps, stage)
         for j in range(k, 1, -1):
-            steps.run(stage, f"create or replace temp table _mine_next as {self._generalise('_mine_cur', k, j)}")
-            con.execute("drop table _mine_cur")
-            con.execute("alter table _mine_next rename to _mine_cur")
-        steps.run(
-            stage,
+            self._create(f"_mine_g{k}_{j - 1}", self._generalise(current, k, j), steps, stage)
+            self._drop(current)
+            current = f"_mine_g{k}_{j - 1}"
+        self._create(
+            f"_mine_f{k}",
             f"""
-            create or replace temp table _mine_f{k} as
-            select key, {self._total()}::ubigint as support
-            from ({self._generalise('_mine_cur', k, 1)})
+            select key, {self._total()}::{self.word_type} as support
+            from ({self._generalise(current, k, 1)})
             group by key
             having {self._total()} >= {self.params.min_support}
-            """
+            """,
+            steps, stage,
         )
-        con.execute("drop table _mine_cur")
-        con.execute(f"insert into _mine_result select key, {k}, support from _mine_f{k}")
-        return con.execute(f"select count(*) from _mine_f{k}").fetchone()[0]
+        self._drop(current)
+        return int(self._value(f"select count(*) from _mine_f{k}")[0])
 
     def _keep_closed(self, steps: Steps) -> None:
         """Drop a pattern when replacing one of its items by a child gives a pattern with the same support.
@@ -385,10 +418,9 @@ class PatternCounter:
         (supports only shrink downwards), so children are enough.
         """
         kt = self.key_type
-        steps.run(
-            CLOSED,
+        self._create(
+            "_mine_result",
             f"""
-            create or replace temp table _mine_result as
             with positions as (
                 select r.key, r.length, r.support, unnest(range(r.length)) as slot
                 from _mine_result as r
@@ -409,7 +441,8 @@ class PatternCounter:
                 join _mine_result as r on r.key = s.child_key and r.support = s.support
             )
             select r.* from _mine_result as r anti join not_closed as n on n.key = r.key
-            """
+            """,
+            steps, CLOSED,
         )
 
     def decoded(self, names_table: str = "_mine_node") -> str:

@@ -135,6 +135,15 @@ def _load(con: duckdb.DuckDBPyConnection, progress: Progress | None = None) -> i
     return con.execute("select count(*) from _mine_node").fetchone()[0]
 
 
+def load_input(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], team: str | None = None,
+               progress: Progress | None = None) -> int:
+    """The selected sequences as the counting's integer tables (`_mine_seq`, `_mine_anc`, `_mine_edge`, with
+    `_mine_node` naming the ids); return the number of nodes. Any engine counts from these (PatternCounter here,
+    pylogmine.engines.spark_counting on Spark)."""
+    _select(con, domain, team, progress)
+    return _load(con, progress)
+
+
 #: the decoded patterns (`_mine_decoded`) with each item's level (`_mine_level`): the columns of `pattern` after run_id
 _PATTERNS = """
     with slot as (
@@ -188,8 +197,7 @@ def mine_connection(
     params.check()
     started = time.perf_counter()
     with tuned(con, threads), tracking(con, progress):
-        _select(con, domain, team, progress)
-        n_nodes = _load(con, progress)
+        n_nodes = load_input(con, domain, team, progress)
         counter = PatternCounter(con, n_nodes, params)
         stats = counter.run(progress)
         steps = Steps(con, progress, {STORE: 4})
