@@ -105,8 +105,9 @@ marked as (
     from believed_ball as p
 ),
 
--- what was computed from believed positions is given as compared (macros/floats.sql): a predicate's threshold
--- (an opponent nearer than 3 m, seen at 3.0 m) reads it alike on every engine
+-- the distances between believed positions are given as compared (macros/floats.sql): a predicate's threshold
+-- (an opponent nearer than 3 m, seen at 3.0 m) reads them alike on every engine (positions stay as computed: an
+-- angle from a position rounded by 5e-10 m would move by more than that)
 final as (
     select
         o.log_id,
@@ -125,10 +126,10 @@ final as (
         o.face,
         o.stamina,
         o.kickable_area,
-        {% call floats.compared() %}k.ball_x{% endcall %} as ball_x,
-        {% call floats.compared() %}k.ball_y{% endcall %} as ball_y,
-        {% call floats.compared() %}k.ball_vx{% endcall %} as ball_vx,
-        {% call floats.compared() %}k.ball_vy{% endcall %} as ball_vy,
+        k.ball_x,
+        k.ball_y,
+        k.ball_vx,
+        k.ball_vy,
         coalesce(k.ball_visible, false) as ball_visible,
         {% call floats.compared() %}k.nearest_opponent_dist{% endcall %} as nearest_opponent_dist,
         {% call floats.compared() %}k.nearest_teammate_dist{% endcall %} as nearest_teammate_dist,

@@ -91,8 +91,8 @@ av_goals as (
 ),
 
 -- the players the agent believes in (those whose team it knew), by team, as lists sorted most recently seen first
--- (`recency`; ties: nearer first, then the other fields; the distance as compared, macros/floats.sql, so two players
--- seen equally far order alike on every engine); each world_model column the slots read computed once
+-- (`recency`; ties: nearer first, then the other fields; every number as compared, macros/floats.sql, so two
+-- players seen equally far order alike on every engine); each world_model column the slots read computed once
 av_slots as (
     select
         log_id,
@@ -112,6 +112,9 @@ av_slots as (
                 recency := {% call floats.compared() %}p.age * 1000.0 + coalesce(p.distance, 999.0){% endcall %},
                 near := {% call floats.compared() %}coalesce(p.distance, 1.0e9){% endcall %},
                 unum := p.unum,
+                {%- for f in feats %}
+                by_{{ f.name }} := {% call floats.compared() %}p.{{ f.column }}{% endcall %},
+                {%- endfor %}
                 {%- for f in feats %}
                 {{ f.name }} := p.{{ f.column }},
                 {%- endfor %}
@@ -134,7 +137,7 @@ av_orders as (
             recency := e.recency,
             unum := e.unum,
             {%- for f in feats %}
-            {{ f.name }} := e.{{ f.name }},
+            by_{{ f.name }} := e.by_{{ f.name }},
             {%- endfor %}
             age := e.age,
             v := e
