@@ -18,6 +18,7 @@ from contextlib import AbstractContextManager, nullcontext
 from typing import TYPE_CHECKING
 
 import duckdb
+import pandas as pd
 
 from ..dialects import to_dialect
 from ..progress import Progress, Steps
@@ -26,11 +27,11 @@ from ..sequences.counting import MiningParams, MiningStats, PatternCounter
 if TYPE_CHECKING:
     from pyspark.sql import DataFrame, SparkSession
 
-#: the input tables counting reads, with the Spark types they are shipped as
+#: the input tables counting reads: their columns, with the Spark types they are shipped as
 INPUTS = {
-    "_mine_seq": "select sid::integer as sid, pos::integer as pos, item::bigint as item from _mine_seq",
-    "_mine_anc": "select item::bigint as item, ancestor::bigint as ancestor from _mine_anc",
-    "_mine_edge": "select child::bigint as child, parent::bigint as parent from _mine_edge",
+    "_mine_seq": "sid int, pos int, item bigint",
+    "_mine_anc": "item bigint, ancestor bigint",
+    "_mine_edge": "child bigint, parent bigint",
 }
 
 
@@ -78,9 +79,11 @@ class SparkPatternCounter(PatternCounter):
 
 
 def ship_inputs(con: duckdb.DuckDBPyConnection, spark: "SparkSession") -> None:
-    """Register DuckDB's encoded input tables as temporary views of the Spark session (through Arrow)."""
-    for name, query in INPUTS.items():
-        spark.createDataFrame(con.execute(query).arrow()).createOrReplaceTempView(name)
+    """Register DuckDB's encoded input tables as temporary views of the Spark session (integers: a few MB)."""
+    for name, schema in INPUTS.items():
+        columns = ", ".join(column.split()[0] for column in schema.split(","))
+        rows = con.execute(f"select {columns} from {name}").fetchall()
+        spark.createDataFrame(rows, schema).createOrReplaceTempView(name)
 
 
 def count_on_spark(
@@ -96,7 +99,9 @@ def count_on_spark(
     counter = SparkPatternCounter(spark, n_nodes, params)
     try:
         stats = counter.run(progress)
-        result = counter._frames["_mine_result"].toArrow()
+        result = pd.DataFrame(
+            [tuple(r) for r in counter._frames["_mine_result"].collect()], columns=["key", "length", "support"]
+        ).astype({"key": "int64", "length": "int64", "support": "int64"})
     finally:
         counter.drop_work_tables()
         for name in INPUTS:
