@@ -107,11 +107,15 @@ def test_one_agent_view_row_per_player_and_show(features_con: duckdb.DuckDBPyCon
 
 
 def test_distance_order_is_increasing_and_complete(features_con: duckdb.DuckDBPyConnection) -> None:
+    # increasing as compared (sql/macros/floats.sql: to 1e-9): two players seen equally far but for the last bits
+    # of sin and cos are a tie, broken by the other fields
     bad = features_con.execute(
         """
         select
-            count(*) filter (where ord_tm1_dist > ord_tm2_dist or ord_tm2_dist > ord_tm3_dist),
-            count(*) filter (where ord_op1_dist > ord_op2_dist or ord_op10_dist > ord_op11_dist),
+            count(*) filter (where round(ord_tm1_dist, 9) > round(ord_tm2_dist, 9)
+                or round(ord_tm2_dist, 9) > round(ord_tm3_dist, 9)),
+            count(*) filter (where round(ord_op1_dist, 9) > round(ord_op2_dist, 9)
+                or round(ord_op10_dist, 9) > round(ord_op11_dist, 9)),
             count(*) filter (where (ord_tm1_dist is null) <> (s_tm_count = 0)),
             count(*) filter (where (ord_op3_dist is null) <> (s_op_count < 3)),
             count(*) filter (where s_tm_count > 10 or s_op_count > 11),
