@@ -217,7 +217,7 @@ def test_a_refused_read_leaves_the_database_byte_for_byte(short_match_db: Path, 
     before = digest(path)
     hostile = "x'; delete from agent_action; --"
     for args in (["mine", "--db", str(path), "--min-support", "2", "--team", hostile],
-                 ["export-sequences", "--db", str(path), "--out", str(tmp_path / "o"), "--team", hostile],
+                 ["export-sequences", "--db", str(path), "--prefix", str(tmp_path / "o"), "--team", hostile],
                  ["summarize", "--db", str(path), "--k", "3", "--length", "3", "--team", hostile]):
         assert f"team {hostile!r}" in one_error(run(*args)), args
         assert digest(path) == before, args
@@ -350,7 +350,7 @@ def test_commands_that_read_only_their_database_cannot_touch_other_files(tmp_pat
     for command, external in (["info", False], ["export-sequences", False], ["sql", True]):
         seen.clear()
         args = {"info": ["info", "--db", str(path)], "sql": ["sql", "select 1", "--db", str(path)],
-                "export-sequences": ["export-sequences", "--db", str(path), "--out", str(tmp_path / "o")]}[command]
+                "export-sequences": ["export-sequences", "--db", str(path), "--prefix", str(tmp_path / "o")]}[command]
         run(*args)
         assert seen == {"external": external}, command
         assert database._external_access is True

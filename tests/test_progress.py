@@ -119,7 +119,7 @@ def test_mine_reports_reading_loading_and_every_query_of_each_length(files) -> N
     assert out.stats.patterns_by_length[3] > 0
     assert seen.stages() == ["read sequences", "read taxonomy", "load into DuckDB", "prepare counting",
                              "count length 2", "count length 3", "decode patterns"]
-    assert seen.check() == {"read sequences": 5, "read taxonomy": 1, "load into DuckDB": 4, "prepare counting": 6,
+    assert seen.check() == {"read sequences": 5, "read taxonomy": 1, "load into DuckDB": 4, "prepare counting": 5,
                             "count length 2": 3, "count length 3": 4, "decode patterns": 1}
     # one step per query: the ground tuples, one generalisation per position, the supports
     assert [d for d, _t in seen.of("count length 3")] == [0, 1, 2, 3, 4]

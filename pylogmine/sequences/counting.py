@@ -223,7 +223,7 @@ class PatternCounter:
     def run(self, progress: Progress | None = None) -> MiningStats:
         """Count every level; return the sizes. The caller reads `_mine_result`.
 
-        `progress` (pylogmine.progress) hears of "prepare counting" (the item counts and the windows, 6 queries),
+        `progress` (pylogmine.progress) hears of "prepare counting" (the item counts and the windows, 5 queries),
         "count length k" for k = 2..max_len (k + 1 queries: the ground tuples, one generalisation per position, the
         supports; a length ends at once when the one before it found nothing) and "closed patterns" with --closed.
         """
@@ -234,7 +234,7 @@ class PatternCounter:
         )
         self.stats.n_sequences, self.stats.n_items = int(n_seq), int(n_items)
         p = self.params = bounded(p, int(n_items), int(longest))
-        totals: dict[str, int | None] = {PREPARE: 6, **{length_stage(k): k + 1 for k in range(2, p.max_len + 1)}}
+        totals: dict[str, int | None] = {PREPARE: 5, **{length_stage(k): k + 1 for k in range(2, p.max_len + 1)}}
         if p.closed:
             totals[CLOSED] = 1
         steps = self._steps(progress, totals)
