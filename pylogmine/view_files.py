@@ -15,7 +15,7 @@ from pathlib import Path
 from .errors import ViewError
 from .resources import sql_dir
 
-#: A file named with this placeholder is a blueprint: one view per learned action of the domain
+#: A file whose name holds this marker is a blueprint: one view per learned action of the domain
 #: (sql/datasets/{action}_dataset.sql gives kick_dataset, tackle_dataset, ...), so a new action needs no new file.
 BLUEPRINT = "{action}"
 #: Folders of sql/ that hold jinja macros (imported by the views), not views.
@@ -71,7 +71,9 @@ class ViewFile:
 
     @property
     def build(self) -> BuildSpec:
-        """How the file says its view is kept, read from the file's text without rendering it."""
+        """How the file says its view is kept, read from the file's text without rendering it: what names the view
+        before it is rendered (its schema). A blueprint's build line can depend on its action (`stored`), so how a
+        rendered view is kept is RenderedView.build, read from the rendered text."""
         return _file_build(self.path)
 
 
