@@ -36,18 +36,62 @@ def _first_line(error: BaseException) -> str:
     return (str(error).splitlines() or [type(error).__name__])[0]
 
 
-def benchmark(run: Run, match: str, views: list[str] | None, ansi: bool, memory: str) -> dict:
+def duckdb_chain(run: Run, con: duckdb.DuckDBPyConnection, domain: dict, chain: list[str]) -> dict[str, dict]:
+    """Each view of the chain computed once by DuckDB, as a temp table the next reads (as pylogmine.build does)."""
+    from pylogmine import views as view_files
+
+    per_view: dict[str, dict] = {}
+    for name in chain:
+        entry = per_view.setdefault(name, {})
+        if view_files._is_statement(view_files.render(name, domain).sql):
+            continue  # a macro: nothing to materialise
+        with run.measure(f"duckdb {name}") as step:
+            try:
+                con.execute(f'create or replace temp table "{name}" as select * from {view_files.qualified(name)}')
+            except duckdb.Error as error:
+                entry["duckdb_error"] = step.extra["error"] = _first_line(error)
+        entry["duckdb_s"] = None if "duckdb_error" in entry else step.wall
+        entry["duckdb_cpu"] = None if "duckdb_error" in entry else step.cpu
+    return per_view
+
+
+def spark_chain(run: Run, runner, chain: list[str], con: duckdb.DuckDBPyConnection, out: Path,
+                per_view: dict[str, dict]) -> None:
+    """Each view of the chain on Spark, written as Parquet under `out` and read back; its rows compared with
+    DuckDB's temp table of the same name (EXCEPT ALL both ways, floats to 1e-9)."""
+    from pylogmine.engines.parity import compare
+
+    for name in chain:
+        entry = per_view.setdefault(name, {})
+        with run.measure(f"spark {name}") as step:
+            try:
+                built = runner.build([name], out, with_needed=False)[0]
+            except Exception as error:  # a view Spark refuses: report it and go on
+                entry["spark_error"] = step.extra["error"] = _first_line(error)
+                built = None
+        if built is None:
+            continue
+        entry["spark_s"], entry["spark_cpu"] = built.seconds, step.cpu
+        if built.rows is None or "duckdb_error" in entry:
+            continue
+        parity = compare(con, name, out / name)
+        entry.update(rows=parity.rows, equal=parity.equal, only_duckdb=parity.only_here,
+                     only_spark=parity.only_there)
+
+
+def jvm_peak_mb(spark) -> float | None:
+    """The JVM's peak resident memory so far (the driver, which runs the executors of local[N])."""
+    proc = getattr(spark.sparkContext._gateway, "proc", None)
+    return _peak_rss_mb(proc.pid) if proc is not None else None
+
+
+def benchmark(run: Run, files: list[Path], views: list[str] | None, ansi: bool, memory: str) -> dict:
     """Time both engines view by view; per view: DuckDB's and Spark's seconds, rows, whether they agree."""
     import pylogmine
     from pylogmine import views as view_files
-    from pylogmine.engines.parity import compare
     from pylogmine.engines.parquet import export_parquet
     from pylogmine.engines.spark import SparkRunner, new_session
 
-    files = match_files(ROBOCUP / match)
-    if not files:
-        sys.exit(f"error: no log files for {ROBOCUP / match}")
-    per_view: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp_path = Path(tmp)
         db = tmp_path / "bench.duckdb"
@@ -57,16 +101,7 @@ def benchmark(run: Run, match: str, views: list[str] | None, ansi: bool, memory:
             domain = ws.domain
         chain = [v.name for v in view_files.render_all(domain, views)]
         con = duckdb.connect(str(db))
-        for name in chain:
-            entry = per_view.setdefault(name, {})
-            if view_files._is_statement(view_files.render(name, domain).sql):
-                continue  # a macro: nothing to materialise
-            with run.measure(f"duckdb {name}") as step:
-                try:
-                    con.execute(f'create or replace temp table "{name}" as select * from {view_files.qualified(name)}')
-                except duckdb.Error as error:
-                    entry["duckdb_error"] = step.extra["error"] = _first_line(error)
-            entry["duckdb_s"] = None if "duckdb_error" in entry else step.wall
+        per_view = duckdb_chain(run, con, domain, chain)
         with run.measure("DuckDB: export-parquet"):
             export_parquet(con, tmp_path / "parquet")
 
@@ -77,28 +112,11 @@ def benchmark(run: Run, match: str, views: list[str] | None, ansi: bool, memory:
         version = spark.version
         runner = SparkRunner(spark, domain)
         runner.register(tmp_path / "parquet")
-        out = tmp_path / "spark"
-        for name in chain:
-            entry = per_view[name]
-            with run.measure(f"spark {name}") as step:
-                try:
-                    built = runner.build([name], out, with_needed=False)[0]
-                except Exception as error:  # a view Spark refuses: report it and go on
-                    entry["spark_error"] = step.extra["error"] = _first_line(error)
-                    built = None
-            if built is None:
-                continue
-            entry["spark_s"] = built.seconds
-            if built.rows is None or "duckdb_error" in entry:
-                continue
-            parity = compare(con, name, out / name)
-            entry.update(rows=parity.rows, equal=parity.equal, only_duckdb=parity.only_here,
-                         only_spark=parity.only_there)
-        proc = getattr(spark.sparkContext._gateway, "proc", None)
-        jvm_rss = _peak_rss_mb(proc.pid) if proc is not None else None
+        spark_chain(run, runner, chain, con, tmp_path / "spark", per_view)
+        jvm_rss = jvm_peak_mb(spark)
         spark.stop()
         con.close()
-    print(f"{match} on Spark {version} local[2], ANSI {'on' if ansi else 'off'}"
+    print(f"{len(files)} log files on Spark {version} local[2], ANSI {'on' if ansi else 'off'}"
           f"; JVM peak RSS {'?' if jvm_rss is None else f'{jvm_rss:,.0f} MB'}")
     return per_view
 
@@ -117,7 +135,10 @@ def main() -> None:
     p.add_argument("--driver-memory", default="3g")
     args = p.parse_args()
     run = Run("spark")
-    per_view = benchmark(run, args.match, args.view, not args.ansi_off, args.driver_memory)
+    files = match_files(ROBOCUP / args.match)
+    if not files:
+        sys.exit(f"error: no log files for {ROBOCUP / args.match}")
+    per_view = benchmark(run, files, args.view, not args.ansi_off, args.driver_memory)
     print(f"{'view':28} {'rows':>9} {'duckdb s':>9} {'spark s':>9}  rows equal")
     for name, entry in per_view.items():
         rows, duck, spark = entry.get("rows"), entry.get("duckdb_s"), entry.get("spark_s")
