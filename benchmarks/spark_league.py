@@ -7,8 +7,8 @@ The league is the one benchmarks/league.py measures (`python -m pylogmine.synth`
 matches of a longer league are the league of N). Stages, each timed by the harness (wall and CPU seconds, the
 JVM's included while it runs):
 
-    DuckDB ingest       every match's rcg + rcl into one database (pylogmine's ingest)
-    DuckDB views        each view of the chain computed once, a temp table the next reads (as build does)
+    DuckDB ingest       every match's rcg + rcl into one database (pylogmine's ingest, nothing built)
+    DuckDB views        each view of the chain computed once from the raw tables, a temp table the next reads
     export-parquet      the raw tables as Parquet partitioned by log_id (the Spark runner's input)
     Spark views         the same chain through the Spark runner, each view written as Parquet and read back
     counting            the league's action symbols counted by DuckDB's PatternCounter, then on Spark
@@ -52,6 +52,7 @@ def main() -> None:
 
     import pylogmine
     from pylogmine import views as view_files
+    from pylogmine.build import build
     from pylogmine.engines.parquet import export_parquet
     from pylogmine.engines.spark import SparkRunner, new_session
     from pylogmine.sequences.counting import MiningParams
@@ -68,8 +69,9 @@ def main() -> None:
         db = tmp_path / "league.duckdb"
         with run.measure(f"DuckDB: ingest {n} matches") as ingest, pylogmine.open(db) as ws:
             ws.ingest(files)
-            ws.build_views()
             domain = ws.domain
+        with pylogmine.open(db) as ws:
+            build(ws.con, domain, plain=True)  # every relation a view: the chain below computes each from raw
         chain = [v.name for v in view_files.render_all(domain, args.view or list(DEFAULT_VIEWS))]
         con = duckdb.connect(str(db))
         per_view = duckdb_chain(run, con, domain, chain)
@@ -85,7 +87,9 @@ def main() -> None:
             spark_chain(run, runner, chain, con, tmp_path / "spark", per_view)
             shutil.rmtree(tmp_path / "spark", ignore_errors=True)
             params = MiningParams(args.support_per_match * n, 1, 3)
-            with run.measure("DuckDB: select and encode the sequences") as encode:
+            for name in chain:  # the views' temp tables: counting's input is built as `pylogmine mine` builds it
+                con.execute(f'drop table if exists temp."{name}"')
+            with run.measure("DuckDB: counting's input (action_symbol stored, sequences encoded)") as encode:
                 n_nodes = load_input(con, domain)
             counted = count_both(run, con, n_nodes, params, spark)
             jvm_rss = jvm_peak_mb(spark)
@@ -103,22 +107,22 @@ def main() -> None:
     compared = sum(1 for v in views if "equal" in per_view[v])
     stats = counted["stats"]
     rows = [
-        ["ingest (DuckDB, both engines' input)", per_match(ingest.wall), per_match(ingest.wall), None, ""],
+        ["ingest (DuckDB: both engines' input)", per_match(ingest.wall), per_match(ingest.wall), None, ""],
         ["export-parquet", None, per_match(export.wall), None, ""],
         *[[f"view {v}", per_match(per_view[v].get("duckdb_s")), per_match(per_view[v].get("spark_s")),
            per_view[v].get("rows"), verdict(per_view[v])] for v in views],
         ["views in all", per_match(duck_views), per_match(spark_views), None, f"{equal} of {compared} views equal"],
-        [f"counting (sigma {params.min_support}, {stats.n_patterns:,} patterns)",
-         per_match(counted["duckdb"].wall + encode.wall),
-         per_match(counted["spark"].wall + encode.wall), stats.n_items,
-         "yes" if counted["equal"] else "NO"],
+        ["counting's input (DuckDB: action_symbol stored, encoded)", per_match(encode.wall), per_match(encode.wall),
+         stats.n_items, ""],
+        [f"counting (sigma {params.min_support}, {stats.n_patterns:,} patterns)", per_match(counted["duckdb"].wall),
+         per_match(counted["spark"].wall), stats.n_patterns, "yes" if counted["equal"] else "NO"],
     ]
     run.table("stages", [("stage", ""), ("DuckDB s per match", ".2f"), ("Spark s per match", ".2f"),
                          ("rows", ","), ("rows equal", "")], rows)
     run.note = (f"{n} generated matches of {args.cycles} cycles (seed {args.seed}); Spark {session.extra['version']} "
                 f"local[2], ANSI on, driver memory {args.driver_memory}; JVM peak RSS "
                 f"{'?' if jvm_rss is None else f'{jvm_rss:,.0f} MB'}; the Spark session's start "
-                f"({session.wall:.0f} s) is paid once, not per match; counting's items are the rows column")
+                f"({session.wall:.0f} s) is paid once, not per match")
     print(f"{'stage':52} {'DuckDB s/match':>15} {'Spark s/match':>14}  rows equal")
     for stage, duck, spark_s, _, said in rows:
         print(f"{stage:52} {'' if duck is None else f'{duck:.2f}':>15} "

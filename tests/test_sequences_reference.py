@@ -12,10 +12,11 @@ import itertools
 import random
 from collections import Counter
 from pathlib import Path
+from unittest.mock import patch
 
 import pytest
 
-from pylogmine.sequences.counting import MiningParams
+from pylogmine.sequences.counting import MiningParams, PatternCounter
 from pylogmine.sequences.formats import InputError, read_patterns
 from pylogmine.sequences.from_files import mine_files
 
@@ -119,9 +120,19 @@ CASES = [
 ]
 
 
+@pytest.fixture(params=["packed", "text"])
+def key_form(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Count with integer-packed keys, or with every key as text (what an engine without wide integers uses)."""
+    if request.param == "text":
+        monkeypatch.setattr(PatternCounter, "key_types", ())
+        monkeypatch.setattr(PatternCounter, "text_past_widest", True)
+    return request.param
+
+
 @pytest.mark.parametrize("seed, gap, max_len, min_support, occurrences, closed", CASES)
 def test_counts_equal_brute_force(
-    tmp_path: Path, seed: int, gap: int, max_len: int, min_support: int, occurrences: bool, closed: bool
+    tmp_path: Path, seed: int, gap: int, max_len: int, min_support: int, occurrences: bool, closed: bool,
+    key_form: str,
 ) -> None:
     rng = random.Random(seed)
     nodes, parents = random_dag(rng, n_leaves=rng.randint(4, 8))
@@ -135,7 +146,9 @@ def test_counts_equal_brute_force(
     params = MiningParams(min_support, gap, max_len, occurrences=occurrences, closed=closed)
     seq, tax = write_input(tmp_path, sequences, parents)
 
-    out = mine_files(seq, tax, params)
+    with patch.object(PatternCounter, "run", autospec=True, side_effect=PatternCounter.run) as run:
+        out = mine_files(seq, tax, params)
+    assert run.call_args.args[0].text is (key_form == "text")
     got = dict(zip(out.patterns["pattern"], out.patterns["support"].astype(int)))
     expected = brute_force(sequences, parents, params)
     assert expected, "the case should have frequent patterns"

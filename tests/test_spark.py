@@ -154,7 +154,8 @@ def test_view_on_spark_gives_duckdbs_rows(view: str, spark_chain, short_match_db
 @pytest.mark.parametrize("params", [
     MiningParams(3, 1, 3),
     MiningParams(3, 0, 4, occurrences=True, closed=True),
-], ids=["gap1-len3", "occurrences-closed"])
+    MiningParams(3, 0, 5, closed=True),
+], ids=["gap1-len3", "occurrences-closed", "text-keys-len5"])
 def test_counting_on_spark_gives_duckdbs_patterns(params: MiningParams, spark, short_match_db: Path,
                                                   tmp_path: Path) -> None:
     """The apriori's SQL on Spark finds DuckDB's patterns with DuckDB's supports, on the short match's sequences."""
@@ -176,6 +177,12 @@ def test_counting_on_spark_gives_duckdbs_patterns(params: MiningParams, spark, s
     assert (stats.n_sequences, stats.frequent_items) == (duck.n_sequences, duck.frequent_items)
     assert sorted(got) == sorted(want)
     assert len(want) > 100 and {length for _, length, _ in want} >= {2, 3}
+    # 5,077 nodes take 13 bits an item: five items (65 bits) pass Spark's BIGINT and are counted as text keys,
+    # which DuckDB packs into its 128-bit integer
+    assert (local.key_type, counter.key_type) == (("varchar", "uhugeint") if params.max_len == 5 else
+                                                  ("bigint", "ubigint"))
+    if params.max_len == 5:
+        assert stats.patterns_by_length.get(5, 0) > 0
 
 
 def test_parity_pairs_values_a_rounding_step_apart_and_counts_the_rest(tmp_path: Path) -> None:
@@ -198,11 +205,15 @@ def test_parity_pairs_values_a_rounding_step_apart_and_counts_the_rest(tmp_path:
     assert compare(con, "v", other, digits=9).only_here == 2
 
 
-def test_spark_counting_refuses_keys_wider_than_63_bits() -> None:
-    """Spark's keys are signed BIGINT: 5,077 nodes take 13 bits an item, so four items fit (52 bits), five do not."""
+def test_spark_counting_writes_keys_wider_than_63_bits_as_text() -> None:
+    """Spark's keys are signed BIGINT: 5,077 nodes take 13 bits an item, so four items fit (52 bits); five are text,
+    each node id in four digits, where DuckDB takes its 128-bit integer."""
     from pylogmine.engines.spark_counting import SparkPatternCounter
-    from pylogmine.errors import OptionError
+    from pylogmine.sequences.counting import PatternCounter
 
     assert SparkPatternCounter(None, 5077, MiningParams(100, 1, 4)).key_type == "bigint"
-    with pytest.raises(OptionError, match="packed into 63 bits, 13 bits an item, so --max-len can be at most 4"):
-        SparkPatternCounter(None, 5077, MiningParams(100, 1, 5))
+    wide = SparkPatternCounter(None, 5077, MiningParams(100, 1, 5))
+    assert (wide.key_type, wide.digits, wide.item_type) == ("varchar", 4, "bigint")
+    assert wide._key_concat(wide._key_of("i0"), wide._key_of("i1"), 1) == \
+        "(lpad(i0::varchar, 4, '0') || lpad(i1::varchar, 4, '0'))"
+    assert PatternCounter(None, 5077, MiningParams(100, 1, 5)).key_type == "uhugeint"

@@ -4,8 +4,10 @@ PatternCounter (pylogmine.sequences.counting) writes each step of its apriori as
 SparkPatternCounter runs those queries on a SparkSession instead, each work table a locally checkpointed
 temporary view (computed once, its lineage cut, as the view runner does with Parquet). The packed keys and the
 bitmap words are BIGINT here: Spark has no unsigned integers, and a key of up to 63 bits keeps its highest bit clear,
-so every shift, mask and comparison means what it means on DuckDB's UBIGINT. The bitmap words use all 64 bits: only
-bit_or and bit_count read them, which do not care about the sign.
+so every shift, mask and comparison means what it means on DuckDB's UBIGINT. A wider key (more items, or more
+taxonomy nodes) is written as text, each node id in a fixed number of digits (PatternCounter's text keys), where
+DuckDB would use its 128-bit integer. The bitmap words use all 64 bits: only bit_or and bit_count read them, which
+do not care about the sign.
 
 The encoded input (`_mine_seq`, `_mine_anc`, `_mine_edge`) is made by DuckDB (pylogmine.sequences.from_database's
 selection and load: the node dictionary is small and global); `count_on_spark` ships it, counts, and writes the
@@ -39,6 +41,7 @@ class SparkPatternCounter(PatternCounter):
     """PatternCounter on a SparkSession; the input tables are temporary views of that session."""
 
     key_types = ((63, "bigint"),)
+    text_past_widest = True
     word_type = "bigint"
     small_type = "integer"
 
@@ -101,13 +104,14 @@ def count_on_spark(
         stats = counter.run(progress)
         result = pd.DataFrame(
             [tuple(r) for r in counter._frames["_mine_result"].collect()], columns=["key", "length", "support"]
-        ).astype({"key": "int64", "length": "int64", "support": "int64"})
+        ).astype({"key": "str" if counter.text else "int64", "length": "int64", "support": "int64"})
     finally:
         counter.drop_work_tables()
         for name in INPUTS:
             spark.catalog.dropTempView(name)
-    # the same key width on DuckDB (narrower than the widest DuckDB type), so decoded() shifts the same bits
-    local = PatternCounter(con, n_nodes, params)
+    # the same item width on DuckDB (an integer key narrower than DuckDB's widest, or the same text), so decoded()
+    # reads the items where Spark put them
+    local = PatternCounter(con, n_nodes, params, key_type=counter.key_type if counter.text else None)
     con.register("_mine_spark_result", result)
     try:
         con.execute(

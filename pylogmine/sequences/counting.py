@@ -9,7 +9,9 @@ How it stays small (a join of every generalisation of every window is far too la
 
 * Items and patterns are integers. Node ids are 1..n, a pattern of length k is its ids packed into one unsigned
   integer, B bits each, p1 in the highest bits; ids start at 1 so the packing also encodes the length, and prefixes and
-  suffixes are one shift or mask away.
+  suffixes are one shift or mask away. An engine whose widest integer is too narrow for lambda items (Spark's
+  BIGINT) writes a key as text instead, each id in a fixed number of digits: prefixes and suffixes are then left()
+  and right(). Every key operation goes through the `_key_*` fragments, so the steps are the same for both forms.
 * Sets of sequences are bitmaps in blocks of WORDS 64-bit words: one row (pattern, w, b0..b3) says which of the
   sequences 256w..256w+255 support the pattern. Sequences are renumbered longest first so the many patterns of the
   long sequences share blocks. A union of sequence sets is `bit_or` grouped by (pattern, w), a support is the sum
@@ -36,6 +38,9 @@ import duckdb
 
 from ..errors import OptionError
 from ..progress import Progress, Steps, tracking
+
+#: the key type of patterns written as text
+TEXT_KEY = "varchar"
 
 #: A row's sequence set is a block of WORDS 64-bit words (columns b0..), i.e. 64 * WORDS consecutive sequences.
 #: Wider blocks mean fewer rows per pattern (the aggregates' cost is per row) but more bytes per row.
@@ -149,18 +154,30 @@ class PatternCounter:
 
     #: the key types by the widest key each holds, narrowest first
     key_types: tuple[tuple[int, str], ...] = ((64, "ubigint"), (128, "uhugeint"))
+    #: a key too wide for every key type: written as text (TEXT_KEY) if True, refused if False
+    text_past_widest = False
     #: a bitmap word and a count
     word_type = "ubigint"
     #: a sequence's rank and a block number
     small_type = "uinteger"
 
-    def __init__(self, con: duckdb.DuckDBPyConnection, n_nodes: int, params: MiningParams) -> None:
+    def __init__(self, con: duckdb.DuckDBPyConnection, n_nodes: int, params: MiningParams,
+                 key_type: str | None = None) -> None:
+        """`key_type` forces one of `key_types`' names or TEXT_KEY (to decode the keys another counter wrote)."""
         params.check()
         self.con = con
         self.params = params
         self.bits = max(1, n_nodes.bit_length())
+        #: a text key's digits per item
+        self.digits = len(str(n_nodes))
         width = self.bits * params.max_len
         fitting = [name for widest, name in self.key_types if width <= widest]
+        if key_type is not None:
+            if key_type not in (TEXT_KEY, *fitting):
+                raise OptionError(f"key type {key_type!r} does not hold {params.max_len} items of {self.bits} bits")
+            fitting = [key_type]
+        if not fitting and self.text_past_widest:
+            fitting = [TEXT_KEY]
         if not fitting:
             widest = self.key_types[-1][0]
             raise OptionError(
@@ -168,18 +185,54 @@ class PatternCounter:
                 f"{widest} bits, {self.bits} bits an item, so --max-len can be at most {widest // self.bits}"
             )
         self.key_type = fitting[0]
+        self.text = self.key_type == TEXT_KEY
+        #: the type of an item where it is read as (part of) a key: the key type, or an integer for text keys
+        self.item_type = "bigint" if self.text else self.key_type
         self.item_mask = (1 << self.bits) - 1
         self.stats = MiningStats(n_nodes=n_nodes)
         self._allowed_tables: set[str] = set()
         self.words = WORDS
 
-    # -- SQL fragments -------------------------------------------------------------------------------------------
+    # -- SQL fragments: keys -------------------------------------------------------------------------------------
     def _lit(self, value: int) -> str:
         return f"{value}::{self.key_type}"
 
-    def _low(self, key: str, n_items: int) -> str:
-        """The last n items of a packed pattern (its suffix of length n)."""
+    def _key_of(self, item: str) -> str:
+        """The key of a one-item pattern (`item` typed item_type)."""
+        return f"lpad({item}::varchar, {self.digits}, '0')" if self.text else item
+
+    def _key_concat(self, head: str, tail: str, tail_items: int) -> str:
+        """The pattern `head` followed by `tail`, a pattern of tail_items items."""
+        return f"({head} || {tail})" if self.text else f"(({head} << {tail_items * self.bits}) | {tail})"
+
+    def _key_suffix(self, key: str, n_items: int) -> str:
+        """The last n items of a pattern (its suffix of length n)."""
+        if self.text:
+            return f"right({key}, {n_items * self.digits})"
         return f"({key} & {self._lit((1 << (n_items * self.bits)) - 1)})"
+
+    def _key_prefix(self, key: str, length: int, n_items: int) -> str:
+        """The first n items of a pattern of `length` items."""
+        if self.text:
+            return f"left({key}, {n_items * self.digits})"
+        return f"({key} >> {(length - n_items) * self.bits})"
+
+    def _key_item(self, key: str, length: str, slot: str) -> str:
+        """Item `slot` (0 first; SQL expressions) of a pattern of `length` items, typed item_type."""
+        if self.text:
+            return f"substring({key}, ({slot}) * {self.digits} + 1, {self.digits})::bigint"
+        shift = f"((({length}) - 1 - ({slot})) * {self.bits})::{self.key_type}"
+        return f"(({key} >> {shift}) & {self._lit(self.item_mask)})"
+
+    def _key_replace(self, key: str, length: str, slot: str, item: str) -> str:
+        """The pattern with item `slot` (0 first) replaced by `item` (typed item_type)."""
+        if self.text:
+            return (f"(left({key}, ({slot}) * {self.digits}) || {self._key_of(item)} || "
+                    f"substring({key}, (({slot}) + 1) * {self.digits} + 1))")
+        shift = f"((({length}) - 1 - ({slot})) * {self.bits})::{self.key_type}"
+        return f"(({key} & ~({self._lit(self.item_mask)} << {shift})) | ({item} << {shift}))"
+
+    # -- SQL fragments: payload ----------------------------------------------------------------------------------
 
     def _payload(self) -> tuple[str, str]:
         """(columns carried per row, their aggregate), for the support and the occurrence count."""
@@ -262,7 +315,7 @@ class PatternCounter:
 
     def _prepare(self, steps: Steps) -> None:
         """The frequent items, their lifted classes and one row of windows per position (stage PREPARE)."""
-        p, kt = self.params, self.key_type
+        p, it = self.params, self.item_type
         # Longest sequences first, so the patterns they share fall into few bitmap words.
         self._create("_mine_rank", f"""
             select sid, (row_number() over (order by count(*) desc, sid) - 1)::{self.small_type} as rid
@@ -276,12 +329,14 @@ class PatternCounter:
                           "from (select distinct sid, item from _mine_seq) as s join _mine_anc as a " \
                           "on a.item = s.item) group by ancestor"
         self._create(
-            "_mine_f1", f"select key::{kt} as key, support from ({item_counts}) where support >= {p.min_support}",
+            "_mine_f1",
+            f"select {self._key_of(f'key::{it}')} as key, key::{it} as item, support from ({item_counts}) "
+            f"where support >= {p.min_support}",
             steps, PREPARE,
         )
         self._create("_mine_fanc", f"""
-            select a.item::{kt} as item, a.ancestor::{kt} as ancestor
-            from _mine_anc as a semi join _mine_f1 as f on f.key = a.ancestor
+            select a.item::{it} as item, a.ancestor::{it} as ancestor
+            from _mine_anc as a semi join _mine_f1 as f on f.item = a.ancestor
             """, steps, PREPARE)
         self.stats.frequent_items = self._value("select count(*) from _mine_f1")[0]
         # An item whose frequent ancestors all lie above one of them, m (F(item) = F(m), m in F(item)), matches
@@ -307,10 +362,10 @@ class PatternCounter:
                 select r.rid, item as i0{',' if leads else ''}
                 {leads}
                 from (
-                    select s.sid, s.pos, case when f.item is not null then coalesce(l.lifted, s.item::{kt}) end as item
+                    select s.sid, s.pos, case when f.item is not null then coalesce(l.lifted, s.item::{it}) end as item
                     from _mine_seq as s
-                    left join (select distinct item from _mine_fanc) as f on f.item = s.item::{kt}
-                    left join _mine_lift as l on l.item = s.item::{kt}
+                    left join (select distinct item from _mine_fanc) as f on f.item = s.item::{it}
+                    left join _mine_lift as l on l.item = s.item::{it}
                 ) as t
                 join _mine_rank as r on r.sid = t.sid
                 window w as (partition by t.sid order by t.pos)
@@ -324,9 +379,9 @@ class PatternCounter:
         branches = []
         for offsets in itertools.product(range(1, p.gap + 2), repeat=k - 1):
             columns = ["i0"] + [f"i{c}" for c in itertools.accumulate(offsets)]
-            key = columns[0]
+            key = self._key_of(columns[0])
             for column in columns[1:]:
-                key = f"({key} << {self.bits}) | {column}"
+                key = self._key_concat(key, self._key_of(column), 1)
             not_null = " and ".join(f"{c} is not null" for c in columns[1:])
             if p.occurrences:
                 branches.append(f"select {key} as key from _mine_win where {not_null}")
@@ -354,15 +409,16 @@ class PatternCounter:
         name = f"_mine_allow{m}"
         if name not in self._allowed_tables:
             if m == 1:
-                self._create(name, "select item as from_key, ancestor as to_key from _mine_fanc")
+                self._create(name, f"select {self._key_of('item')} as from_key, {self._key_of('ancestor')} as to_key "
+                                   "from _mine_fanc")
             else:
-                rest = (m - 1) * self.bits
+                from_key = self._key_concat(self._key_of("a.item"), self._key_suffix("f.key", m - 1), m - 1)
                 self._create(
                     name,
                     f"""
-                    select (a.item << {rest}) | {self._low('f.key', m - 1)} as from_key, f.key as to_key
+                    select {from_key} as from_key, f.key as to_key
                     from _mine_f{m} as f
-                    join _mine_fanc as a on a.ancestor = (f.key >> {rest})
+                    join _mine_fanc as a on a.ancestor = {self._key_item('f.key', str(m), '0')}
                     """
                 )
             self._allowed_tables.add(name)
@@ -375,17 +431,17 @@ class PatternCounter:
         the prefix 1..k-1 (the suffix 2..k was checked one step earlier).
         """
         carried, aggregate = self._payload()
-        # the window as (its length m, how far its last item sits from the end of the key)
-        if j > 1:
-            m, shift = k - j + 1, 0                   # the suffix j..k (j = k: the item alone)
-        else:
-            m, shift = max(k - 1, 1), self.bits       # the prefix 1..k-1 (k = 2: the first item alone)
-        window_mask = (1 << (m * self.bits)) - 1
-        clear = self._lit(((1 << (k * self.bits)) - 1) & ~(window_mask << shift))
-        window = f"((c.key >> {shift}) & {self._lit(window_mask)})"
+        if j > 1:  # the suffix j..k (j = k: the item alone), after the k - m items before it
+            m = k - j + 1
+            window = self._key_suffix("c.key", m)
+            key = self._key_concat(self._key_prefix("c.key", k, k - m), "a.to_key", m)
+        else:  # the prefix 1..k-1 (k = 2: the first item alone), before the last item
+            m = max(k - 1, 1)
+            window = self._key_prefix("c.key", k, m)
+            key = self._key_concat("a.to_key", self._key_suffix("c.key", 1), 1)
         columns = ", ".join(f"c.{c.strip()}" for c in carried.split(","))
         expanded = (
-            f"select (c.key & {clear}) | (a.to_key << {shift}) as key, {columns} "
+            f"select {key} as key, {columns} "
             f"from {source} as c join {self._allowed(m)} as a on a.from_key = {window}"
         )
         return f"select key, {aggregate} from ({expanded}) group by all"
@@ -417,7 +473,6 @@ class PatternCounter:
         A descendant further down with the same support implies a child on its path with the same support
         (supports only shrink downwards), so children are enough.
         """
-        kt = self.key_type
         self._create(
             "_mine_result",
             f"""
@@ -428,12 +483,11 @@ class PatternCounter:
             specialised as (
                 select
                     p.key,
-                    (p.key & ~(({self._lit(self.item_mask)}) << (p.slot * {self.bits})::{kt}))
-                        | (e.child::{kt} << (p.slot * {self.bits})::{kt}) as child_key,
+                    {self._key_replace('p.key', 'p.length', 'p.slot', f'e.child::{self.item_type}')} as child_key,
                     p.support,
                 from positions as p
                 join _mine_edge as e
-                    on e.parent::{kt} = (p.key >> (p.slot * {self.bits})::{kt}) & {self._lit(self.item_mask)}
+                    on e.parent::{self.item_type} = {self._key_item('p.key', 'p.length', 'p.slot')}
             ),
             not_closed as (
                 select distinct s.key
@@ -455,8 +509,7 @@ class PatternCounter:
                 select s.key, s.length, s.support, s.slot, n.name
                 from slots as s
                 join {names_table} as n
-                    on n.id::{self.key_type} = (s.key >> ((s.length - 1 - s.slot) * {self.bits})::{self.key_type})
-                        & {self._lit(self.item_mask)}
+                    on n.id::{self.item_type} = {self._key_item('s.key', 's.length', 's.slot')}
             )
             select
                 string_agg(name, ' ' order by slot) as pattern,
