@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import struct
+from functools import lru_cache
 from typing import Any, Optional, Sequence
 
 _MASK = (1 << 64) - 1
@@ -26,7 +27,9 @@ _NULL_HASH = 0xBF58476D1CE4E5B9
 _INT32 = ("tinyint", "smallint", "int")
 
 
+@lru_cache(maxsize=1 << 16)
 def murmur64(x: int) -> int:
+    """(Cached: a view hashes the same cycles, numbers and sides over and over, one Python call per row.)"""
     x ^= x >> 32
     x = (x * _MUL) & _MASK
     x ^= x >> 32
@@ -43,16 +46,22 @@ def hash_bytes(data: bytes) -> int:
     return murmur64(h)
 
 
+@lru_cache(maxsize=1 << 12)
+def hash_text(text: str) -> int:
+    """DuckDB's hash of a string (cached: the same match ids and object names come on every row)."""
+    return hash_bytes(text.encode("utf-8"))
+
+
 def hash_value(kind: str, value: Any) -> int:
     """DuckDB's hash of one value whose Spark type name (typeof()) is `kind`."""
     if value is None:
         return _NULL_HASH
+    if kind == "string":
+        return hash_text(str(value))
     if kind in _INT32 or kind == "boolean":
         return murmur64(int(value) & 0xFFFFFFFF)
     if kind == "bigint":
         return murmur64(int(value) & _MASK)
-    if kind == "string":
-        return hash_bytes(str(value).encode("utf-8"))
     if kind == "double":
         value = 0.0 if value == 0 else float("nan") if math.isnan(value) else float(value)
         return murmur64(struct.unpack("<Q", struct.pack("<d", value))[0])
