@@ -11,6 +11,7 @@ domain writes the same keys from its own logs and loads through the same path.
 from __future__ import annotations
 
 import gzip
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +20,7 @@ from typing import Any
 import duckdb
 
 from .checks import Column, bad_values, first_reason_per_line, shown
-from .source import LogFormatError, SourceText, report_bad_lines, stage, stage_lines
+from .source import SourceText, report_bad_lines, stage, stage_lines
 
 STAGE = stage("jsonl")
 
@@ -95,6 +96,14 @@ def export_jsonl(con: duckdb.DuckDBPyConnection, log_id: str, out: Path) -> int:
 
 
 
+#: the staged tables' own columns, which no raw table has: the line in the file, the record's TimeStamp as a
+#: number, and why its numbers could not be read (when every value was read as text)
+STAGED_ONLY = ("jsonl_line", "TimeStamp", "jsonl_reason")
+NOT_WRITTEN = "* exclude (" + ", ".join(f'"{c}"' for c in STAGED_ONLY) + ")"
+# a JSON true or false as a value: the typed transform would read it as 1 or 0
+FLAG = r":\s*(?:true|false)\s*[,}]"
+
+
 @dataclass
 class JsonlInfo:
     """One staged JSONL match: its Log record's columns and where its rows wait."""
@@ -113,9 +122,10 @@ class JsonlInfo:
         return dict(self.log)
 
     def write(self, con: duckdb.DuckDBPyConnection, log_id: str, team_l: str | None, team_r: str | None) -> None:
+        # rows carry their own order (line_no, cycle, stopped), as the rcg's and the rcl's do: no sort
         for table in self.tables:
-            con.execute(f"insert into {table} by name select $log_id as log_id, * exclude (jsonl_line) "
-                        f"from {STAGE}.jsonl_{table} order by jsonl_line", {"log_id": log_id})
+            con.execute(f"insert into {table} by name select $log_id as log_id, {NOT_WRITTEN} "
+                        f"from {STAGE}.jsonl_{table}", {"log_id": log_id})
 
 
 def _carried(schema: dict[str, list[Column]], table: str) -> list[Column]:
@@ -132,77 +142,78 @@ def _record_columns(schema: dict[str, list[Column]]) -> dict[str, list[Column]]:
     return out
 
 
-def _structure(columns: list[Column]) -> str:
-    """The json_transform structure of one record type: JSON columns as JSON, every other value as its text (so a
-    string or an object where a number belongs is reported, not read as NULL)."""
-    kinds = {"TimeStamp": "VARCHAR", **{c.name: "JSON" if c.type == "JSON" else "VARCHAR" for c in columns}}
+def _structure(columns: list[Column], typed: bool) -> str:
+    """The json_transform structure of one record type: JSON columns as JSON; numbers as DOUBLE when `typed`,
+    else (like every other value) as their text, so that a string or an object where a number belongs is
+    reported, not read as NULL."""
+    number = "DOUBLE" if typed else "VARCHAR"
+    kinds = {"TimeStamp": number,
+             **{c.name: number if c.numeric else "JSON" if c.type == "JSON" else "VARCHAR" for c in columns}}
     return "{" + ", ".join(f'"{k}": "{v}"' for k, v in kinds.items()) + "}"
 
 
-def _diagnose(con: duckdb.DuckDBPyConnection, source: SourceText, error: duckdb.Error) -> LogFormatError:
-    """The first line json_transform could not read, named (it only says a byte offset in one value)."""
-    bad = con.execute(
-        "select line_no from jsonl_line where not json_valid(line) or json_type(line::json) <> 'OBJECT' "
-        "order by line_no limit 1"
-    ).fetchone()
-    if bad:
-        return LogFormatError(source.path, bad[0], "not a JSON object")
-    return LogFormatError(source.path, None, f"cannot read the records ({error})")
+def _key_groups(con: duckdb.DuckDBPyConnection) -> list[tuple[str, list[str], int, bool]]:
+    """(RecordType, keys, first line, whether one holds a true/false) per distinct key list of a record type.
+
+    The lines of a type share one or a few key lists, so grouping by the list (as its JSON text, which tells
+    any two lists apart) leaves a handful of rows to check in Python, where unnesting every key of every line
+    would group some 15 million rows.
+    """
+    rows = con.execute(
+        f"""
+        select kind[1], to_json(json_keys(line)), min(line_no), bool_or(regexp_matches(line, '{FLAG}'))
+        from jsonl_kind where kind[1] is not null group by all
+        """
+    ).fetchall()
+    return [(record, json.loads(keys), line, flags) for record, keys, line, flags in rows]
 
 
 def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
                 schema: dict[str, list[Column]]) -> JsonlInfo:
     """Check every record and stage typed rows, one table per raw table (jsonl_env_state, ...).
 
-    A line is read three times: for its RecordType, for its keys (a key no record of its type carries is
-    refused by name) and into the columns of its table; the values are then checked like an rcg's or an
-    rcl's (`checks.bad_values`).
+    A line is parsed three times: for its RecordType (as the text is split into lines), for its keys (a key
+    no record of its type carries is refused by name) and into the columns of its table; the values are then
+    checked like an rcg's or an rcl's (`checks.bad_values`).
     """
     skipped: list[tuple[int, str]] = []
-    stage_lines(con, source, "jsonl_line")
+    # try(): a line that is not JSON has no RecordType, and is reported as such below, with its number
+    stage_lines(con, source, "jsonl_kind", derived="try(json_extract_string(line, ['RecordType', 'Table'])) as kind")
     per_record = _record_columns(schema)
-    try:
-        con.execute(
-            """
-            create or replace table jsonl_kind as
-            select line_no, line, kind[1] as rt, kind[2] as tbl
-            from (select *, json_extract_string(line, ['RecordType', 'Table']) as kind from jsonl_line)
-            """
-        )
-        # the distinct keys per record type, each with the first line that has it
-        keys = con.execute(
-            "select rt, k, min(line_no) from (select line_no, rt, unnest(json_keys(line)) as k from jsonl_kind) group by all"
-        ).fetchall()
-    except duckdb.Error as error:
-        raise _diagnose(con, source, error) from error
-    con.execute("drop table jsonl_line")
+    groups = _key_groups(con)
     allowed = {r: RECORD_KEYS | EXTRA_KEYS.get(r, set()) | {c.name for c in cols} | ({"stem"} if r == "Log" else set())
                for r, cols in per_record.items()}
-    bad = [(line, f"unknown key {key} for RecordType {record}") for record, key, line in keys
+    first: dict[tuple[str, str], int] = {}
+    for record, keys, line, _ in groups:
+        for key in keys:
+            first[record, key] = min(line, first.get((record, key), line))
+    bad = [(line, f"unknown key {key} for RecordType {record}") for (record, key), line in first.items()
            if record in allowed and key not in allowed[record]]
+    flagged = {record for record, _, _, flags in groups if flags}
     header = con.execute(
         "select count(*), min(line_no), arg_min(json_extract_string(line, 'StepMs'), line_no) from jsonl_kind "
-        "where rt = 'Log'"
+        "where kind[1] = 'Log'"
     ).fetchone()
     step = _step_ms(header[2]) if header[0] else STEP_MS
     bad += con.execute(
         f"""
         select line_no, case
-            when rt is null then 'not a JSON object with a RecordType'
+            when rt is null and try(json_type(line)) = 'OBJECT' then 'not a JSON object with a RecordType'
+            when rt is null then 'not a JSON object'
             when rt not in {tuple(per_record)} then 'unknown RecordType ' || rt
             when rt = 'Event' and coalesce(tbl, '') not in {EVENT_TABLES}
                 then 'an Event record names its Table: referee_event or team_event'
             when rt = 'Log' and line_no <> $first_log then 'a second Log record'
             when rt = 'Log' and $step is null then 'StepMs is not a positive number'
         end as reason
-        from jsonl_kind where reason is not null
+        from (select line_no, line, kind[1] as rt, kind[2] as tbl from jsonl_kind) where reason is not null
         """,
         {"first_log": header[1] or 0, "step": step},
     ).fetchall()
     step_ms = step or STEP_MS
     tables = ["log", *RECORD_TABLES.values(), *EVENT_TABLES]
     for table in tables:
-        bad += _stage_table(con, schema, table, step_ms)
+        bad += _stage_table(con, schema, table, step_ms, flagged)
     con.execute("drop table jsonl_kind")
     bad = first_reason_per_line(bad)
     report_bad_lines(source, bad, lenient, skipped)
@@ -225,7 +236,7 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
     bad = first_reason_per_line(bad)
     report_bad_lines(source, bad, lenient, skipped)
     _drop_lines(con, tables, bad)
-    row = con.execute("select * exclude (jsonl_line) from jsonl_log limit 1")
+    row = con.execute(f"select {NOT_WRITTEN} from jsonl_log limit 1")
     names = [d[0] for d in row.description]
     values = row.fetchone()
     log = dict(zip(names, values)) if values else {}
@@ -251,72 +262,73 @@ def _step_ms(text: str | None) -> float | None:
     return step if math.isfinite(step) and 0 < step <= 1e6 else None
 
 
-def _read_records(con: duckdb.DuckDBPyConnection, columns: list[Column], where: str) -> bool:
-    """jsonl_raw: the records of one table, one column per key; True when its numbers are typed already.
-
-    When every record has every key and every number is a JSON number (what export-jsonl writes), the strict
-    transform reads the numbers as DOUBLE at once; it fails on a missing key or a value that is no number, and
-    then (or when a line holds a JSON true/false, which it would take for 1/0) every value is read as text
-    and checked one by one, so that the message can name the line.
-    """
-    strict = "{" + ", ".join(
-        f'"{k}": "{v}"' for k, v in {"TimeStamp": "DOUBLE", **{
-            c.name: "DOUBLE" if c.numeric else "JSON" if c.type == "JSON" else "VARCHAR" for c in columns}}.items()
-    ) + "}"
-    flags = con.execute(
-        f"select bool_or(regexp_matches(line, ':\\s*(?:true|false)\\s*[,}}]')) from jsonl_kind where {where}"
-    ).fetchone()[0]
-    if not flags:
-        try:
-            con.execute(f"create or replace table jsonl_raw as select line_no as jsonl_line, "
-                        f"unnest(json_transform_strict(line, $structure)) from jsonl_kind where {where}",
-                        {"structure": strict})
-            return True
-        except duckdb.Error:
-            pass
-    con.execute(
-        f"create or replace table jsonl_raw as select line_no as jsonl_line, unnest(json_transform(line, $structure)) "
-        f"from jsonl_kind where {where}",
-        {"structure": _structure(columns)},
+def _stage_records(con: duckdb.DuckDBPyConnection, table: str, columns: list[Column], where: str, step: float,
+                   typed: bool) -> None:
+    """jsonl_<table>: the records of one table in one pass over their lines, numbers as DOUBLE, TimeStamp
+    beside them, and (values read as text) why a number is not one: `jsonl_reason`, checked before anything
+    is written."""
+    ts = '"TimeStamp"' if typed else 'try_cast("TimeStamp" as double)'
+    exprs = ["jsonl_line", f'{ts} as "TimeStamp"']  # jsonl_line: the line in the JSONL file (line_no is the rcg's)
+    if table in TIMED:
+        exprs.append(f"{ts} / {float(step)!r} as cycle")
+    exprs += [f'try_cast("{c.name}" as double) as "{c.name}"' if c.numeric and not typed else f'"{c.name}"'
+              for c in columns]
+    reasons = " ".join(
+        f"when \"{c.name}\" is not null and try_cast(\"{c.name}\" as double) is null "
+        f"then '{c.name} is not a number: ' || \"{c.name}\""
+        for c in columns if c.numeric and not typed
     )
-    return False
+    exprs.append(f"case {reasons} end as jsonl_reason" if reasons else "null::varchar as jsonl_reason")
+    transform = "json_transform_strict" if typed else "json_transform"
+    con.execute(
+        f"""
+        create or replace table jsonl_{table} as
+        select {', '.join(exprs)}
+        from (select line_no as jsonl_line, unnest({transform}(line, $structure)) from jsonl_kind where {where})
+        """,
+        {"structure": _structure(columns, typed)},
+    )
+
+
+def _typed(con: duckdb.DuckDBPyConnection, table: str, columns: list[Column], where: str, step: float) -> bool:
+    """Whether the strict transform staged the records (it refuses a missing key or a value that is no number)."""
+    try:
+        _stage_records(con, table, columns, where, step, typed=True)
+    except duckdb.Error:
+        return False
+    return True
 
 
 def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]], table: str,
-                 step: float) -> list[tuple[int, str]]:
+                 step: float, flagged: set[str]) -> list[tuple[int, str]]:
     """jsonl_<table>: the records of one table, numbers as DOUBLE (checked before they are cast); returns the
-    lines whose TimeStamp or numbers are not numbers."""
+    lines whose TimeStamp or numbers are not numbers.
+
+    When every record has every key and every number is a JSON number (what export-jsonl writes), the strict
+    transform reads the numbers as DOUBLE at once; it fails on a missing key or a value that is no number, and
+    then (or when a line of the type holds a JSON true/false, which it would take for 1/0: `flagged`) every
+    value is read as text and checked one by one, so that the message can name the line.
+    """
     if table == "log":
-        where = "rt = 'Log'"
+        record, where = "Log", "kind[1] = 'Log'"
     elif table in EVENT_TABLES:
-        where = f"rt = 'Event' and tbl = '{table}'"
+        record, where = "Event", f"kind[1] = 'Event' and kind[2] = '{table}'"
     else:
-        where = f"rt = '{next(r for r, t in RECORD_TABLES.items() if t == table)}'"
+        record = next(r for r, t in RECORD_TABLES.items() if t == table)
+        where = f"kind[1] = '{record}'"
     columns = _carried(schema, table)
-    typed = _read_records(con, columns, where)
-    ts = "\"TimeStamp\"" if typed else "try_cast(\"TimeStamp\" as double)"
-    numbers = "" if typed else " ".join(
-        f"when \"{c.name}\" is not null and try_cast(\"{c.name}\" as double) is null "
-        f"then '{c.name} is not a number: ' || \"{c.name}\""
-        for c in columns if c.numeric
-    )
-    bad = con.execute(
+    if record in flagged or not _typed(con, table, columns, where, step):
+        _stage_records(con, table, columns, where, step, typed=False)
+    ts = '"TimeStamp"'
+    return con.execute(
         f"""
         select jsonl_line, case
             when {ts} is null then 'no numeric TimeStamp'
             when not isfinite({ts}) then 'TimeStamp is not a finite number'
             when {ts} < 0 then 'negative TimeStamp ' || {shown(ts)}
             when {ts} % {float(step)!r} <> 0 then 'TimeStamp ' || {shown(ts)} || ' is not a multiple of StepMs'
-            {numbers}
+            else jsonl_reason
         end as reason
-        from jsonl_raw where reason is not null
+        from jsonl_{table} where reason is not null
         """
     ).fetchall()
-    exprs = ["jsonl_line"]  # the line in the JSONL file (env_state's own line_no is the rcg's)
-    if table in TIMED:
-        exprs.append(f"{ts} / {float(step)!r} as cycle")
-    exprs += [f'try_cast("{c.name}" as double) as "{c.name}"' if c.numeric and not typed else f'"{c.name}"'
-              for c in columns]
-    con.execute(f"create or replace table jsonl_{table} as select {', '.join(exprs)} from jsonl_raw")
-    con.execute("drop table jsonl_raw")
-    return bad

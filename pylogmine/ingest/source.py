@@ -118,29 +118,56 @@ def read_source(path: Path, lenient: bool = False, data: bytes | None = None) ->
                       len(data), data if keep else None, skipped)
 
 
-def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, temp: bool = False) -> None:
-    """`table` (line_no, line): the file's lines, numbered from 1, without the empty string after a final newline.
+#: bytes of text per piece a gzip file's text is handed to DuckDB in: pieces are split into lines side by side
+PIECE_BYTES = 1 << 22
+
+
+def pieces(data: bytes, size: int = PIECE_BYTES) -> tuple[list[int], list[bytes]]:
+    """The text cut at newlines into pieces of about `size` bytes (the newlines between them dropped), with the
+    number of each piece's first line: splitting every piece at its newlines gives the text's lines in order."""
+    starts, parts, pos, line = [], [], 0, 1
+    while True:
+        cut = data.find(b"\n", pos + size) if pos + size < len(data) else -1
+        end = len(data) if cut < 0 else cut
+        starts.append(line)
+        parts.append(data[pos:end])
+        if cut < 0:
+            return starts, parts
+        line += data.count(b"\n", pos, end) + 1
+        pos = end + 1
+
+
+def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, temp: bool = False,
+                derived: str = "") -> None:
+    """`table` (line_no, line, then the `derived` columns: SQL over `line`, say what a JSON line's type is): the
+    file's lines, numbered from 1, without the empty string after a final newline.
 
     DuckDB reads a plain file itself and checks it is UTF-8, far faster than taking a 20 MB string from Python;
-    a gzip file's text comes as bytes, decoded into a one-row table first (split from a parameter, the text
-    would be folded as a constant, which costs 3-6x the split).
+    a gzip file's text comes as bytes in pieces of a few MB cut at newlines (one 200 MB value costs 1.5x as much
+    to take in, and a piece is decoded and split on its own thread), each piece with the number of its first line.
+    `derived` columns are made in the same pass, so the lines are not copied into a second table for them.
     """
     kind = "temp table" if temp else "table"
-    staged = f"{table}_text"
+    columns = f", {derived}" if derived else ""
     try:
         if source.data is None:
             # the size check catches a file that grew since it was hashed (the log of a game still running)
-            text = ("(select content from read_text($path) where case when size = $size then true "
+            text = ("(select 1 as start, content from read_text($path) where case when size = $size then true "
                     "else error('the file changed while it was read') end)")
-            params = {"path": str(source.path.absolute()), "size": source.size}
+            params: dict[str, object] = {"path": str(source.path.absolute()), "size": source.size}
         else:
-            con.execute(f"create or replace {kind} {staged} as select decode($data) as content", {"data": source.data})
-            text, params = staged, {}
+            starts, parts = pieces(source.data)
+            # decoded after the unnest, not inside it: decode(unnest(...)) costs 3x
+            text = "(select start, decode(part) as content from (select unnest($starts) as start, unnest($parts) as part))"
+            params = {"starts": starts, "parts": parts}
         con.execute(
             f"""
             create or replace {kind} {table} as
-            with split as (select string_split(content, chr(10)) as lines from {text})
-            select unnest(range(1, len(lines) + 1))::integer as line_no, unnest(lines) as line from split
+            with
+            split as (select start, string_split(content, chr(10)) as lines from {text}),
+            numbered as (select (start + unnest(range(len(lines))))::integer as line_no, unnest(lines) as line
+                         from split)
+            select *{columns} from numbered
             """,
             params,
         )
@@ -152,9 +179,6 @@ def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, 
             line = raw.count(b"\n", 0, bad.start) + 1
             raise LogFormatError(source.path, line, f"not UTF-8 text (byte 0x{raw[bad.start]:02x})") from bad
         raise LogFormatError(source.path, None, f"cannot read the text ({error})") from error
-    finally:
-        if source.data is not None:
-            con.execute(f"drop table if exists {staged}")
     con.execute(f"delete from {table} where line_no = (select max(line_no) from {table}) and line = ''")
 
 
