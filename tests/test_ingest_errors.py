@@ -11,7 +11,8 @@ import duckdb
 import pytest
 
 import pylogmine
-from pylogmine.ingest.source import LogFormatError, read_source, stage_lines
+from pylogmine.ingest import source as source_module
+from pylogmine.ingest.source import LogFormatError, pieces, read_source, stage_lines
 from conftest import ROBOCUP
 
 SMALL = ROBOCUP / "real" / "20200428141309-HELIOS_base_2-vs-null"
@@ -279,6 +280,43 @@ def test_a_file_that_grows_while_it_is_read(tmp_path: Path, rcl_lines: list[str]
         handle.write("\n" + rcl_lines[100])
     with pytest.raises(LogFormatError, match="changed while it was read"):
         stage_lines(duckdb.connect(), source, "rcl_line")
+
+
+@pytest.mark.parametrize("text", [b"a\nbb\n\nccc\n", b"a\nbb\n\nccc", b"\n\nx\n\n", b"one line", b"\n"])
+@pytest.mark.parametrize("size", [1, 2, 3, 5, 1 << 22])
+def test_pieces_cut_at_newlines_give_the_lines(text: bytes, size: int) -> None:
+    starts, parts = pieces(text, size)
+    assert [line for part in parts for line in part.split(b"\n")] == text.split(b"\n")
+    # each piece's first line number is one more than the lines before it
+    assert starts == [1 + sum(p.count(b"\n") + 1 for p in parts[:i]) for i in range(len(parts))]
+    # cut at the first newline a piece's size on: every piece but the last is that long at least
+    assert all(len(p) >= size for p in parts[:-1])
+    assert (len(parts) > 1) == (b"\n" in text[size:])
+
+
+@pytest.mark.parametrize("piece_bytes", [64, 4096, 1 << 22])
+def test_a_gzip_text_in_pieces_is_staged_line_by_line(monkeypatch: pytest.MonkeyPatch, rcl_lines: list[str],
+                                                      piece_bytes: int) -> None:
+    monkeypatch.setattr(source_module, "PIECE_BYTES", piece_bytes)
+    source = read_source(SMALL.with_suffix(".rcl.gz"))
+    con = duckdb.connect()
+    stage_lines(con, source, "rcl_line", derived="length(line) as n")
+    rows = con.execute("select line_no, line, n from rcl_line order by line_no").fetchall()
+    expected = rcl_lines[:-1] if rcl_lines[-1] == "" else rcl_lines
+    assert rows == [(i, line, len(line)) for i, line in enumerate(expected, start=1)]
+    assert len(pieces(source.data, piece_bytes)[1]) > (1 if piece_bytes < 1 << 20 else 0)
+
+
+def test_not_utf8_in_a_later_piece_names_its_line(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                  rcl_lines: list[str]) -> None:
+    monkeypatch.setattr(source_module, "PIECE_BYTES", 256)
+    text = "\n".join(rcl_lines[:400]).encode()
+    at = text.index(b"\n", len(text) // 2) + 1  # the start of a line past the middle
+    path = tmp_path / "m.rcl.gz"
+    path.write_bytes(gzip.compress(text[:at] + b"\xff" + text[at:]))
+    with pytest.raises(LogFormatError) as info:
+        stage_lines(duckdb.connect(), read_source(path), "rcl_line")
+    assert (info.value.line, info.value.reason) == (text.count(b"\n", 0, at) + 1, "not UTF-8 text (byte 0xff)")
 
 
 def test_ingest_gives_back_the_thread_setting(tmp_path: Path, rcl_lines: list[str]) -> None:

@@ -264,6 +264,65 @@ def test_jsonl_no_number_where_one_belongs(base_db: Path, tmp_path: Path, jsonl:
     refused(base_db, tmp_path, [_write_jsonl(tmp_path / "m.jsonl", records)], at + 1, "stamina is not a number")
 
 
+def test_jsonl_no_number_in_a_gzip_file(base_db: Path, tmp_path: Path, jsonl: list[dict]) -> None:
+    # a gzip file's text is searched for true/false before any line is: this one has one, so the lines are
+    records = [dict(r) for r in jsonl]
+    at = _first(records, "AgentState") + 9
+    records[at]["stamina"] = False
+    path = tmp_path / "m.jsonl.gz"
+    path.write_bytes(gzip.compress("".join(json.dumps(r) + "\n" for r in records).encode()))
+    refused(base_db, tmp_path, [path], at + 1, "stamina is not a number: false")
+
+
+@pytest.mark.parametrize("line,message", [
+    ("garbage", "not a JSON object"),
+    ("[1, 2]", "not a JSON object"),
+    ("", "not a JSON object"),
+    ('{"TimeStamp": 100', "not a JSON object"),
+    ('{"TimeStamp": 100}', "not a JSON object with a RecordType"),
+    ('{"TimeStamp": 100, "RecordType": "Weather"}', "unknown RecordType Weather"),
+])
+def test_jsonl_line_that_is_no_record(base_db: Path, tmp_path: Path, jsonl: list[dict], line: str,
+                                      message: str) -> None:
+    lines = [json.dumps(r) for r in jsonl]
+    at = _first(jsonl, "AgentAction") + 11
+    lines.insert(at, line)
+    error = refused(base_db, tmp_path, [_write(tmp_path / "m.jsonl", lines)], at + 1, message)
+    assert error.reason.startswith(message)
+
+
+def test_jsonl_lenient_skips_a_line_that_is_not_json(tmp_path: Path, jsonl: list[dict]) -> None:
+    lines = [json.dumps(r) for r in jsonl]
+    at = _first(jsonl, "AgentState") + 3
+    lines.insert(at, "{not json")
+    with pylogmine.open() as ws:
+        (result,) = ws.ingest([_write(tmp_path / "m.jsonl", lines)], lenient=True)
+        rows = ws.con.execute("select count(*) from agent_state").fetchone()[0]
+    assert [(line, reason) for _, line, reason in result.skipped_lines] == [(at + 1, "not a JSON object")]
+    assert rows == sum(r["RecordType"] == "AgentState" for r in jsonl) == 7546
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_jsonl_unknown_key_in_place_of_a_known_one(base_db: Path, tmp_path: Path, jsonl: list[dict],
+                                                   sparse: bool) -> None:
+    # as many keys as its record's columns, one of them unknown; in a file with every key or without the NULL ones
+    records = [{k: v for k, v in r.items() if v is not None} if sparse else dict(r) for r in jsonl]
+    at = _first(records, "AgentState") + 4
+    records[at] = {("colour" if k == "vx" else k): v for k, v in records[at].items()}
+    refused(base_db, tmp_path, [_write_jsonl(tmp_path / "m.jsonl", records)], at + 1,
+            "unknown key colour for RecordType AgentState")
+
+
+def test_jsonl_unknown_key_named_at_its_first_line(base_db: Path, tmp_path: Path, jsonl: list[dict]) -> None:
+    records = [dict(r) for r in jsonl]
+    first = _first(records, "AgentAction") + 20
+    for at in (first + 30, first, first + 60):
+        records[at]["colour"] = "red"
+    error = refused(base_db, tmp_path, [_write_jsonl(tmp_path / "m.jsonl", records)], first + 1,
+                    "unknown key colour for RecordType AgentAction")
+    assert error.reason == "unknown key colour for RecordType AgentAction"  # one reason per key: at its first line
+
+
 def test_jsonl_missing_nullable_keys_load_as_null(tmp_path: Path, jsonl: list[dict]) -> None:
     # export-jsonl writes every key; a file without the ones that are NULL anyway gives the same rows
     full = _write_jsonl(tmp_path / "full.jsonl", jsonl)

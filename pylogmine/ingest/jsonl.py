@@ -97,8 +97,8 @@ def export_jsonl(con: duckdb.DuckDBPyConnection, log_id: str, out: Path) -> int:
 
 
 #: the staged tables' own columns, which no raw table has: the line in the file, the record's TimeStamp as a
-#: number, and why its numbers could not be read (when every value was read as text)
-STAGED_ONLY = ("jsonl_line", "TimeStamp", "jsonl_reason")
+#: number, why its numbers could not be read (when every value was read as text) and how many keys it has
+STAGED_ONLY = ("jsonl_line", "TimeStamp", "jsonl_reason", "jsonl_keys")
 NOT_WRITTEN = "* exclude (" + ", ".join(f'"{c}"' for c in STAGED_ONLY) + ")"
 # a JSON true or false as a value: the typed transform would read it as 1 or 0
 FLAG = r":\s*(?:true|false)\s*[,}]"
@@ -152,50 +152,62 @@ def _structure(columns: list[Column], typed: bool) -> str:
     return "{" + ", ".join(f'"{k}": "{v}"' for k, v in kinds.items()) + "}"
 
 
-def _key_groups(con: duckdb.DuckDBPyConnection) -> list[tuple[str, list[str], int, bool]]:
-    """(RecordType, keys, first line, whether one holds a true/false) per distinct key list of a record type.
+def _flagged(con: duckdb.DuckDBPyConnection) -> set[str]:
+    """The record types of which a line holds a JSON true or false (which the typed transform would take for 1/0)."""
+    return {r for r, in con.execute(
+        f"select distinct kind[1] from jsonl_kind where regexp_matches(line, '{FLAG}') and kind[1] is not null"
+    ).fetchall()}
 
-    The lines of a type share one or a few key lists, so grouping by the list (as its JSON text, which tells
-    any two lists apart) leaves a handful of rows to check in Python, where unnesting every key of every line
-    would group some 15 million rows.
+
+def _unknown_keys(con: duckdb.DuckDBPyConnection, allowed: dict[str, set[str]],
+                  suspects: list[str]) -> list[tuple[int, str]]:
+    """(first line, reason) per key a record of its type does not carry, looked for in the lines of `suspects`
+    (queries of line numbers: the lines with more keys than their record's columns, and every line of a type
+    read as text, which may lack keys too).
+
+    The suspects share one or a few key lists per type, so grouping them by the list (as its JSON text, which
+    tells any two lists apart) leaves a handful of rows to check here.
     """
+    if not suspects:
+        return []
     rows = con.execute(
         f"""
-        select kind[1], to_json(json_keys(line)), min(line_no), bool_or(regexp_matches(line, '{FLAG}'))
-        from jsonl_kind where kind[1] is not null group by all
+        select kind[1], to_json(json_keys(line)), min(line_no) from jsonl_kind
+        where line_no in ({' union all '.join(suspects)}) group by all
         """
     ).fetchall()
-    return [(record, json.loads(keys), line, flags) for record, keys, line, flags in rows]
+    first: dict[tuple[str, str], int] = {}
+    for record, keys, line in rows:
+        for key in json.loads(keys):
+            first[record, key] = min(line, first.get((record, key), line))
+    return [(line, f"unknown key {key} for RecordType {record}") for (record, key), line in first.items()
+            if record in allowed and key not in allowed[record]]
 
 
 def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: bool,
                 schema: dict[str, list[Column]]) -> JsonlInfo:
     """Check every record and stage typed rows, one table per raw table (jsonl_env_state, ...).
 
-    A line is parsed three times: for its RecordType (as the text is split into lines), for its keys (a key
-    no record of its type carries is refused by name) and into the columns of its table; the values are then
-    checked like an rcg's or an rcl's (`checks.bad_values`).
+    A line is parsed three times: for its RecordType (as the text is split into lines), into the columns of
+    its table, and for the number of its keys (a line with more keys than its record's columns is looked at
+    again: a key no record of its type carries is refused by name); the values are then checked like an
+    rcg's or an rcl's (`checks.bad_values`).
     """
     skipped: list[tuple[int, str]] = []
     # try(): a line that is not JSON has no RecordType, and is reported as such below, with its number
     stage_lines(con, source, "jsonl_kind", derived="try(json_extract_string(line, ['RecordType', 'Table'])) as kind")
     per_record = _record_columns(schema)
-    groups = _key_groups(con)
+    # the text of a gzip file is here already: when it holds no true or false, no line is searched for one
+    data = source.data
+    flagged = _flagged(con) if data is None or b"true" in data or b"false" in data else set()
     allowed = {r: RECORD_KEYS | EXTRA_KEYS.get(r, set()) | {c.name for c in cols} | ({"stem"} if r == "Log" else set())
                for r, cols in per_record.items()}
-    first: dict[tuple[str, str], int] = {}
-    for record, keys, line, _ in groups:
-        for key in keys:
-            first[record, key] = min(line, first.get((record, key), line))
-    bad = [(line, f"unknown key {key} for RecordType {record}") for (record, key), line in first.items()
-           if record in allowed and key not in allowed[record]]
-    flagged = {record for record, _, _, flags in groups if flags}
     header = con.execute(
         "select count(*), min(line_no), arg_min(json_extract_string(line, 'StepMs'), line_no) from jsonl_kind "
         "where kind[1] = 'Log'"
     ).fetchone()
     step = _step_ms(header[2]) if header[0] else STEP_MS
-    bad += con.execute(
+    bad = con.execute(
         f"""
         select line_no, case
             when rt is null and try(json_type(line)) = 'OBJECT' then 'not a JSON object with a RecordType'
@@ -212,8 +224,10 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
     ).fetchall()
     step_ms = step or STEP_MS
     tables = ["log", *RECORD_TABLES.values(), *EVENT_TABLES]
+    suspects = []
     for table in tables:
-        bad += _stage_table(con, schema, table, step_ms, flagged)
+        bad += _stage_table(con, schema, table, step_ms, flagged, suspects)
+    bad = _unknown_keys(con, allowed, suspects) + bad  # first: a line with an unknown key is refused for it
     con.execute("drop table jsonl_kind")
     bad = first_reason_per_line(bad)
     report_bad_lines(source, bad, lenient, skipped)
@@ -279,12 +293,15 @@ def _stage_records(con: duckdb.DuckDBPyConnection, table: str, columns: list[Col
         for c in columns if c.numeric and not typed
     )
     exprs.append(f"case {reasons} end as jsonl_reason" if reasons else "null::varchar as jsonl_reason")
+    # typed, every line has every column's key: one with more keys than that may have one it should not
+    keys = "len(json_keys(line))" if typed else "null::bigint"
     transform = "json_transform_strict" if typed else "json_transform"
     con.execute(
         f"""
         create or replace table jsonl_{table} as
-        select {', '.join(exprs)}
-        from (select line_no as jsonl_line, unnest({transform}(line, $structure)) from jsonl_kind where {where})
+        select {', '.join(exprs)}, jsonl_keys
+        from (select line_no as jsonl_line, {keys} as jsonl_keys, unnest({transform}(line, $structure))
+              from jsonl_kind where {where})
         """,
         {"structure": _structure(columns, typed)},
     )
@@ -300,9 +317,10 @@ def _typed(con: duckdb.DuckDBPyConnection, table: str, columns: list[Column], wh
 
 
 def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]], table: str,
-                 step: float, flagged: set[str]) -> list[tuple[int, str]]:
+                 step: float, flagged: set[str], suspects: list[str]) -> list[tuple[int, str]]:
     """jsonl_<table>: the records of one table, numbers as DOUBLE (checked before they are cast); returns the
-    lines whose TimeStamp or numbers are not numbers.
+    lines whose TimeStamp or numbers are not numbers, and adds to `suspects` a query of the lines whose keys
+    are to be looked at (see `_unknown_keys`).
 
     When every record has every key and every number is a JSON number (what export-jsonl writes), the strict
     transform reads the numbers as DOUBLE at once; it fails on a missing key or a value that is no number, and
@@ -319,6 +337,10 @@ def _stage_table(con: duckdb.DuckDBPyConnection, schema: dict[str, list[Column]]
     columns = _carried(schema, table)
     if record in flagged or not _typed(con, table, columns, where, step):
         _stage_records(con, table, columns, where, step, typed=False)
+        suspects.append(f"select jsonl_line from jsonl_{table}")
+    else:  # every line has TimeStamp, RecordType, an Event's Table and the columns: look at those with more
+        known = len(columns) + 2 + (record == "Event")
+        suspects.append(f"select jsonl_line from jsonl_{table} where jsonl_keys > {known}")
     ts = '"TimeStamp"'
     return con.execute(
         f"""

@@ -156,9 +156,10 @@ def stage_lines(con: duckdb.DuckDBPyConnection, source: SourceText, table: str, 
                     "else error('the file changed while it was read') end)")
             params: dict[str, object] = {"path": str(source.path.absolute()), "size": source.size}
         else:
-            starts, parts = pieces(source.data)
+            starts, parts = pieces(source.data, PIECE_BYTES)
             # decoded after the unnest, not inside it: decode(unnest(...)) costs 3x
-            text = "(select start, decode(part) as content from (select unnest($starts) as start, unnest($parts) as part))"
+            text = ("(select start, decode(part) as content "
+                    "from (select unnest($starts) as start, unnest($parts) as part))")
             params = {"starts": starts, "parts": parts}
         con.execute(
             f"""
