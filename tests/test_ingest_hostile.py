@@ -265,7 +265,7 @@ def test_jsonl_no_number_where_one_belongs(base_db: Path, tmp_path: Path, jsonl:
 
 
 def test_jsonl_no_number_in_a_gzip_file(base_db: Path, tmp_path: Path, jsonl: list[dict]) -> None:
-    # a gzip file's text is searched for true/false before any line is: this one has one, so the lines are
+    # the text of a gzip file reaches DuckDB another way than a plain file's
     records = [dict(r) for r in jsonl]
     at = _first(records, "AgentState") + 9
     records[at]["stamina"] = False

@@ -152,13 +152,6 @@ def _structure(columns: list[Column], typed: bool) -> str:
     return "{" + ", ".join(f'"{k}": "{v}"' for k, v in kinds.items()) + "}"
 
 
-def _flagged(con: duckdb.DuckDBPyConnection) -> set[str]:
-    """The record types of which a line holds a JSON true or false (which the typed transform would take for 1/0)."""
-    return {r for r, in con.execute(
-        f"select distinct kind[1] from jsonl_kind where regexp_matches(line, '{FLAG}') and kind[1] is not null"
-    ).fetchall()}
-
-
 def _unknown_keys(con: duckdb.DuckDBPyConnection, allowed: dict[str, set[str]],
                   suspects: list[str]) -> list[tuple[int, str]]:
     """(first line, reason) per key a record of its type does not carry, looked for in the lines of `suspects`
@@ -188,18 +181,19 @@ def parse_jsonl(con: duckdb.DuckDBPyConnection, source: SourceText, lenient: boo
                 schema: dict[str, list[Column]]) -> JsonlInfo:
     """Check every record and stage typed rows, one table per raw table (jsonl_env_state, ...).
 
-    A line is parsed three times: for its RecordType (as the text is split into lines), into the columns of
-    its table, and for the number of its keys (a line with more keys than its record's columns is looked at
-    again: a key no record of its type carries is refused by name); the values are then checked like an
-    rcg's or an rcl's (`checks.bad_values`).
+    A line is parsed three times: for its RecordType (as the text is split into lines, and searched for a
+    true or false), into the columns of its table, and for the number of its keys (a line with more keys
+    than its record's columns is looked at again: a key no record of its type carries is refused by name);
+    the values are then checked like an rcg's or an rcl's (`checks.bad_values`).
     """
     skipped: list[tuple[int, str]] = []
-    # try(): a line that is not JSON has no RecordType, and is reported as such below, with its number
-    stage_lines(con, source, "jsonl_kind", derived="try(json_extract_string(line, ['RecordType', 'Table'])) as kind")
+    # try(): a line that is not JSON has no RecordType, and is reported as such below, with its number; flag: the
+    # line holds a JSON true or false, which the typed transform would take for 1 or 0
+    kind = "try(json_extract_string(line, ['RecordType', 'Table'])) as kind"
+    stage_lines(con, source, "jsonl_kind", derived=f"{kind}, regexp_matches(line, '{FLAG}') as flag")
     per_record = _record_columns(schema)
-    # the text of a gzip file is here already: when it holds no true or false, no line is searched for one
-    data = source.data
-    flagged = _flagged(con) if data is None or b"true" in data or b"false" in data else set()
+    flagged = {r for r, in con.execute("select distinct kind[1] from jsonl_kind where flag and kind[1] is not null")
+               .fetchall()}
     allowed = {r: RECORD_KEYS | EXTRA_KEYS.get(r, set()) | {c.name for c in cols} | ({"stem"} if r == "Log" else set())
                for r, cols in per_record.items()}
     header = con.execute(
