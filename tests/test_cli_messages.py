@@ -77,6 +77,24 @@ def test_ingest_report_and_lenient_skips_print_user_text(synthetic_league, tmp_p
         assert con.execute("select stem from log").fetchall() == [("[bold]m[red]",)]
 
 
+def test_a_jsonl_line_that_is_not_json_is_one_line_or_skipped(tmp_path: Path) -> None:
+    log = {"TimeStamp": 0, "RecordType": "Log", "StepMs": 100, "team_l": "A", "team_r": "B"}
+    env = {"TimeStamp": 100, "RecordType": "EnvState", "stopped": 0, "show_no": 1, "line_no": 1, "playmode": "play_on",
+           "ball_x": 0, "ball_y": 0, "ball_vx": 0, "ball_vy": 0, "score_l": 0, "score_r": 0}
+    path = tmp_path / "m.jsonl"
+    path.write_text(f"{json.dumps(log)}\n[bold]not json\n{json.dumps(env)}\n")
+    db = tmp_path / "m.duckdb"
+    pylogmine.open(db).close()
+    before = digest(db)
+    assert f"{path}:2: not a JSON object" in one_error(run("ingest", str(path), "--db", str(db)))
+    assert digest(db) == before
+    out = run("ingest", str(path), "--db", str(db), "--lenient", "--no-build")
+    assert out.exit_code == 0, (out.stderr, out.exception)
+    assert "skipped 1 bad lines" in out.stderr and f"{path}:2: not a JSON object" in out.stderr
+    with pylogmine.open(db) as ws:
+        assert ws.con.execute("select count(*), min(cycle) from env_state").fetchone() == (1, 1)
+
+
 # -- refused requests ---------------------------------------------------------------------------------------------
 
 def test_learn_with_an_unknown_team_names_the_teams(synthetic_db: Path, tmp_path: Path) -> None:  # noqa: F811
