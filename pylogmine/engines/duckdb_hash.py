@@ -18,7 +18,11 @@ from __future__ import annotations
 import math
 import struct
 from functools import lru_cache
-from typing import Any, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Optional, Sequence
+
+if TYPE_CHECKING:
+    import numpy as np
+    import pandas as pd
 
 _MASK = (1 << 64) - 1
 _MUL = 0xD6E8FEB86659FD93
@@ -86,6 +90,59 @@ def duckdb_hash(kinds: Sequence[str], *values: Any) -> int:
     return h
 
 
+
+def _murmur_array(x: "np.ndarray") -> "np.ndarray":
+    import numpy as np
+
+    mul = np.uint64(_MUL)
+    with np.errstate(over="ignore"):  # the products wrap modulo 2^64, as DuckDB's do
+        x = x ^ (x >> np.uint64(32))
+        x = x * mul
+        x = x ^ (x >> np.uint64(32))
+        x = x * mul
+        return x ^ (x >> np.uint64(32))
+
+
+def _hash_column(kind: str, column: "pd.Series") -> "np.ndarray":
+    """DuckDB's hash of each value of one column (as a Spark pandas UDF gets it: integers with NULLs as floats)."""
+    import numpy as np
+    import pandas as pd
+
+    nulls = column.isna().to_numpy()
+    if kind == "string":
+        codes, uniques = pd.factorize(column)
+        hashes = np.array([hash_text(str(u)) for u in uniques] + [_NULL_HASH], dtype=np.uint64)
+        return hashes[codes]  # code -1 (NULL) takes the last
+    if kind in _INT32 or kind == "boolean" or kind == "bigint":
+        if kind == "bigint" and column.dtype.kind == "f" and (column.abs() > 2**53).any():
+            raise ValueError("hash() of a BIGINT column with NULLs and values past 2^53: exact only up to 2^53")
+        ints = column.astype(object).where(~nulls, 0).astype(np.int64).to_numpy()
+        bits = ints.view(np.uint64) if kind == "bigint" else ints.astype(np.uint64) & np.uint64(0xFFFFFFFF)
+        hashed = _murmur_array(bits)
+    elif kind == "double":
+        values = column.to_numpy(dtype=np.float64, na_value=0.0)
+        values = np.where(values == 0, 0.0, np.where(np.isnan(values), np.nan, values))
+        hashed = _murmur_array(values.view(np.uint64))
+    else:
+        raise ValueError(f"hash() of a {kind}: not hashed as DuckDB does (integers, strings, booleans, doubles only)")
+    hashed[nulls] = np.uint64(_NULL_HASH)
+    return hashed
+
+
+def duckdb_hash_columns(kinds: Sequence[str], *columns: "pd.Series") -> "np.ndarray":
+    """duckdb_hash of each row of the columns at once (a Spark pandas UDF's batch): uint64s."""
+    import numpy as np
+
+    if len(kinds) != len(columns):
+        raise ValueError(f"hash(): {len(columns)} values but the types {', '.join(kinds)}")
+    if not columns:
+        raise ValueError("hash() of no values")
+    h = _hash_column(kinds[0], columns[0])
+    with np.errstate(over="ignore"):
+        for kind, column in zip(kinds[1:], columns[1:]):
+            h = ((h ^ (h >> np.uint64(32))) * np.uint64(_MUL)) ^ _hash_column(kind, column)
+    return h
+
 #: values whose hash the port must give as the installed DuckDB does (each kind, NULL, a negative INTEGER, strings
 #: around the 8- and 12-byte boundaries of DuckDB's inlined strings, a non-ASCII one): DuckDB's SQL, the Spark
 #: types comma-separated, the values
@@ -101,13 +158,16 @@ CHECKS: tuple[tuple[str, str, tuple[Any, ...]], ...] = (
 
 
 def check() -> None:
-    """Raise if the installed DuckDB hashes any of CHECKS otherwise than this port."""
+    """Raise if the installed DuckDB hashes any of CHECKS otherwise than this port (both its forms)."""
     import duckdb
+    import pandas as pd
 
     con = duckdb.connect()
     for sql, kinds, values in CHECKS:
         want = con.execute(f"select hash({sql})").fetchone()[0]
         got = duckdb_hash(kinds.split(","), *values)
+        if want == got:  # and the batch form, on the row as one-row columns
+            got = int(duckdb_hash_columns(kinds.split(","), *(pd.Series([v]) for v in values))[0])
         if want != got:
             raise RuntimeError(
                 f"DuckDB {duckdb.__version__} hashes ({sql}) to {want}, pylogmine's port to {got}: the perception "

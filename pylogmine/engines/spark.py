@@ -66,17 +66,28 @@ def new_session(master: str = "local[2]", memory: str = "3g", ansi: bool = True)
 
 
 def register_functions(spark: "SparkSession") -> None:
-    """The functions the Spark dialect calls that Spark lacks: DuckDB's hash() (a Python UDF; the port is checked
-    against the installed DuckDB first, so a DuckDB that hashes otherwise stops here)."""
+    """The functions the Spark dialect calls that Spark lacks: DuckDB's hash() (a pandas UDF: a batch of rows at a
+    time, in numpy; the port is checked against the installed DuckDB first, so a DuckDB that hashes otherwise stops
+    here)."""
     from decimal import Decimal
 
+    import pandas as pd
+    from pyspark.sql.functions import pandas_udf
     from pyspark.sql.types import DecimalType
 
     from ..dialects import SPARK_HASH
-    from .duckdb_hash import check, duckdb_hash
+    from .duckdb_hash import check, duckdb_hash_columns
 
     check()
-    spark.udf.register(SPARK_HASH, lambda kinds, *values: Decimal(duckdb_hash(kinds, *values)), DecimalType(20, 0))
+
+    def hashed(*columns):  # type: ignore[no-untyped-def]  # the first column: the values' type names, every row
+        kinds, values = columns[0], columns[1:]
+        hashes = duckdb_hash_columns(list(kinds.iloc[0]), *values) if len(kinds) else []
+        return pd.Series([Decimal(int(h)) for h in hashes], dtype=object)
+
+    # the hints pandas_udf reads as objects (this module's annotations are strings)
+    hashed.__annotations__ = {"columns": pd.Series, "return": pd.Series}
+    spark.udf.register(SPARK_HASH, pandas_udf(hashed, DecimalType(20, 0)))
 
 
 @dataclass(frozen=True)
