@@ -1,7 +1,8 @@
 """A generated league through the Spark runner beside DuckDB: seconds per match per stage, and whether the rows agree.
 
     nice python benchmarks/spark_league.py [--matches 16] [--cycles 6000] [--seed 0] [--view kick_dataset ...]
-                                           [--support-per-match 50] [--driver-memory 8g] [--workdir DIR]
+                                           [--support-per-match 50] [--driver-memory 8g] [--duckdb-memory 4GB]
+                                           [--workdir DIR]
 
 The league is the one benchmarks/league.py measures (`python -m pylogmine.synth`, 4 teams, seeded; the first N
 matches of a longer league are the league of N). Stages, each timed by the harness (wall and CPU seconds, the
@@ -45,6 +46,7 @@ def main() -> None:
                                                    f"{', '.join(DEFAULT_VIEWS)})")
     p.add_argument("--support-per-match", type=int, default=50, help="counting's sigma is this times N")
     p.add_argument("--driver-memory", default="8g")
+    p.add_argument("--duckdb-memory", default="4GB", help="DuckDB's memory limit for the chain (default: 4GB)")
     p.add_argument("--workdir", type=Path, help="keep the generated logs here (reused by a later run)")
     args = p.parse_args()
     if args.matches < 1:
@@ -73,7 +75,8 @@ def main() -> None:
         with pylogmine.open(db) as ws:
             build(ws.con, domain, plain=True)  # every relation a view: the chain below computes each from raw
         chain = [v.name for v in view_files.render_all(domain, args.view or list(DEFAULT_VIEWS))]
-        con = duckdb.connect(str(db))
+        # DuckDB's share of the machine while the JVM runs beside it (the chain's temp tables spill past it)
+        con = duckdb.connect(str(db), config={"memory_limit": args.duckdb_memory})
         per_view = duckdb_chain(run, con, domain, chain)
         with run.measure("DuckDB: export-parquet") as export:
             export_parquet(con, tmp_path / "parquet")
