@@ -7,9 +7,6 @@
     belief_context_oracle. #}
 {%- import 'macros/world_model.sql' as wm %}
 {%- import 'macros/floats.sql' as floats %}
-{%- macro known(o) -%}
-({{ o }}.team_known and {{ wm.column(domain, o, 'x') }} is not null)
-{%- endmacro %}
 with
 
 own_frame as not materialized (select * from {{ ref('own_frame') }}),
@@ -28,10 +25,10 @@ own as (
     left join player_type as t on t.log_id = o.log_id and t.id = o.player_type
 ),
 
-{{ wm.believed(domain, 'own_frame') }},
+{{ wm.believed(domain, 'own_frame', known_only=true, player_fields=['k', 'x', 'y']) }},
 
--- the believed players of each team whose team the agent knew and where it saw them, teammates nearest first (by
--- distance, x and y as compared: the same order on every engine)
+-- the believed players of each team (the lists hold only those whose team the agent knew and where it saw them),
+-- teammates nearest first (by distance, x and y as compared: the same order on every engine)
 believed_players as (
     select
         log_id,
@@ -48,16 +45,16 @@ believed_players as (
         ball,
         {%- for team in ['teammates', 'opponents'] %}
         {% if team == 'teammates' %}list_sort({% endif %}list_transform(
-            list_filter({{ team }}, lambda o: {{ known('o') }}),
+            {{ team }},
             lambda o: struct_pack(
                 {%- if team == 'teammates' %}
                 {%- for name in ['distance', 'x', 'y'] %}
-                by_{{ name }} := {% call floats.compared() %}{{ wm.column(domain, 'o', name) }}{% endcall %},
+                by_{{ name }} := {% call floats.compared() %}{{ wm.column(domain, 'o', name, player=true) }}{% endcall %},
                 {%- endfor %}
                 {%- endif %}
-                d := {{ wm.column(domain, 'o', 'distance') }},
-                x := {{ wm.column(domain, 'o', 'x') }},
-                y := {{ wm.column(domain, 'o', 'y') }}
+                d := {{ wm.column(domain, 'o', 'distance', player=true) }},
+                x := {{ wm.column(domain, 'o', 'x', player=true) }},
+                y := {{ wm.column(domain, 'o', 'y', player=true) }}
             )
         ){% if team == 'teammates' %}){% endif %} as {{ team }},
         {%- endfor %}

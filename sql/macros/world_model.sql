@@ -28,9 +28,10 @@
 
 {#- A column of world_model for the object `o` (a struct of a wm_latest list) at the key's show; the key's columns
     cycle, stopped, side, own_x, own_y, own_face (and ball_decay with dead reckoning) are in scope, so it serves in
-    a lambda over the list and on an unnested row alike. -#}
-{%- macro column(domain, o, name) -%}
-{%- set reckoned = domain.perception.world_model.ball_dead_reckoning %}
+    a lambda over the list and on an unnested row alike. With `player` the object is one of the lists' players
+    (never the ball), so the position and velocity are the sighting's and read no other field. -#}
+{%- macro column(domain, o, name, player=false) -%}
+{%- set reckoned = domain.perception.world_model.ball_dead_reckoning and not player %}
 {%- if name == 'object_kind' -%}
 (case when {{ o }}.k = 0 then 'ball' when {{ is_teammate(o) }} then 'teammate' else 'opponent' end)
 {%- elif name == 'object_side' -%}
@@ -57,24 +58,35 @@
 {%- elif name in ('vx', 'vy') and reckoned -%}
 (case when {{ o }}.k = 0 then {{ o }}.{{ name }} * power(ball_decay, cycle - {{ o }}.cycle) else {{ o }}.{{ name }} end)
 {%- elif name == 'speed' -%}
-sqrt({{ column(domain, o, 'vx') }} * {{ column(domain, o, 'vx') }} + {{ column(domain, o, 'vy') }} * {{ column(domain, o, 'vy') }})
+{%- set vx, vy = column(domain, o, 'vx', player), column(domain, o, 'vy', player) %}
+sqrt({{ vx }} * {{ vx }} + {{ vy }} * {{ vy }})
 {%- elif name == 'heading' -%}
-(case when {{ column(domain, o, 'vx') }} * {{ column(domain, o, 'vx') }} + {{ column(domain, o, 'vy') }} * {{ column(domain, o, 'vy') }} > 0 then
-    degrees(atan2({{ column(domain, o, 'vy') }}, {{ column(domain, o, 'vx') }}))
-    - 360 * floor((degrees(atan2({{ column(domain, o, 'vy') }}, {{ column(domain, o, 'vx') }})) + 180) / 360)
+{%- set vx, vy = column(domain, o, 'vx', player), column(domain, o, 'vy', player) %}
+(case when {{ vx }} * {{ vx }} + {{ vy }} * {{ vy }} > 0 then
+    degrees(atan2({{ vy }}, {{ vx }}))
+    - 360 * floor((degrees(atan2({{ vy }}, {{ vx }})) + 180) / 360)
 end)
 {%- elif name == 'distance' -%}
-sqrt(power({{ column(domain, o, 'x') }} - own_x, 2) + power({{ column(domain, o, 'y') }} - own_y, 2))
+sqrt(power({{ column(domain, o, 'x', player) }} - own_x, 2) + power({{ column(domain, o, 'y', player) }} - own_y, 2))
 {%- elif name == 'direction' -%}
-(degrees(atan2({{ column(domain, o, 'y') }} - own_y, {{ column(domain, o, 'x') }} - own_x)) - own_face
-    - 360 * floor((degrees(atan2({{ column(domain, o, 'y') }} - own_y, {{ column(domain, o, 'x') }} - own_x)) - own_face + 180) / 360))
+{%- set x, y = column(domain, o, 'x', player), column(domain, o, 'y', player) %}
+(degrees(atan2({{ y }} - own_y, {{ x }} - own_x)) - own_face
+    - 360 * floor((degrees(atan2({{ y }} - own_y, {{ x }} - own_x)) - own_face + 180) / 360))
 {%- else -%}
 {{ o }}.{{ name }}
 {%- endif -%}
 {%- endmacro %}
 
-{%- macro believed(domain, keys, every_show=true) -%}
+{#- the sighting of a wm_snapshot row as a struct of the fields `names` -#}
+{%- macro sighting_struct(names) -%}
+struct_pack({% for name in names %}{{ name }} := {{ name }}{{ ', ' if not loop.last }}{% endfor %})
+{%- endmacro %}
+
+{%- macro believed(domain, keys, every_show=true, known_only=false, player_fields=none) -%}
 {%- set wm = domain.perception.world_model %}
+{%- set all_fields = ['k', 'cycle', 'stopped', 'distance', 'x', 'y', 'vx', 'vy', 'team_known', 'unum_known'] %}
+{%- set player_fields = player_fields or all_fields %}
+
 -- the ball and player sightings, each object numbered k and each show as one number
 wm_sight as (
     select
@@ -87,11 +99,11 @@ wm_sight as (
         stopped,
         cast(cycle as bigint) * 1000000 + stopped as show_key,
         case when object_kind = 'ball' then 0 when object_side = 'l' then object_unum else 32 + object_unum end as k,
-        reported_distance,
-        seen_x,
-        seen_y,
-        seen_vx,
-        seen_vy,
+        reported_distance as distance,
+        seen_x as x,
+        seen_y as y,
+        seen_vx as vx,
+        seen_vy as vy,
         team_known,
         unum_known,
     from sighting
@@ -122,32 +134,28 @@ wm_snapshot as (
         observer_side,
         observer_unum,
         unnest(range(visual_no, next_visual_no)) as j,
-        struct_pack(
-            k := k,
-            cycle := cycle,
-            stopped := stopped,
-            distance := reported_distance,
-            x := seen_x,
-            y := seen_y,
-            vx := seen_vx,
-            vy := seen_vy,
-            team_known := team_known,
-            unum_known := unum_known
-        ) as sighting,
+        {%- for name in all_fields %}
+        {{ name }},
+        {%- endfor %}
     from wm_sight
 ),
 
--- the snapshots, the ball apart and the players by team; `remembered` has bit k for each player in them
+-- the snapshots, the ball apart and the players by team (as structs of the fields a caller reads; with known_only
+-- only those whose team it knew and where it saw them); `remembered` has bit k for each player in them
 wm_snapshots as (
     select
         log_id,
         observer_side,
         observer_unum,
         j,
-        any_value(case when sighting.k = 0 then sighting end) as ball,  -- NULLs skipped: the one ball sighting
-        list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) = (observer_side = 'r')) as teammates,
-        list(sighting) filter (where sighting.k > 0 and (sighting.k >= 32) <> (observer_side = 'r')) as opponents,
-        bit_or(1::bigint << sighting.k) as remembered,
+        any_value(case when k = 0 then {{ sighting_struct(all_fields) }} end) as ball,  -- NULLs skipped: the one ball sighting
+        {%- for team in ['teammates', 'opponents'] %}
+        list({{ sighting_struct(player_fields) }}) filter (
+            where k > 0 and (k >= 32) {% if team == 'teammates' %}={% else %}<>{% endif %} (observer_side = 'r')
+            {%- if known_only %} and team_known and x is not null{% endif %}
+        ) as {{ team }},
+        {%- endfor %}
+        bit_or(1::bigint << k) as remembered,
     from wm_snapshot
     {%- if not every_show %}
     semi join (select distinct log_id, side as observer_side, unum as observer_unum, j from wm_at) as needed
