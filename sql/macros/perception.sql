@@ -128,6 +128,10 @@ lengths as (
         case when type_lengths then coalesce(ball_vel_far_length, unum_far_default) else unum_far_default end as ball_vel_far,
         case when type_lengths then coalesce(ball_vel_too_far_length, unum_too_far_default) else unum_too_far_default end as ball_vel_too_far,
         not type_lengths and team_always_known as team_always_known_now,
+        -- the focus point (protocol 18+, when the rcg gives a non-zero one), else the observer itself
+        protocol >= {{ p.player_type_lengths_from }} and focus_dist > 0 as focused,
+        observer_x + focus_dist * cos(radians(face_global + focus_dir)) as focus_x,
+        observer_y + focus_dist * sin(radians(face_global + focus_dir)) as focus_y,
     from fade as f
 ),
 
@@ -227,10 +231,9 @@ pairs as (
         o.observer_y,
         o.observer_vx,
         o.observer_vy,
-        -- the focus point (protocol 18+, when the rcg gives a non-zero one), else the observer itself
-        o.protocol >= {{ p.player_type_lengths_from }} and o.focus_dist > 0 as focused,
-        o.observer_x + o.focus_dist * cos(radians(o.face_global + o.focus_dir)) as focus_x,
-        o.observer_y + o.focus_dist * sin(radians(o.face_global + o.focus_dir)) as focus_y,
+        o.focused,
+        o.focus_x,
+        o.focus_y,
         o.visual,
         {%- if visual_only %}
         o.visual_no,
@@ -267,14 +270,24 @@ geometry as (
     from pairs
 ),
 
-sensed as (
+cone as (
     select
         *,
         raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0) as direction,
         abs(raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0)) < view_width / 2.0 as in_cone,  -- strictly inside, as the server tests it
+    from geometry
+),
+
+-- (visual_only: the pairs that can be seen only, `seen` of drawn below, before the costly logarithms)
+sensed as (
+    select
+        *,
         exp(round_even(ln(distance + {{ p.eps }}) / quantize_step, 0) * quantize_step) as log_quantised,
         exp(round_even(ln(focus_distance + {{ p.eps }}) / quantize_step, 0) * quantize_step) as focus_log_quantised,
-    from geometry
+    from cone
+    {%- if visual_only %}
+    where in_cone and distance < max_observation or distance <= {{ p.visible_distance }}
+    {%- endif %}
 ),
 
 -- the distance the server computes (and reports in high quality) and the identity it draws on it
