@@ -42,29 +42,49 @@ commands as (
     where a.sender = 'player'
 ),
 
-with_decision_show as (
+-- the show each logged step decides on and the one it is executed into, once per step (a few thousand) rather
+-- than once per command
+steps as (
+    select distinct log_id, command_key,
+    from commands
+),
+
+step_shows as (
     select
-        c.*,
+        c.log_id,
+        c.command_key,
         s.show_no as decided_show_no,
         s.cycle as decided_cycle,
         s.stopped as decided_stopped,
-    from commands as c
+    from steps as c
     asof left join shows as s
         on c.log_id = s.log_id and c.command_key >= s.show_key
 ),
 
-with_execution_show as (
+step_execution as (
     select
         d.*,
         n.cycle as exec_cycle,
         n.stopped as exec_stopped,
-        row_number() over (
-            partition by d.log_id, d.side, d.unum, d.decided_show_no, d.action
-            order by d.line_no, d.cmd_index
-        ) as nth_of_kind,
-    from with_decision_show as d
+    from step_shows as d
     left join shows as n
         on n.log_id = d.log_id and n.show_no = coalesce(d.decided_show_no + 1, 0)
+),
+
+with_execution_show as (
+    select
+        c.*,
+        d.decided_cycle,
+        d.decided_stopped,
+        d.exec_cycle,
+        d.exec_stopped,
+        row_number() over (
+            partition by c.log_id, c.side, c.unum, d.decided_show_no, c.action
+            order by c.line_no, c.cmd_index
+        ) as nth_of_kind,
+    from commands as c
+    inner join step_execution as d
+        on d.log_id = c.log_id and d.command_key = c.command_key
 ),
 
 final as (
