@@ -131,11 +131,33 @@ segmented as (
     left join log_with_referee as h on h.log_id = c.log_id
 ),
 
+-- the complete commands (every parameter without a default given), numbered in their sequence before any label
+-- is made: the window then sorts numbers, not lists of labels
+valued as (
+    select
+        *,
+        {% if s.n_slots > 0 %}{{ value_of(0) }}{% else %}null::double{% endif %} as v1,
+        {% if s.n_slots > 1 %}{{ value_of(1) }}{% else %}null::double{% endif %} as v2,
+    from segmented
+),
+
+sequenced as (
+    select
+        *,
+        row_number() over (
+            partition by log_id, side, unum, segment_id order by line_no, cmd_index
+        ) as seq_no,
+        count(*) over (partition by log_id, side, unum, segment_id) as sequence_length,
+    from valued
+    where (n_params < 1 or v1 is not null)
+        and (n_params < 2 or v2 is not null)
+),
+
 first_value as (
     select
         *,
-        {% if s.n_slots > 0 %}{{ value_of(0) }}{% else %}null::double{% endif %} as v,
-    from segmented
+        v1 as v,
+    from sequenced
 ),
 
 first_binned as (
@@ -148,7 +170,6 @@ first_binned as (
 first_labelled as (
     select
         * exclude (v, b),
-        v as v1,
         {% if s.n_slots > 0 %}{{ levels_of(0) }}{% else %}null::varchar[]{% endif %} as p1_levels,
     from first_binned
 ),
@@ -156,7 +177,7 @@ first_labelled as (
 second_value as (
     select
         *,
-        {% if s.n_slots > 1 %}{{ value_of(1) }}{% else %}null::double{% endif %} as v,
+        v2 as v,
     from first_labelled
 ),
 
@@ -170,16 +191,8 @@ second_binned as (
 second_labelled as (
     select
         * exclude (v, b),
-        v as v2,
         {% if s.n_slots > 1 %}{{ levels_of(1) }}{% else %}null::varchar[]{% endif %} as p2_levels,
     from second_binned
-),
-
-complete as (
-    select *
-    from second_labelled
-    where (n_params < 1 or v1 is not null)
-        and (n_params < 2 or v2 is not null)
 ),
 
 final as (
@@ -189,10 +202,8 @@ final as (
         side,
         unum,
         segment_id,
-        row_number() over (
-            partition by log_id, side, unum, segment_id order by line_no, cmd_index
-        ) as seq_no,
-        count(*) over (partition by log_id, side, unum, segment_id) as sequence_length,
+        seq_no,
+        sequence_length,
         line_no,
         cmd_index,
         cycle,
@@ -203,7 +214,7 @@ final as (
         {{ symbols.symbol(s.separator, 1, 1) }} as symbol,
         p1_levels,
         p2_levels,
-    from complete
+    from second_labelled
 )
 
 select * from final
