@@ -324,7 +324,9 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
             try:
                 if kind == "table":
                     empty = _inline(built, view, "")
-                    con.execute(f"create table {view.qualified} as select * from ({empty}) limit 0")
+                    # `where false`, not `limit 0`: the optimizer drops the whole plan at once instead of
+                    # optimizing every CTE of it first (a third of a second for a dataset's chain)
+                    con.execute(f"create table {view.qualified} as select * from ({empty}) where false")
                     con.execute("delete from built_log where name = ?", [view.name])
                 else:
                     con.execute(_statement(view))
