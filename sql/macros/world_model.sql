@@ -11,7 +11,10 @@
     the last sighting, distance (the reported one), x, y, vx, vy, team_known, unum_known as then; `ball` NULL when it
     has not seen it); `wm.column(domain, 'o', name)` is the world_model column `name` of such an object `o` at the
     key's show (seen, age, dead reckoning, distance and direction from the observer's position and face there), in a
-    lambda over a list or on an unnested row alike.
+    lambda over a list or on an unnested row alike. A caller that reads less says so, and the snapshots carry only
+    that (their list aggregate is most of the cost): `known_only=true` keeps in the lists only the players whose
+    team the observer knew and where it saw them (team_known, x not NULL), `player_fields` lists the player
+    structs' fields (k, the bit of the mask, among them).
 
     How: what an observer remembers only changes at a show where it saw something, so the lists are made at those
     shows only (wm_snapshot: every sighting, ball or player, repeated at each such show of the observer until it sees
@@ -127,7 +130,8 @@ wm_at as (
         and cast(k.cycle as bigint) * 1000000 + k.stopped >= h.show_key
 ),
 
--- at each show j of an observer that a key needs: every object it has seen, as last seen
+-- at each show j of an observer that a key needs: every object it has seen, as last seen (with known_only the
+-- players whose team it knew and where it saw them only)
 wm_snapshot as (
     select
         log_id,
@@ -138,10 +142,13 @@ wm_snapshot as (
         {{ name }},
         {%- endfor %}
     from wm_sight
+    {%- if known_only %}
+    where k = 0 or (team_known and x is not null)
+    {%- endif %}
 ),
 
--- the snapshots, the ball apart and the players by team (as structs of the fields a caller reads; with known_only
--- only those whose team it knew and where it saw them); `remembered` has bit k for each player in them
+-- the snapshots, the ball apart and the players by team (as structs of the fields a caller reads); `remembered` has
+-- bit k for each player in them
 wm_snapshots as (
     select
         log_id,
@@ -152,7 +159,6 @@ wm_snapshots as (
         {%- for team in ['teammates', 'opponents'] %}
         list({{ sighting_struct(player_fields) }}) filter (
             where k > 0 and (k >= 32) {% if team == 'teammates' %}={% else %}<>{% endif %} (observer_side = 'r')
-            {%- if known_only %} and team_known and x is not null{% endif %}
         ) as {{ team }},
         {%- endfor %}
         bit_or(1::bigint << k) as remembered,
