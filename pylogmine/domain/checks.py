@@ -42,7 +42,7 @@ _FLAG = re.compile(r"^[A-Za-z0-9_]+$")
 #: slots per side the agent views have (their SQL grows with it: 3000 rendered 7 MB in a minute), so it is bounded.
 MAX_PLAYERS_PER_SIDE = 11
 #: perception.see.doubling_levels: the send counter's scan handles 2^levels steps per player, one window pass and
-#: two CTEs per level. 24 covers 2^24 ticks of 37.5 ms (a week of play); a match has fewer than 2^15.
+#: two CTEs per two levels. 24 covers 2^24 ticks of 37.5 ms (a week of play); a match has fewer than 2^15.
 MAX_DOUBLING_LEVELS = 24
 #: the send counter's values are 3-bit digits (0..7), so an interval (steps or ticks per visual) is at most 8
 MAX_SEND_INTERVAL = 8

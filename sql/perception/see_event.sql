@@ -18,11 +18,17 @@
     next step; the rcg's (v QUALITY WIDTH) of a show is the view in force when that show's visual is sent, and the
     rcl's change_view gives it where there is no show. In synch_see mode a change to low quality is refused.
     The counter is a scan over each player's steps; the per-step update is a map of the 8 counter values (encoded
-    as 8 digits of 3 bits) and the scan composes those maps by doubling (lag by 1, 2, 4, ... steps), so it is
-    see.doubling_levels window passes for any match of fewer than 2^doubling_levels steps. #}
+    as 8 digits of 3 bits) and the scan composes those maps by blocks of four (lag by 1, 2, 3 steps, then by 4, 8,
+    12, ...: three lags of one window sort a pass), so it is ceil(see.doubling_levels / 2) window passes for any
+    match of fewer than 2^doubling_levels steps (four blocks a pass took fewer CPU seconds than two or eight). #}
 {%- set p = domain.perception %}
 {%- set see = p.see %}
 {%- set levels = see.doubling_levels %}
+{#- each pass composes `radix` blocks (one window sort for their radix - 1 lags), so ceil(levels / log2(radix))
+    passes cover radix^passes >= 2^levels steps #}
+{%- set radix_bits = 2 %}
+{%- set radix = 2 ** radix_bits %}
+{%- set passes = (levels + radix_bits - 1) // radix_bits %}
 {%- macro tick(c) -%}
 (case when {{ c }} + 1 >= send_interval then 0 else {{ c }} + 1 end)
 {%- endmacro %}
@@ -31,6 +37,11 @@
 {%- endmacro %}
 {%- macro digit(m, s) -%}
 (({{ m }} >> (3 * {{ s }})) & 7)
+{%- endmacro %}
+{#- where counter value s goes in the blocks before this one: the maps e_n (the earliest), ..., e_k applied in
+    turn (composed(1, n, s): all n of them) -#}
+{%- macro composed(k, n, s) -%}
+{%- if k == n %}{{ digit('e' ~ n, s) }}{% else %}{{ digit('e' ~ k, composed(k + 1, n, s)) }}{% endif -%}
 {%- endmacro %}
 with
 
@@ -251,25 +262,35 @@ mapped as (
     from intervals
 ),
 
--- the maps alone, for the doubling passes (each window pass reads these narrow rows only)
+-- the maps alone, for the scan's passes (each window pass reads these narrow rows only)
 maps_0 as (
     select log_id, side, unum, step_no, m,
     from mapped
 ),
-{%- for j in range(levels) %}
+{%- for j in range(passes) %}
 
--- the composed map of the last 2^{{ j + 1 }} steps: this block's map after the one 2^{{ j }} steps earlier
+-- the composed map of the last {{ radix }}^{{ j + 1 }} steps: this block's map after the {{ radix - 1 }} blocks of
+-- {{ radix }}^{{ j }} steps before it (e1 the latest; NULL before the player's first step), one sort for them all
 lagged_{{ j }} as (
-    select *, lag(m, {{ 2 ** j }}) over (partition by log_id, side, unum order by step_no) as earlier,
+    select
+        *,
+        {%- for n in range(1, radix) %}
+        lag(m, {{ n * radix ** j }}) over w as e{{ n }},
+        {%- endfor %}
     from maps_{{ j }}
+    window w as (partition by log_id, side, unum order by step_no)
 ),
 
 maps_{{ j + 1 }} as (
     select
-        * exclude (earlier, m),
-        case when earlier is null then m else
+        * exclude ({% for n in range(1, radix) %}e{{ n }}, {% endfor %}m),
+        case
+            when e1 is null then m
+            {%- for n in range(1, radix) %}
+            {% if n < radix - 1 %}when e{{ n + 1 }} is null then{% else %}else{% endif %}
             {%- for s in range(8) %}
-            ({{ digit('m', digit('earlier', s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
+                ({{ digit('m', composed(1, n, s)) }} << {{ 3 * s }}){% if not loop.last %} +{% endif %}
+            {%- endfor %}
             {%- endfor %}
         end as m,
     from lagged_{{ j }}
@@ -284,7 +305,7 @@ before as (
         unum,
         step_no,
         coalesce(lag(m & 7) over (partition by log_id, side, unum order by step_no), 0) as before,
-    from maps_{{ levels }}
+    from maps_{{ passes }}
 ),
 
 counters as (
