@@ -79,3 +79,23 @@ def test_predicate_types_and_ranges(features_con: duckdb.DuckDBPyConnection) -> 
         """
     ).fetchone()
     assert bad[:4] == (0, 0, 0, 0) and bad[4] > 0
+
+
+def test_boolean_predicates_compare_their_operands_rounded_to_a_nanometre() -> None:
+    """A ball at the kickable distance but for the last bits of sin and cos (which differ between DuckDB and Spark)
+    is kickable on every engine: a boolean belief compares its numbers rounded to 1e-9; text and float beliefs are
+    as written."""
+    from pylogmine.domain.expressions import compile_expression
+
+    columns = {"x", "y", "ball_x", "ball_y", "kickable_area", "side"}
+    kickable = compile_expression("dist(x, y, ball_x, ball_y) <= kickable_area", columns, "test", compared=True)
+    con = duckdb.connect()
+    for offset, want in ((0.0, True), (1e-12, True), (-1e-12, True), (1e-6, False)):
+        got = con.execute(f"select {kickable} from (select 3.0 as x, -2.0 as y, 3.0 + 1.085 + ? as ball_x, "
+                          "-2.0 as ball_y, 1.085 as kickable_area)", [offset]).fetchone()[0]
+        assert got is want, offset
+    assert str(compile_expression("side = 'l'", columns, "test", compared=True)) == "side = 'l'"
+    assert "round(" not in str(compile_expression("ball_x > 0", columns, "test"))
+    beliefs = {b.name: b for b in load_domain().compiled.beliefs}
+    assert "round(" in str(beliefs["ball_kickable"].sql)
+    assert "round(" not in str(beliefs["opp_goal_mid_dist"].sql)

@@ -172,7 +172,8 @@ def compile_world(domain: Mapping[str, Any], path: Path) -> Compiled:
         description = entry.get("description")
         if not isinstance(description, str) or not description.strip():
             raise DomainError(f"{where}: a description is required")
-        beliefs.append(Belief(name, kind, description, compile_expression(entry.get("expr"), belief_columns, where)))
+        beliefs.append(Belief(name, kind, description,
+                              compile_expression(entry.get("expr"), belief_columns, where, compared=kind == "bool")))
 
     agent_view = domain.get("agent_view", {})
     perception_columns = columns_for("agent_view")

@@ -81,11 +81,37 @@ def _expand_macros(tree: exp.Expression) -> exp.Expression:
     return tree.transform(replace)
 
 
-def compile_expression(expression: Any, columns: Iterable[str], where: str) -> Sql:
+#: the comparisons a predicate's operands are rounded for
+_COMPARISONS = (exp.GT, exp.GTE, exp.LT, exp.LTE, exp.EQ, exp.NEQ)
+#: the digits operands are rounded to (sql/macros/floats.sql's `compared`: 1e-9)
+COMPARED_DIGITS = 9
+
+
+def _rounded_comparisons(tree: exp.Expression) -> exp.Expression:
+    """Each comparison of numbers with both operands rounded to 1e-9, as sql/macros/floats.sql compares: a ball seen
+    at the kickable distance, or a player on the offside line, is then on the same side of it on every engine
+    (positions from sin and cos differ in their last bits between DuckDB and Spark). A comparison with a text
+    literal (`side = 'l'`) is left as written."""
+
+    def rounded(node: exp.Expression) -> exp.Expression:
+        if isinstance(node, _COMPARISONS) and not any(
+            isinstance(side, exp.Literal) and side.is_string for side in (node.left, node.right)
+        ):
+            for key in ("this", "expression"):
+                operand = node.args[key]
+                if not isinstance(operand, exp.Literal):  # a number as written is its own rounding
+                    node.set(key, exp.Round(this=operand.copy(), decimals=exp.Literal.number(COMPARED_DIGITS)))
+        return node
+
+    return tree.transform(rounded)
+
+
+def compile_expression(expression: Any, columns: Iterable[str], where: str, compared: bool = False) -> Sql:
     """Check one domain expression and return it as DuckDB SQL with the helpers expanded.
 
     `columns` are the names the consuming view provides; `where` names the file and entry for the error message.
-    Numbers pass through as literals, so a landmark may be written as 52.5 or as "goal_width / 2".
+    Numbers pass through as literals, so a landmark may be written as 52.5 or as "goal_width / 2". With `compared`
+    every comparison of numbers reads its operands rounded to 1e-9 (a boolean belief predicate: _rounded_comparisons).
     """
     if isinstance(expression, bool):
         return Sql("true" if expression else "false")
@@ -96,7 +122,7 @@ def compile_expression(expression: Any, columns: Iterable[str], where: str) -> S
     if not isinstance(expression, str) or not expression.strip():
         raise DomainError(f"{where}: expected a SQL expression (a string), got {expression!r}")
     try:
-        return _compiled(expression, frozenset(columns))
+        return _compiled(expression, frozenset(columns), compared)
     except _Refusal as refusal:
         raise DomainError(f"{where}: {' '.join(str(refusal).split())}") from None
 
@@ -106,7 +132,7 @@ class _Refusal(Exception):
 
 
 @lru_cache(maxsize=4096)
-def _compiled(expression: str, known: frozenset[str]) -> Sql:
+def _compiled(expression: str, known: frozenset[str], compared: bool = False) -> Sql:
     """The checked, expanded SQL of one expression over the columns `known` (cached: a domain file is often read
     again in one process, and the checks are pure)."""
     try:
@@ -148,4 +174,7 @@ def _compiled(expression: str, known: frozenset[str]) -> Sql:
             raise _Refusal(
                 f"{type(node).__name__} ({node.sql()!r}) is not a plain scalar expression"
             )
-    return Sql(_expand_macros(tree).sql(dialect="duckdb", normalize_functions="lower"))
+    tree = _expand_macros(tree)
+    if compared:
+        tree = _rounded_comparisons(tree)
+    return Sql(tree.sql(dialect="duckdb", normalize_functions="lower"))
