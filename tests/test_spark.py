@@ -151,18 +151,23 @@ def test_view_on_spark_gives_duckdbs_rows(view: str, spark_chain, short_match_db
 
 
 @pytest.mark.spark
-@pytest.mark.parametrize("params", [
-    MiningParams(3, 1, 3),
-    MiningParams(3, 0, 4, occurrences=True, closed=True),
-    MiningParams(3, 0, 5, closed=True),
-], ids=["gap1-len3", "occurrences-closed", "text-keys-len5"])
-def test_counting_on_spark_gives_duckdbs_patterns(params: MiningParams, spark, short_match_db: Path,
-                                                  tmp_path: Path) -> None:
-    """The apriori's SQL on Spark finds DuckDB's patterns with DuckDB's supports, on the short match's sequences."""
+@pytest.mark.parametrize("params, text", [
+    (MiningParams(3, 1, 3), False),
+    (MiningParams(3, 0, 4, occurrences=True, closed=True), False),
+    (MiningParams(3, 0, 4, closed=True), True),
+], ids=["gap1-len3", "occurrences-closed", "text-keys"])
+def test_counting_on_spark_gives_duckdbs_patterns(params: MiningParams, text: bool, spark, short_match_db: Path,
+                                                  tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The apriori's SQL on Spark finds DuckDB's patterns with DuckDB's supports, on the short match's sequences;
+    with `text`, Spark writes every key as text (what it does past 63 bits: the short match's 868 nodes would need
+    lambda 7 for that, minutes of Spark)."""
     import pylogmine
-    from pylogmine.engines.spark_counting import count_on_spark
+    from pylogmine.engines.spark_counting import SparkPatternCounter, count_on_spark
     from pylogmine.sequences.counting import PatternCounter
     from pylogmine.sequences.from_database import load_input
+
+    if text:
+        monkeypatch.setattr(SparkPatternCounter, "key_types", ())
 
     copy = tmp_path / "short.duckdb"
     shutil.copy(short_match_db, copy)
@@ -177,12 +182,8 @@ def test_counting_on_spark_gives_duckdbs_patterns(params: MiningParams, spark, s
     assert (stats.n_sequences, stats.frequent_items) == (duck.n_sequences, duck.frequent_items)
     assert sorted(got) == sorted(want)
     assert len(want) > 100 and {length for _, length, _ in want} >= {2, 3}
-    # 5,077 nodes take 13 bits an item: five items (65 bits) pass Spark's BIGINT and are counted as text keys,
-    # which DuckDB packs into its 128-bit integer
-    assert (local.key_type, counter.key_type) == (("varchar", "uhugeint") if params.max_len == 5 else
-                                                  ("bigint", "ubigint"))
-    if params.max_len == 5:
-        assert stats.patterns_by_length.get(5, 0) > 0
+    # DuckDB decodes Spark's keys in their own form: text, or its own integer of the same item width
+    assert (local.key_type, counter.key_type) == ("varchar" if text else "ubigint", "ubigint")
 
 
 def test_parity_pairs_values_a_rounding_step_apart_and_counts_the_rest(tmp_path: Path) -> None:

@@ -233,7 +233,6 @@ class PatternCounter:
         return f"(({key} & ~({self._lit(self.item_mask)} << {shift})) | ({item} << {shift}))"
 
     # -- SQL fragments: payload ----------------------------------------------------------------------------------
-
     def _payload(self) -> tuple[str, str]:
         """(columns carried per row, their aggregate), for the support and the occurrence count."""
         if self.params.occurrences:
