@@ -99,3 +99,23 @@ def test_boolean_predicates_compare_their_operands_rounded_to_a_nanometre() -> N
     beliefs = {b.name: b for b in load_domain().compiled.beliefs}
     assert "round(" in str(beliefs["ball_kickable"].sql)
     assert "round(" not in str(beliefs["opp_goal_mid_dist"].sql)
+
+
+def test_an_angle_a_last_bit_below_180_wraps_as_180_does() -> None:
+    """A ball straight behind, seen a last bit to one side (sin and cos differ there between engines), is at about
+    -180 degrees either way, never 360 apart; angles away from the seam are as computed."""
+    from pylogmine.domain.expressions import compile_expression
+
+    columns = {"x", "y", "ball_x", "ball_y", "body"}
+    angle = compile_expression("angle_to(x, y, ball_x, ball_y, body)", columns, "test")
+    wrapped = compile_expression("wrap180(body)", columns, "test")
+    con = duckdb.connect()
+
+    def at(ball_y: float, body: float = 0.0) -> tuple[float, float]:
+        return con.execute(f"select {angle}, {wrapped} from (select 0.0 as x, 0.0 as y, -1.0 as ball_x, "
+                           "? as ball_y, ? as body)", [ball_y, body]).fetchone()
+
+    for side in (1e-17, -1e-17, 0.0):
+        assert at(side)[0] == pytest.approx(-180.0, abs=1e-12)
+    assert at(0.0, 180.0 - 1e-13)[1] == pytest.approx(-180.0, abs=1e-12)
+    assert at(-1.0)[0] == pytest.approx(-135.0) and at(0.0, 179.5)[1] == 179.5

@@ -42,14 +42,16 @@ _ALLOWED_NODES: tuple[type[exp.Expression], ...] = (
     exp.Tuple,
 )
 
-#: Helpers expanded into plain SQL: name -> (arity, template over {0}, {1}, ...).
+#: Helpers expanded into plain SQL: name -> (arity, template over {0}, {1}, ...). An angle is wrapped into
+#: [-180, 180) by its value rounded to 1e-9 (sql/macros/floats.sql's `compared`): a direction computed from sin
+#: and cos a last bit below 180 on one engine and on it on the other wraps alike, to about -180, not 360 apart.
 MACROS: dict[str, tuple[int, str]] = {
-    "wrap180": (1, "({0}) - 360.0 * floor((({0}) + 180.0) / 360.0)"),
+    "wrap180": (1, "({0}) - 360.0 * floor((round({0}, 9) + 180.0) / 360.0)"),
     "dist": (4, "sqrt(power(({2}) - ({0}), 2) + power(({3}) - ({1}), 2))"),
     "angle_to": (
         5,
         "(degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4}))"
-        " - 360.0 * floor(((degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4})) + 180.0) / 360.0)",
+        " - 360.0 * floor((round(degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4}), 9) + 180.0) / 360.0)",
     ),
 }
 
