@@ -42,17 +42,17 @@ _ALLOWED_NODES: tuple[type[exp.Expression], ...] = (
     exp.Tuple,
 )
 
-#: Helpers expanded into plain SQL: name -> (arity, template over {0}, {1}, ...). An angle is wrapped into
-#: [-180, 180) by its value rounded to 1e-9 (sql/macros/floats.sql's `compared`): a direction computed from sin
-#: and cos a last bit below 180 on one engine and on it on the other wraps alike, to about -180, not 360 apart.
+#: the digits a number is compared to (sql/macros/floats.sql's `compared`: 1e-9)
+COMPARED_DIGITS = 9
+#: an angle wrapped into [-180, 180) by its value rounded to COMPARED_DIGITS: a direction computed from sin and cos
+#: a last bit below 180 on one engine and on it on the other wraps alike, to about -180, not 360 apart
+_WRAP180 = f"({{0}}) - 360.0 * floor((round({{0}}, {COMPARED_DIGITS}) + 180.0) / 360.0)"
+
+#: Helpers expanded into plain SQL: name -> (arity, template over {0}, {1}, ...).
 MACROS: dict[str, tuple[int, str]] = {
-    "wrap180": (1, "({0}) - 360.0 * floor((round({0}, 9) + 180.0) / 360.0)"),
+    "wrap180": (1, _WRAP180),
     "dist": (4, "sqrt(power(({2}) - ({0}), 2) + power(({3}) - ({1}), 2))"),
-    "angle_to": (
-        5,
-        "(degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4}))"
-        " - 360.0 * floor((round(degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4}), 9) + 180.0) / 360.0)",
-    ),
+    "angle_to": (5, _WRAP180.replace("{0}", "degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4})")),
 }
 
 #: What a name from the domain file (a belief, a label, an action, a scale) must look like: it becomes a column or
@@ -85,8 +85,6 @@ def _expand_macros(tree: exp.Expression) -> exp.Expression:
 
 #: the comparisons a predicate's operands are rounded for
 _COMPARISONS = (exp.GT, exp.GTE, exp.LT, exp.LTE, exp.EQ, exp.NEQ)
-#: the digits operands are rounded to (sql/macros/floats.sql's `compared`: 1e-9)
-COMPARED_DIGITS = 9
 
 
 def _rounded_comparisons(tree: exp.Expression) -> exp.Expression:

@@ -90,7 +90,6 @@ def duckdb_hash(kinds: Sequence[str], *values: Any) -> int:
     return h
 
 
-
 def _murmur_array(x: "np.ndarray") -> "np.ndarray":
     import numpy as np
 
@@ -142,6 +141,7 @@ def duckdb_hash_columns(kinds: Sequence[str], *columns: "pd.Series") -> "np.ndar
         for kind, column in zip(kinds[1:], columns[1:]):
             h = ((h ^ (h >> np.uint64(32))) * np.uint64(_MUL)) ^ _hash_column(kind, column)
     return h
+
 
 #: values whose hash the port must give as the installed DuckDB does (each kind, NULL, a negative INTEGER, strings
 #: around the 8- and 12-byte boundaries of DuckDB's inlined strings, a non-ASCII one): DuckDB's SQL, the Spark
