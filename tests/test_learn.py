@@ -293,6 +293,27 @@ def test_worker_pool_and_shared_fits_change_no_number(frame, config):
         inline.goal_classifiers[1]["cross_fitted"]
 
 
+def test_worker_pool_run_until_returns_once_the_queue_is_handed_out():
+    """`run(until=...)` hands the caller back control when the last queued job has gone to a worker, not when
+    it ends: the flow prepares the next team while the last fits run. A later `run()` waits for the rest."""
+    import time
+
+    from pylogmine.learn.pool import WorkerPool
+
+    ended: list[float] = []
+    with WorkerPool(2) as pool:
+        pool.start()
+        for _ in range(3):
+            pool.submit(time.sleep, 1.0, done=lambda _none: ended.append(time.perf_counter()))
+        asked: list[bool] = []
+        pool.run(until=lambda: asked.append(True) or True)
+        returned = time.perf_counter()
+        assert asked and not pool._queue and pool.busy  # the third sleep is running
+        assert len(ended) <= 2
+        pool.run()
+    assert len(ended) == 3 and ended[-1] > returned and not pool.busy
+
+
 def test_pipeline_rejects_missing_inputs(frame, config):
     spec = config.action("kick")
     pipeline = FeaturePipeline(spec, spec.tasks[0], "S+B+FF-Perfect", config)

@@ -77,14 +77,16 @@ def test_a_team_read_from_its_matches_is_the_team_read_at_once(built_league: Pat
     assert queries == [[log] for log in logs] * 3  # one match per query
 
 
-def test_team_by_team_gives_the_records_of_every_team_at_once(league: Path) -> None:
-    """run_learning (one team at a time) and evaluate_groups on every team's datasets in one pool (the way the
-    flow ran before) write the same records: same scores, sizes and order, goal classifiers included. (The whole
+@pytest.mark.parametrize("workers", [0, 2])
+def test_team_by_team_gives_the_records_of_every_team_at_once(league: Path, workers: int) -> None:
+    """run_learning (one team after the other; with workers, the next team's jobs join the pool while the last
+    fits of the one before run) and evaluate_groups on every team's datasets in one pool (the way the flow ran
+    before) write the same records: same scores, sizes and order, goal classifiers included. (The whole
     results.json of a run with clustering and execution states, and param_cluster, were compared byte for byte
     against the flow before this change when it was made.)"""
     with pylogmine.open(league) as ws:
         result = run_learning(ws.con, ws.domain, ["kick"], feature_sets=SETS, models=MODELS, roles=ROLES,
-                              seed=7, workers=0, clustering=False, states=False)
+                              seed=7, workers=workers, clustering=False, states=False)
         config = load_config(ws.domain, seed=7, workers=0)
         spec = config.action("kick")
         reference = evaluate_groups(groups(load_dataset(ws.con, spec, config), ROLES), spec, config, SETS, MODELS)
@@ -123,15 +125,15 @@ def test_the_benchmark_check_stages_and_gives_the_records_of_every_team_at_once(
 
 
 def test_each_team_is_read_after_the_previous_teams_fits(league: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The flow never holds two teams: the dataset is only ever read or computed one match per query (never the
-    whole league), each team's rows are read by one query of that team alone, and the pool has run the previous
-    team's fits before the next team is read. Loading every team before fitting fails the order check."""
+    """The dataset is only ever read or computed one match per query (never the whole league), each team's rows
+    are read by one query of that team alone, and (fitting in this process) the pool has run the previous team's
+    fits before the next team is read. Loading every team before fitting fails the order check."""
     events: list[tuple[str, Any]] = []
     run = WorkerPool.run
 
-    def recorded_run(pool: WorkerPool) -> None:
+    def recorded_run(pool: WorkerPool, until: Any = None) -> None:
         events.append(("run", len(pool._queue)))
-        run(pool)
+        run(pool, until)
 
     monkeypatch.setattr(WorkerPool, "run", recorded_run)
     with pylogmine.open(league) as ws:

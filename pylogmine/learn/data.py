@@ -3,8 +3,8 @@ goal features, a fast-forward view (kick_outcome, tackle_outcome), joined and sa
 
 One dataset per (team, role): a team's outfield players are merged into one agent (thesis 3.3.1) and the goalie,
 whose policy differs, is its own dataset.
-The flow reads a league match by match and fits one team at a time (StagedDataset), so its memory does not grow
-with the number of teams or matches.
+The flow reads a league match by match and fits the teams one after the other, at most two in memory
+(StagedDataset), so its memory does not grow with the number of teams or matches.
 """
 
 from __future__ import annotations

@@ -168,6 +168,12 @@ class _GroupScoring:
                         for fs in map(FeatureSet.parse, feature_sets)]
         self._waiting: dict[GoalKey, list[_Entry]] = {}
         self._listeners: dict[tuple[str, str, str], list[Callable[[FitOutcome], None]]] = {}
+        self.explaining = 0  # explanation fits submitted and not yet in
+
+    def fitted(self) -> bool:
+        """Whether every fit of the grid is in (or its set was skipped)."""
+        return not self._waiting and all(e.reason is not None or len(e.outcomes) == len(e.names)
+                                         for e in self.entries)
 
     def submit(self, pool: WorkerPool) -> None:
         for entry in self.entries:
@@ -287,8 +293,10 @@ class _GroupScoring:
 
             def done(outcome: dict[str, Any], record: dict[str, Any] = record) -> None:
                 record.update(outcome)
+                self.explaining -= 1
                 self._step(f"{self.spec.name} {self.group.team}: explained {record['model']}")
 
+            self.explaining += 1
             pool.submit(explain_fit, name, n_targets, cfg.seed, cfg.n_jobs, X_train, y_train, X_test, entry.y_test,
                         pipeline.feature_names_, done=done, priority=_fit_priority(X_train))
 
@@ -427,8 +435,9 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     (`result.explained`; one fit per team and task, after the team's others).
 
     Memory: each action's rows are computed match by match into a DuckDB temp table (data.StagedDataset), and the
-    teams are fitted one after the other, so this process and the workers hold one team's rows and matrices at a
-    time; the results are those of fitting every team at once (each fit is seeded and its records keep their
+    teams are fitted one after the other, so this process and the workers hold the rows and matrices of at most
+    two teams at a time (the next team's load while the last fits of the one before run, so no worker waits for
+    it); the results are those of fitting every team at once (each fit is seeded and its records keep their
     order).
     """
     config = load_config(domain, seed=seed, workers=workers)
@@ -468,54 +477,94 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                       for s, n in zip(specs, n_groups)))
         config = _for_pool(config, pool)
         wants_prior = any(FeatureSet.parse(f).prior for f in feature_sets)
+        active: list[_TeamFit] = []  # the teams in the pool, oldest first: at most two at a time
+
+        def finish(team: _TeamFit) -> bool:
+            if not team.advance(pool, explain, result.explained):
+                return False
+            team.collect(con, write_clusters, labels_by_group, result)
+            return True
+
         for spec, data, found in roles_of:
             if not found:
                 skipped.append({"team": None, "role": None, "action": spec.name, "status": "skipped",
                                 "error": f"{spec.dataset} has no rows" + (f" for teams {teams}" if teams else "")})
-            for team in found:  # one team's rows, matrices and fits at a time
+            for team in found:
                 team_groups = groups(data.team(team), roles)
                 if wants_prior:
                     team_groups = [_with_prior(con, group, spec, prior_run, result) for group in team_groups]
-                _fit_team(con, pool, team_groups, spec, config, feature_sets, models, progress, clustering,
-                          write_clusters, states, explain, policies, labels_by_group, result)
+                active.append(_TeamFit(pool, team_groups, spec, config, feature_sets, models, progress, clustering,
+                                       states, policies))
+                # the previous team collected and this one's jobs handed out: the next team's rows load and its
+                # first jobs are prepared while this team's last fits run
+                _settle(pool, active, 1, finish)
+        _settle(pool, active, 0, finish)
+        pool.run()  # the execution states' partial policies
     result.records[:0] = skipped
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)
     return result
 
 
-def _fit_team(con: duckdb.DuckDBPyConnection, pool: WorkerPool, team_groups: list[Group], spec: ActionSpec,
-              config: LearnConfig, feature_sets: list[str], models: str | Iterable[str], progress: Progress | None,
-              clustering: bool, write_clusters: bool, states: bool, explain: bool,
-              policies: dict[tuple[str, str, str], list[dict[str, Any]]],
-              labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]],
-              result: LearnResult) -> None:
-    """Every job of one team's datasets (its outfield players, its goalie) in the pool, then its records; what
-    outlives the team is its results and, for the execution states, its rows' keys."""
-    planned: list[tuple[_GroupScoring, _GroupClustering | None]] = []
-    for group in team_groups:
-        scoring = _GroupScoring(group, spec, config, feature_sets, models, progress)
-        scoring.submit(pool)
-        grouping = _GroupClustering(group, spec, config) if clustering else None
-        if grouping is not None:
-            grouping.submit(pool, partial(_clustered, pool, scoring, config, states, policies))
-        planned.append((scoring, grouping))
-    pool.run()
-    if explain:
-        for scoring, _grouping in planned:
-            scoring.explain(pool, result.explained)
-        pool.run()
-    for scoring, grouping in planned:
-        group = scoring.group
-        if grouping is not None and grouping.run is not None:
-            result.cluster_runs.append(grouping.run)
-            result.clustering.extend(grouping.run.summary())
-            if write_clusters:
-                write_labels(con, group.frame, grouping.run, config.seed)
-            if config.chosen_clustering in grouping.run.labels:
-                labels_by_group[(group.team, group.role, spec.name)] = (
-                    group.frame[KEYS].copy(), grouping.run.labels[config.chosen_clustering])
-        scoring.collect(result)
+class _TeamFit:
+    """One team's datasets (its outfield players, its goalie) in the pool: fitted, then explained when asked,
+    then collected; what outlives the team is its results and, for the execution states, its rows' keys."""
+
+    def __init__(self, pool: WorkerPool, team_groups: list[Group], spec: ActionSpec, config: LearnConfig,
+                 feature_sets: list[str], models: str | Iterable[str], progress: Progress | None,
+                 clustering: bool, states: bool, policies: dict[tuple[str, str, str], list[dict[str, Any]]]) -> None:
+        self.spec, self.config = spec, config
+        self.planned: list[tuple[_GroupScoring, _GroupClustering | None]] = []
+        self.explained = False
+        for group in team_groups:
+            scoring = _GroupScoring(group, spec, config, feature_sets, models, progress)
+            scoring.submit(pool)
+            grouping = _GroupClustering(group, spec, config) if clustering else None
+            if grouping is not None:
+                grouping.submit(pool, partial(_clustered, pool, scoring, config, states, policies))
+            self.planned.append((scoring, grouping))
+
+    def advance(self, pool: WorkerPool, explain: bool, into: list[dict[str, Any]]) -> bool:
+        """Whether the team is ready to collect; submits its explanation fits once its grid is in."""
+        if not all(s.fitted() and (g is None or g.run is not None) for s, g in self.planned):
+            return False
+        if explain and not self.explained:
+            self.explained = True
+            for scoring, _grouping in self.planned:
+                scoring.explain(pool, into)
+        return all(scoring.explaining == 0 for scoring, _grouping in self.planned)
+
+    def collect(self, con: duckdb.DuckDBPyConnection, write_clusters: bool,
+                labels_by_group: dict[tuple[str, str, str], tuple[pd.DataFrame, np.ndarray]],
+                result: LearnResult) -> None:
+        config = self.config
+        for scoring, grouping in self.planned:
+            group = scoring.group
+            if grouping is not None and grouping.run is not None:
+                result.cluster_runs.append(grouping.run)
+                result.clustering.extend(grouping.run.summary())
+                if write_clusters:
+                    write_labels(con, group.frame, grouping.run, config.seed)
+                if config.chosen_clustering in grouping.run.labels:
+                    labels_by_group[(group.team, group.role, self.spec.name)] = (
+                        group.frame[KEYS].copy(), grouping.run.labels[config.chosen_clustering])
+            scoring.collect(result)
+
+
+def _settle(pool: WorkerPool, active: list[_TeamFit], keep: int, finish: Callable[[_TeamFit], bool]) -> None:
+    """Run the pool until at most `keep` teams are left in `active` and the queue is handed out, finishing the
+    oldest teams in order (so the records keep the team order whatever order the jobs end in)."""
+    def settled() -> bool:
+        while active and finish(active[0]):
+            active.pop(0)
+        return len(active) <= keep
+
+    while True:
+        pool.run(until=settled)
+        if settled():
+            return
+        if not pool.busy:
+            raise RuntimeError(f"the learning flow stalled: {len(active)} teams wait with no job left")
 
 
 def _build_inputs(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], config: LearnConfig,

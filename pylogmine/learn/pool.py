@@ -147,6 +147,11 @@ class WorkerPool:
         """Whether jobs run in this process (then a fit may use threads: nothing else runs beside it)."""
         return self.workers == 0
 
+    @property
+    def busy(self) -> bool:
+        """Whether a job is queued or running."""
+        return bool(self._queue) or any(w.job is not None for w in self._pool)
+
     def submit(self, fn: Callable[..., Any], *args: Any, done: Callable[[Any], None],
                priority: float = 0.0) -> None:
         self._push(_Job((-priority, next(self._order)), fn, args, done))
@@ -165,31 +170,40 @@ class WorkerPool:
         while len(self._pool) < self.workers:
             self._pool.append(_Worker())
 
-    def run(self) -> None:
-        if self.inline:
+    def run(self, until: Callable[[], bool] | None = None) -> None:
+        """Run until every job is done or, with `until`, until it returns True with nothing left in the queue
+        (the workers may still be busy): the caller then prepares more work while the last jobs run. `until` is
+        asked before each wait and may submit jobs."""
+        if self.inline:  # nothing runs beside the caller: every job now
             while self._queue:
                 job = heapq.heappop(self._queue)
                 job.done(job.fn(*job.args))
             return
         self.start()
-        while self._queue or any(w.job is not None for w in self._pool):
+        while self.busy:
+            if until is not None and until() and not self._queue:
+                return
             now = time.perf_counter()
             deadlines = [w.sent + w.job.budget - now for w in self._pool if w.job is not None and w.job.budget]
-            self._pump(max(min(deadlines), 0.0) if deadlines else None)
+            self._pump(max(min(deadlines), 0.0) if deadlines else None, until is not None)
 
-    def _pump(self, timeout: float | None) -> None:
+    def _pump(self, timeout: float | None, return_when_handed_out: bool = False) -> None:
         """Hand queued jobs to free workers, then take in what arrives within `timeout` (None: until something
-        does) and whatever else is already there. Callbacks run here; jobs they submit are only queued (no
-        nesting), and handed out by this same loop."""
+        does) and whatever else is already there; with `return_when_handed_out`, return at once when this
+        hand-out emptied the queue (a caller waiting for that should not wait for a job to finish first).
+        Callbacks run here; jobs they submit are only queued (no nesting), and handed out by this same loop."""
         if self._pumping:
             return
         self._pumping = True
         try:
             self.start()
             while True:
+                queued = bool(self._queue)
                 for worker in self._pool:
                     if worker.ready and worker.job is None and self._queue:
                         worker.send(heapq.heappop(self._queue))
+                if return_when_handed_out and queued and not self._queue:
+                    return
                 waiting = {w.conn: w for w in self._pool if w.job is not None or not w.ready}
                 arrived = wait(list(waiting), timeout=timeout) if waiting else []
                 now = time.perf_counter()
