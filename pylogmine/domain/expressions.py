@@ -51,7 +51,7 @@ _WRAP180 = f"({{0}}) - 360.0 * floor((round({{0}}, {COMPARED_DIGITS}) + 180.0) /
 #: Helpers expanded into plain SQL: name -> (arity, template over {0}, {1}, ...).
 MACROS: dict[str, tuple[int, str]] = {
     "wrap180": (1, _WRAP180),
-    "dist": (4, "sqrt(power(({2}) - ({0}), 2) + power(({3}) - ({1}), 2))"),
+    "dist": (4, "sqrt((({2}) - ({0})) * (({2}) - ({0})) + (({3}) - ({1})) * (({3}) - ({1})))"),
     "angle_to": (5, _WRAP180.replace("{0}", "degrees(atan2(({3}) - ({1}), ({2}) - ({0}))) - ({4})")),
 }
 

@@ -90,14 +90,16 @@ marked as (
         list_transform(
             coalesce(p.teammates, []),
             lambda t: coalesce(sqrt(list_min(list_transform(
-                coalesce(p.opponents, []), lambda o: power(o.x - t.x, 2) + power(o.y - t.y, 2)
+                coalesce(p.opponents, []), lambda o: (o.x - t.x) * (o.x - t.x) + (o.y - t.y) * (o.y - t.y)
             ))), 1.0e9)
         ) as marking,
         sqrt(list_min(list_transform(
-            coalesce(p.teammates, []), lambda t: power(p.ball_x - t.x, 2) + power(p.ball_y - t.y, 2)
+            coalesce(p.teammates, []),
+            lambda t: (p.ball_x - t.x) * (p.ball_x - t.x) + (p.ball_y - t.y) * (p.ball_y - t.y)
         ))) as teammate_ball_dist,
         sqrt(list_min(list_transform(
-            coalesce(p.opponents, []), lambda o: power(p.ball_x - o.x, 2) + power(p.ball_y - o.y, 2)
+            coalesce(p.opponents, []),
+            lambda o: (p.ball_x - o.x) * (p.ball_x - o.x) + (p.ball_y - o.y) * (p.ball_y - o.y)
         ))) as opponent_ball_dist,
     from believed_ball as p
 ),
@@ -141,7 +143,7 @@ final as (
         -- a tie (a teammate and an opponent as near) goes to the own team
         case when k.ball_x is not null then
             {% call floats.compared() %}least(
-                sqrt(power(k.ball_x - o.x, 2) + power(k.ball_y - o.y, 2)),
+                sqrt((k.ball_x - o.x) * (k.ball_x - o.x) + (k.ball_y - o.y) * (k.ball_y - o.y)),
                 coalesce(k.teammate_ball_dist, 1.0e9)
             ){% endcall %} <= {% call floats.compared() %}coalesce(k.opponent_ball_dist, 1.0e9){% endcall %}
         end as nearest_to_ball_is_own_team,

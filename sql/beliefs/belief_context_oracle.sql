@@ -29,7 +29,7 @@ marking as (
         a.stopped,
         a.side,
         a.unum,
-        min(sqrt(power(b.x - a.x, 2) + power(b.y - a.y, 2))) as marking_dist,
+        min(sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y))) as marking_dist,
     from agent_state as a
     inner join agent_state as b
         on b.log_id = a.log_id
@@ -59,7 +59,7 @@ ball_owner as (
         a.log_id,
         a.cycle,
         a.stopped,
-        arg_min(a.side, power(e.ball_x - a.x, 2) + power(e.ball_y - a.y, 2)) as nearest_side,
+        arg_min(a.side, (e.ball_x - a.x) * (e.ball_x - a.x) + (e.ball_y - a.y) * (e.ball_y - a.y)) as nearest_side,
     from agent_state as a
     inner join env_state as e using (log_id, cycle, stopped)
     where a.is_alive

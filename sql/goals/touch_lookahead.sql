@@ -115,8 +115,10 @@ final as (
             when 'stoppage' then j.stop_cycle - j.exec_cycle
         end as event_cycles,
         case j.next_event
-            when 'touch' then sqrt(power(j.next_ball_x - j.ball_x, 2) + power(j.next_ball_y - j.ball_y, 2))
-            when 'stoppage' then sqrt(power(j.stop_ball_x - j.ball_x, 2) + power(j.stop_ball_y - j.ball_y, 2))
+            when 'touch' then sqrt((j.next_ball_x - j.ball_x) * (j.next_ball_x - j.ball_x)
+                + (j.next_ball_y - j.ball_y) * (j.next_ball_y - j.ball_y))
+            when 'stoppage' then sqrt((j.stop_ball_x - j.ball_x) * (j.stop_ball_x - j.ball_x)
+                + (j.stop_ball_y - j.ball_y) * (j.stop_ball_y - j.ball_y))
         end as event_distance,
         ev.change_no - own.change_no as mode_changes,
     from joined as j

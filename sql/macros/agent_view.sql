@@ -212,7 +212,7 @@ av_final as (
         {%- endfor %}
         {%- for goal, gx in [('own_goal', -lm.pitch_half_length), ('opp_goal', lm.pitch_half_length)] %}
         coalesce(g.s_{{ goal }}_visible, false) as s_{{ goal }}_visible,
-        sqrt(power({{ gx }} - o.s_x, 2) + power(o.s_y, 2)) as s_{{ goal }}_dist,
+        sqrt(({{ gx }} - o.s_x) * ({{ gx }} - o.s_x) + (o.s_y) * (o.s_y)) as s_{{ goal }}_dist,
         degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face
             - 360 * floor((degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face + 180) / 360) as s_{{ goal }}_dir,
         {% call angles.sin_cos('s_' ~ goal ~ '_dir') %}degrees(atan2(-o.s_y, {{ gx }} - o.s_x)) - o.s_face{% endcall %},

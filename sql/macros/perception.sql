@@ -266,7 +266,7 @@ geometry as (
         sqrt(dx * dx + dy * dy) as distance,
         degrees(atan2(dy, dx)) - face_global as raw_direction,
         sqrt(gvx * gvx + gvy * gvy) as speed,
-        sqrt(power(gx - focus_x, 2) + power(gy - focus_y, 2)) as focus_distance,
+        sqrt((gx - focus_x) * (gx - focus_x) + (gy - focus_y) * (gy - focus_y)) as focus_distance,
     from pairs
 ),
 

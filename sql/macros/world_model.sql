@@ -70,7 +70,9 @@ sqrt({{ vx }} * {{ vx }} + {{ vy }} * {{ vy }})
     - 360 * floor((degrees(atan2({{ vy }}, {{ vx }})) + 180) / 360)
 end)
 {%- elif name == 'distance' -%}
-sqrt(power({{ column(domain, o, 'x', player) }} - own_x, 2) + power({{ column(domain, o, 'y', player) }} - own_y, 2))
+{#- a square as a product: DuckDB's power() is a general pow, three times slower, and no more exact -#}
+{%- set dx, dy = column(domain, o, 'x', player) ~ ' - own_x', column(domain, o, 'y', player) ~ ' - own_y' %}
+sqrt(({{ dx }}) * ({{ dx }}) + ({{ dy }}) * ({{ dy }}))
 {%- elif name == 'direction' -%}
 {%- set x, y = column(domain, o, 'x', player), column(domain, o, 'y', player) %}
 (degrees(atan2({{ y }} - own_y, {{ x }} - own_x)) - own_face

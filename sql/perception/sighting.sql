@@ -45,11 +45,22 @@ final as (
         unum_known,
         visual_no,
         coalesce(
-            lead(visual_no) over (partition by log_id, observer_side, observer_unum, object_id order by visual_no),
+            lead(visual_no) over (partition by log_id, pair order by visual_no),
             visual_steps + 1
         ) as next_visual_no,
-    from perceived
-    where seen
+    from (
+        select
+            *,
+            -- the observer and the object as one number (a window sorts it faster than their names)
+            (case observer_side when 'l' then 0 else 32 end + observer_unum) * 128 + case
+                when object_kind = 'ball' then 0
+                when object_id = 'own_goal' then 64
+                when object_id = 'opponent_goal' then 65
+                else case object_side when 'l' then 0 else 32 end + object_unum
+            end as pair,
+        from perceived
+        where seen
+    )
 )
 
 select * from final
