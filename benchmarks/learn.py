@@ -93,7 +93,7 @@ def failures(records: list[dict]) -> None:
 
 
 #: the fast flow's wall time over its floor that the project aims at: the pool keeps every worker busy from the
-#: end of the load to the last fit, so what is left is the clustering, the AUTO classifiers and the hand-overs
+#: end of the load to the last fit, so what is left is the hand-overs, this process's own work and idle workers
 FLOOR_TARGET = 1.15
 
 
@@ -103,18 +103,24 @@ def flow_floor(fit_seconds: float, workers: int, load_seconds: float) -> float:
     return fit_seconds / max(workers, 1) + load_seconds
 
 
-def timing_row(feature_sets: int, fits: int, workers: int, wall: float, cpu: float, fit_seconds: float,
-               load_seconds: float) -> list[Any]:
-    """The fast flow's `timing` table row: the flow's wall and CPU seconds beside its floor and the ratio."""
+def timing_row(feature_sets: int, grid_fits: int, fits: int, workers: int, wall: float, cpu: float,
+               grid_seconds: float, fit_seconds: float, load_seconds: float) -> list[Any]:
+    """The fast flow's `timing` table row: the flow's wall and CPU seconds beside its floor and the ratio.
+
+    The floor is made of every fit the flow makes (the pool's jobs: the grid's model fits, the execution states'
+    partial policies, the AUTO goal classifiers, the clustering algorithms), so the ratio is what scheduling
+    costs; the ratio over the grid's fits alone is shown beside it (it also counts the other fits as cost)."""
     floor = flow_floor(fit_seconds, workers, load_seconds)
     ratio = wall / floor
-    return [feature_sets, fits, workers, wall, cpu, load_seconds, fit_seconds, floor, ratio,
-            f"<= {FLOOR_TARGET}", ratio <= FLOOR_TARGET]
+    return [feature_sets, grid_fits, fits, workers, wall, cpu, load_seconds, grid_seconds, fit_seconds, floor,
+            ratio, wall / flow_floor(grid_seconds, workers, load_seconds), f"<= {FLOOR_TARGET}",
+            ratio <= FLOOR_TARGET]
 
 
-TIMING_COLUMNS = [("feature sets", ","), ("fits", ","), ("workers", ","), ("wall s", ".1f"), ("CPU s", ".1f"),
-                  ("load s", ".1f"), ("fits s summed", ".1f"), ("floor s", ".1f"), ("wall / floor", ".2f"),
-                  ("target", ""), ("met", "")]
+TIMING_COLUMNS = [("feature sets", ","), ("grid fits", ","), ("fits", ","), ("workers", ","), ("wall s", ".1f"),
+                  ("CPU s", ".1f"), ("load s", ".1f"), ("grid fits s", ".1f"), ("fits s summed", ".1f"),
+                  ("floor s", ".1f"), ("wall / floor", ".2f"), ("wall / grid floor", ".2f"), ("target", ""),
+                  ("met", "")]
 
 
 def fast(run: Run, cache: Path, feature_sets: list[str] | None, workers: int | None) -> None:
@@ -129,12 +135,16 @@ def fast(run: Run, cache: Path, feature_sets: list[str] | None, workers: int | N
             fits = pd.DataFrame(result.timings)
             sets = list(dict.fromkeys(fits["feature_set"]))
             step.extra.update(teams=int(fits["team"].nunique()), records=len(result.records), feature_sets=len(sets))
-    row = timing_row(len(sets), len(fits), WorkerPool(config.workers).workers, step.wall, step.cpu,
-                     float(fits["seconds"].sum()), load.wall)
+    jobs = result.jobs.values()
+    row = timing_row(len(sets), len(fits), sum(int(j["jobs"]) for j in jobs), WorkerPool(config.workers).workers,
+                     step.wall, step.cpu, float(fits["seconds"].sum()), sum(j["seconds"] for j in jobs), load.wall)
     run.table("timing", TIMING_COLUMNS, [row])
-    print(f"fast flow: {step.wall:.1f} s wall, {step.cpu:.1f} s CPU; floor {row[7]:.1f} s ({row[6]:.1f} s of fits "
-          f"/ {row[2]} workers + the {load.wall:.1f} s load); wall / floor {row[8]:.2f} (target <= {FLOOR_TARGET}: "
-          f"{'met' if row[10] else 'NOT met'})")
+    print(f"fast flow: {step.wall:.1f} s wall, {step.cpu:.1f} s CPU; floor {row[9]:.1f} s ({row[8]:.1f} s of "
+          f"{row[2]} fits / {row[3]} workers + the {load.wall:.1f} s load); wall / floor {row[10]:.2f} (target <= "
+          f"{FLOOR_TARGET}: {'met' if row[13] else 'NOT met'}); over the {row[1]} grid fits alone ({row[7]:.1f} s) "
+          f"{row[11]:.2f}")
+    print("fits per job function:", ", ".join(f"{name} {j['jobs']} ({j['seconds']:.1f} s)"
+                                              for name, j in result.jobs.items()))
     best = (best_by_team(result.records).pivot_table(index="feature_set", columns="team", values="r2")
             .reindex(index=sets))
     print(best.round(3))

@@ -27,18 +27,22 @@ def test_the_floor_is_the_fits_shared_by_the_workers_after_the_load() -> None:
 
 
 def test_the_timing_row_says_the_ratio_and_whether_the_target_is_met() -> None:
-    on_target = learn.timing_row(4, 36, 2, wall=72.7, cpu=140.0, fit_seconds=131.4, load_seconds=7.0)
-    assert on_target[7] == pytest.approx(72.7) and on_target[8] == pytest.approx(1.0) and on_target[10] is True
-    over = learn.timing_row(4, 36, 2, wall=90.0, cpu=140.0, fit_seconds=131.4, load_seconds=7.0)
-    assert over[8] == pytest.approx(90.0 / 72.7) and over[10] is False
+    # 36 grid fits of 131.4 s and 21 other fits (partial policies, goal classifiers, clustering) of 20 s
+    on_target = learn.timing_row(4, 36, 57, 2, wall=82.7, cpu=160.0, grid_seconds=131.4, fit_seconds=151.4,
+                                 load_seconds=7.0)
+    assert on_target[9] == pytest.approx(82.7) and on_target[10] == pytest.approx(1.0) and on_target[13] is True
+    assert on_target[11] == pytest.approx(82.7 / 72.7)  # the grid's fits alone count the others as cost
+    over = learn.timing_row(4, 36, 57, 2, wall=100.0, cpu=160.0, grid_seconds=131.4, fit_seconds=151.4,
+                            load_seconds=7.0)
+    assert over[10] == pytest.approx(100.0 / 82.7) and over[13] is False
     # exactly at the target still meets it
-    assert learn.timing_row(4, 36, 2, 1.15 * 72.7, 140.0, 131.4, 7.0)[10] is True
+    assert learn.timing_row(4, 36, 57, 2, 1.15 * 82.7, 160.0, 131.4, 151.4, 7.0)[13] is True
     run = learn.Run("learn_fast")
     run.table("timing", learn.TIMING_COLUMNS, [over])
     header, row = _rows(run, "timing")
-    assert header == ("| feature sets | fits | workers | wall s | CPU s | load s | fits s summed | floor s | "
-                      "wall / floor | target | met |")
-    assert row == "| 4 | 36 | 2 | 90.0 | 140.0 | 7.0 | 131.4 | 72.7 | 1.24 | <= 1.15 | no |"
+    assert header == ("| feature sets | grid fits | fits | workers | wall s | CPU s | load s | grid fits s | "
+                      "fits s summed | floor s | wall / floor | wall / grid floor | target | met |")
+    assert row == "| 4 | 36 | 57 | 2 | 100.0 | 160.0 | 7.0 | 131.4 | 151.4 | 82.7 | 1.21 | 1.38 | <= 1.15 | no |"
 
 
 def _sweep_records() -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -97,7 +101,8 @@ def test_the_committed_fast_run_sets_its_flow_step_against_its_floor() -> None:
     record = readme.load_results()["learn_fast"]
     (row,) = record["tables"]["timing"]["rows"]
     flow, load = _step(record, "fast flow"), _step(record, "kick dataset view")
-    assert row == learn.timing_row(row[0], row[1], row[2], flow["wall"], flow["cpu"], row[6], load["wall"])
+    assert row == learn.timing_row(row[0], row[1], row[2], row[3], flow["wall"], flow["cpu"], row[7], row[8],
+                                   load["wall"])
     assert row[0] == flow["extra"]["feature_sets"] == len(record["tables"]["r2"]["rows"])
 
 

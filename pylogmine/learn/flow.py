@@ -89,6 +89,10 @@ class LearnResult:
     #: per (team, role, action, task): the best fit's test predictions and feature importances (pylogmine.learn.
     #: explain), for the report's plots; arrays, so not in results.json
     explained: list[dict[str, Any]] = field(default_factory=list)
+    #: every job the worker pool ran, per job function (fit_and_predict: the grid's fits and the partial policies;
+    #: fit_goal; fit_algorithm; explain_fit): {"jobs": n, "seconds": wall seconds in a worker summed}; timing, so
+    #: not in results.json
+    jobs: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return _clean({"meta": self.meta, "records": self.records, "clustering": self.clustering,
@@ -500,6 +504,7 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                 _settle(pool, active, 1, finish)
         _settle(pool, active, 0, finish)
         pool.run()  # the execution states' partial policies
+        result.jobs = {name: {"jobs": int(n), "seconds": seconds} for name, (n, seconds) in pool.done.items()}
     result.records[:0] = skipped
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)

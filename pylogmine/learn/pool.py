@@ -141,6 +141,13 @@ class WorkerPool:
         self._order = itertools.count()
         self._pool: list[_Worker] = []
         self._pumping = False
+        #: per job function: [jobs done, their wall seconds in a worker summed] (what a floor is made of)
+        self.done: dict[str, list[float]] = {}
+
+    def _count(self, job: _Job, seconds: float) -> None:
+        tally = self.done.setdefault(job.fn.__name__, [0, 0.0])
+        tally[0] += 1
+        tally[1] += seconds
 
     @property
     def inline(self) -> bool:
@@ -177,7 +184,10 @@ class WorkerPool:
         if self.inline:  # nothing runs beside the caller: every job now
             while self._queue:
                 job = heapq.heappop(self._queue)
-                job.done(job.fn(*job.args))
+                started = time.perf_counter()
+                value = job.fn(*job.args)
+                self._count(job, time.perf_counter() - started)
+                job.done(value)
             return
         self.start()
         while self.busy:
@@ -211,6 +221,7 @@ class WorkerPool:
                     job = worker.job
                     if job is not None and job.budget and now - worker.sent > job.budget:
                         self._replace(worker)
+                        self._count(job, now - worker.sent)
                         job.done(FitOutcome("timeout", error=f"exceeded the time budget of {job.budget:g} s",
                                             seconds=now - worker.sent))
                 for conn in arrived:
@@ -235,6 +246,7 @@ class WorkerPool:
                                    "code, or workers=0 to fit in its own process")
             if job.fn is not fit_and_predict:
                 raise RuntimeError(f"the worker process running {job.fn.__qualname__} exited (exit code {code})")
+            self._count(job, time.perf_counter() - worker.sent)
             job.done(FitOutcome("failed", error=f"the worker process exited (exit code {code})",
                                 seconds=time.perf_counter() - worker.sent))
             return
@@ -242,6 +254,7 @@ class WorkerPool:
             worker.ready = True
             return
         job, worker.job = worker.job, None
+        self._count(job, time.perf_counter() - worker.sent)
         if kind == "error":
             raise RuntimeError(f"{job.fn.__qualname__} failed in a worker process:\n{value}")
         job.done(value)
