@@ -8,7 +8,8 @@ a copy of the ingested file). Each build is a step of benchmarks/harness.py (wal
 threads, peak RSS, load average, beside the reference loop, so figures from days with other load compare); per
 stored table it prints its rows, the CPU and wall seconds of its part of the build (from the previous table's end
 to its own, so the views it alone needs, such as perception for agent_view, count with it) and the MB it occupies
-in the database file. Then it times SHELL_QUERIES in the duckdb CLI on the built file (target: under 1 s each).
+in the database file. Then it times SHELL_QUERIES in the duckdb CLI on the built file (target: under 1 s each),
+and kick_dataset read from the raw tables with every relation a view (nothing stored; target: <= 1 s).
 Results go to benchmarks/results/features.json.
 """
 
@@ -103,6 +104,8 @@ def spent(relation: dict[str, Any], what: str) -> float:
 #: shell reads of the built file, each timed as a whole `duckdb -readonly FILE -c QUERY` (the CLI's start-up included)
 SHELL_QUERIES = ("select * from kick_dataset limit 5", "select count(*) from perception")
 SHELL_TARGET_S = 1.0
+#: kick_dataset of one full match read with nothing stored
+FROM_RAW_TARGET_S = 1.0
 
 
 def main() -> None:
@@ -145,6 +148,14 @@ def main() -> None:
         for query in SHELL_QUERIES:  # what a user types first in the duckdb shell on the built file
             step, _ = run.command(f"duckdb shell: {query}", [shell, "-readonly", path, "-c", query], repeat=3)
             print(f"  [{'ok' if step.wall <= SHELL_TARGET_S else 'OVER TARGET'}: <= {SHELL_TARGET_S} s]")
+        plain = Path(tmp) / "plain.duckdb"  # nothing stored: the chain below kick_dataset computed at the read
+        shutil.copy(raw, plain)
+        with pylogmine.open(plain) as ws:
+            build(ws.con, ws.domain, plain=True)
+            with run.measure("kick_dataset from the raw tables (every relation a view)") as step:
+                ws.con.execute("create temp table kicks as select * from kick_dataset")
+            step.extra.update(rows=ws.con.execute("select count(*) from kicks").fetchone()[0])
+        print(f"  [{'ok' if step.wall <= FROM_RAW_TARGET_S else 'OVER TARGET'}: <= {FROM_RAW_TARGET_S} s]")
     builds = [s for s in run.steps if s.label.startswith("build")]
     best = min(builds, key=lambda s: s.cpu)
     print(f"\nbest build of one full match: {best.wall:.2f} s wall, {best.cpu:.2f} s CPU, "
