@@ -323,9 +323,11 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
                 con.execute(f'create schema if not exists "{schema}"')
             try:
                 if kind == "table":
-                    empty = _inline(built, view, "")
+                    # its columns as its query over the relations created before it (empty tables, views),
+                    # not over their chains inlined, which DuckDB would bind once more for every table;
                     # `where false`, not `limit 0`: the optimizer drops the whole plan at once instead of
                     # optimizing every CTE of it first (a third of a second for a dataset's chain)
+                    empty = view.resolve(lambda ref: built.by_name[ref].qualified if ref in built.by_name else ref)
                     con.execute(f"create table {view.qualified} as select * from ({empty}) where false")
                     con.execute("delete from built_log where name = ?", [view.name])
                 else:
@@ -368,22 +370,6 @@ def _has_orphans(con: duckdb.DuckDBPyConnection, view: RenderedView) -> bool:
             or exists (select 1 from built_log where name = ? and log_id not in (select log_id from log))""",
         [view.name],
     ).fetchone()[0]
-
-
-def _inline(built: Plan, view: RenderedView, log_id: str) -> str:
-    """The view's SQL for one match, every per-match view it reads inlined as a sub-query (for an empty
-    table's columns: with log_id '' nothing is computed)."""
-    lit = _literal(log_id)
-    views = built.by_name
-
-    def resolve(ref: str) -> str:
-        if ref in RAW_TABLES:
-            return f"(select * from {ref} where log_id = {lit})"
-        if ref in built.per_log:
-            return f"({_inline(built, views[ref], log_id)})"
-        return views[ref].qualified if ref in views else ref
-
-    return view.resolve(resolve)
 
 
 def _fill(con: duckdb.DuckDBPyConnection, built: Plan, tables: list[RenderedView], report: BuildReport,
