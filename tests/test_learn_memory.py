@@ -93,6 +93,10 @@ def test_team_by_team_gives_the_records_of_every_team_at_once(league: Path, work
     ok = [(r["team"], r["role"]) for r in result.records if r["status"] == "ok"]
     assert sorted(set(ok)) == [("Dribble_B", "outfield"), ("Power_A", "outfield")]
     assert len(ok) == 2 * len(SETS) * len(MODELS)
+    # the pool's tally: one fit_and_predict per grid fit (no clustering, no execution states here) and one AUTO
+    # goal classifier per team that fits FF-AUTO, each with the seconds it took
+    assert result.jobs["fit_and_predict"]["jobs"] == len(ok) and result.jobs["fit_and_predict"]["seconds"] > 0
+    assert result.jobs["fit_goal"]["jobs"] == 2 and set(result.jobs) == {"fit_and_predict", "fit_goal"}
     assert ("Dribble_B", "goalie") in {(r["team"], r["role"]) for r in result.records}  # few rows: skipped
     # as results.json holds them (to 10 digits: a forest's threads sum its trees in any order)
     ours, theirs = result.to_json(), reference.to_json()

@@ -504,7 +504,7 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                 _settle(pool, active, 1, finish)
         _settle(pool, active, 0, finish)
         pool.run()  # the execution states' partial policies
-        result.jobs = {name: {"jobs": int(n), "seconds": seconds} for name, (n, seconds) in pool.done.items()}
+        result.jobs = {name: {"jobs": int(n), "seconds": seconds} for name, (n, seconds) in pool.tallies.items()}
     result.records[:0] = skipped
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)

@@ -142,10 +142,10 @@ class WorkerPool:
         self._pool: list[_Worker] = []
         self._pumping = False
         #: per job function: [jobs done, their wall seconds in a worker summed] (what a floor is made of)
-        self.done: dict[str, list[float]] = {}
+        self.tallies: dict[str, list[float]] = {}
 
     def _count(self, job: _Job, seconds: float) -> None:
-        tally = self.done.setdefault(job.fn.__name__, [0, 0.0])
+        tally = self.tallies.setdefault(job.fn.__name__, [0, 0.0])
         tally[0] += 1
         tally[1] += seconds
 
