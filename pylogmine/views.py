@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, Callable
 from markupsafe import Markup
 
 from .domain import Domain, load_domain
+from .domain.expressions import COMPARED_DIGITS
 from .domain.sql import BARE_WORD, Sql, comment, ident, literal, number
 from .errors import NotFoundError, ViewError
 from .resources import sql_dir
@@ -119,6 +120,7 @@ def _environment() -> "jinja2.Environment":
         finalize=_finalize,
     )
     env.filters.update(ident=ident, literal=literal, comment=comment, join=_join)
+    env.globals["compared_digits"] = COMPARED_DIGITS  # macros/floats.sql rounds as the domain's predicates do
     # filters that turn any text into Markup (HTML-escaped, so a newline survives) would bypass the finaliser; the
     # others make text that means nothing in SQL
     for unsafe in ("safe", "e", "escape", "forceescape", "tojson", "xmlattr", "urlize", "format", "indent",

@@ -11,6 +11,19 @@
 (cast(hash({{ seed }}, log_id, cycle, stopped, case observer_side when 'l' then 0 when 'r' then 1 end, observer_unum,
     object_id, '{{ what }}') as double) / 18446744073709551616.0)
 {%- endmacro %}
+{#- Objects as numbers, shared by sighting and the world model (macros/world_model.sql): a player is its unum on
+    the left team and 32 + unum on the right (unum is 1..11, checked at ingest), the ball 0, the goals 64 and 65 -#}
+{%- macro player_no(side, unum) -%}
+(case {{ side }} when 'l' then 0 else 32 end + {{ unum }})
+{%- endmacro %}
+{%- macro object_no() -%}
+(case
+    when object_kind = 'ball' then 0
+    when object_id = 'own_goal' then 64
+    when object_id = 'opponent_goal' then 65
+    else {{ player_no('object_side', 'object_unum') }}
+end)
+{%- endmacro %}
 {%- macro fade_p(d, far, too_far) -%}
 (case
     when {{ too_far }} <= {{ far }} then cast({{ d }} > {{ far }} as double)

@@ -21,8 +21,9 @@
     that object again, by the numbers sighting stores; one list aggregate over the ones a key needs) and each key
     takes its observer's latest one (an ASOF join) and
     keeps the objects that exist at its show (a player that is not connected is neither sensed nor remembered there,
-    as in perception). Objects are numbered k: 0 the ball, unum for the left team, 32 + unum for the right (unum is
-    1..11, checked at ingest), so the objects present at a show are one bit mask. -#}
+    as in perception). Objects are numbered k as macros/perception.sql's object_no numbers them (0 the ball, unum
+    for the left team, 32 + unum for the right), so the objects present at a show are one bit mask. -#}
+{%- import 'macros/perception.sql' as perception %}
 
 {#- whether the player `o` of a believed list is on the observer's team (`side`: the key's column) -#}
 {%- macro is_teammate(o) -%}
@@ -103,7 +104,7 @@ wm_sight as (
         cycle,
         stopped,
         cast(cycle as bigint) * 1000000 + stopped as show_key,
-        case when object_kind = 'ball' then 0 when object_side = 'l' then object_unum else 32 + object_unum end as k,
+        {{ perception.object_no() }} as k,
         reported_distance as distance,
         seen_x as x,
         seen_y as y,
@@ -174,7 +175,7 @@ wm_snapshots as (
 
 -- the players connected at each show (bit k), and the ball (bit 0), which every show has
 wm_present as (
-    select log_id, cycle, stopped, bit_or(1::bigint << (case side when 'l' then unum else 32 + unum end)) | 1 as mask,
+    select log_id, cycle, stopped, bit_or(1::bigint << {{ perception.player_no('side', 'unum') }}) | 1 as mask,
     from agent_state
     where is_alive
     group by log_id, cycle, stopped

@@ -52,12 +52,7 @@ final as (
         select
             *,
             -- the observer and the object as one number (a window sorts it faster than their names)
-            (case observer_side when 'l' then 0 else 32 end + observer_unum) * 128 + case
-                when object_kind = 'ball' then 0
-                when object_id = 'own_goal' then 64
-                when object_id = 'opponent_goal' then 65
-                else case object_side when 'l' then 0 else 32 end + object_unum
-            end as pair,
+            {{ perception.player_no('observer_side', 'observer_unum') }} * 128 + {{ perception.object_no() }} as pair,
         from perceived
         where seen
     )
