@@ -10,6 +10,7 @@ from __future__ import annotations
 import gzip
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -140,3 +141,17 @@ def test_writer_and_reader_round_trip(tmp_path: Path) -> None:
         assert formats.write_patterns(rows, tmp_path / name) == 2
         assert formats.read_patterns(tmp_path / name) == rows
     assert (tmp_path / "p.tsv.gz").read_bytes()[:2] == b"\x1f\x8b"
+
+
+def test_sequences_encode_as_ids_of_first_appearance_with_empty_lines_kept(tmp_path: Path) -> None:
+    path = tmp_path / "s.seq"
+    path.write_text("b a b\n\nc a\nd\n")
+    vocabulary = formats.Vocabulary()
+    vocabulary.id("a")  # already known (as a taxonomy read first would make it): keeps its id
+    encoded = formats.read_sequences(path, vocabulary)
+    assert vocabulary.ids == {"a": 1, "b": 2, "c": 3, "d": 4}
+    # one row per item: (line - 1, position in its line, id); the empty line 2 is a sequence without rows
+    assert list(zip(encoded.sid.tolist(), encoded.pos.tolist(), encoded.item.tolist())) == [
+        (0, 0, 2), (0, 1, 1), (0, 2, 2), (2, 0, 3), (2, 1, 1), (3, 0, 4)]
+    assert encoded.n_sequences == 4
+    assert {encoded.sid.dtype, encoded.pos.dtype, encoded.item.dtype} == {np.dtype("uint32")}

@@ -64,7 +64,8 @@ def render_with(name: str, domain: dict[str, Any], relations: dict[str, str]) ->
     restating it, so the database's views and what `mine` counts cannot drift apart. A ref() not redirected names
     the relation as the database keeps it (`internal.x` for a helper out of main).
     """
-    template = views._environment().from_string(views.catalog()[name].path.read_text())
+    # the catalog of `domain` itself: for a plain mapping (the closure's {}) the shipped domain file is never loaded
+    template = views._environment().from_string(views.catalog(domain)[name].path.read_text())
 
     def ref(target: str) -> str:
         return relations.get(target, views.qualified(target))
