@@ -191,7 +191,11 @@ def test_progress_advances_per_view_and_starts_learning_before_the_load(demo) ->
     for stage, inner in (("mine", "count length 3"), ("summarize", "choose tuples")):
         assert any(inner in step for s, _d, _t, step in PROGRESS if s == stage), stage
     learn = [(d, t) for stage, d, t, _s in PROGRESS if stage == "learn"]
-    assert learn[0] == (0, None) and learn[-1][0] == learn[-1][1] == len(learn) - 2
+    # one step per job that ended, each moving the bar by one; an update between two steps says what runs
+    ended = sum(1 for (a, _), (b, _t) in zip(learn, learn[1:]) if b > a)
+    assert learn[0] == (0, None) and learn[-1][0] == learn[-1][1] == ended
+    steps = [(d, step) for stage, d, _t, step in PROGRESS if stage == "learn"]
+    assert all(step.startswith("running ") for (a, _), (b, step) in zip(steps[1:], steps[2:]) if b == a)
     for stage in STAGES:
         done, total = [(d, t) for s, d, t, _s in PROGRESS if s == stage][-1]
         assert total is not None and done == total, stage

@@ -314,6 +314,36 @@ def test_worker_pool_run_until_returns_once_the_queue_is_handed_out():
     assert len(ended) == 3 and ended[-1] > returned and not pool.busy
 
 
+def test_worker_pool_says_what_runs_while_no_job_ends(monkeypatch):
+    """A job of seconds leaves a progress bar standing still: every WAIT_REPORT_SECONDS with no job ending, the
+    pool tells on_wait the running jobs' labels and how long each has run; a pool that ends jobs sooner says
+    nothing."""
+    import time
+
+    from pylogmine.learn import pool as pool_module
+    from pylogmine.learn.flow import running_text
+
+    monkeypatch.setattr(pool_module, "WAIT_REPORT_SECONDS", 0.4)
+    told: list[tuple[float, list[tuple[str, float]]]] = []
+    with pool_module.WorkerPool(2) as pool:
+        pool.start()
+        pool.on_wait = lambda running: told.append((time.perf_counter(), running))
+        pool.submit(time.sleep, 0.1, done=lambda _none: None, label="short")
+        pool.run()  # the workers' start-up may report, the 0.1 s sleep alone cannot
+        told.clear()
+        pool.submit(time.sleep, 1.5, done=lambda _none: None, label="kick T: S+B long")
+        pool.submit(time.sleep, 0.8, done=lambda _none: None)  # unlabelled: named by its function
+        started = time.perf_counter()
+        pool.run()
+    # 1.5 s with a job ending at 0.8 s: told at ~0.4 s (both running), then ~1.2 s (the long one alone)
+    assert 2 <= len(told) <= 3
+    first_at, first = told[0]
+    assert {label for label, _ in first} == {"kick T: S+B long", "sleep"}
+    assert all(0.3 <= seconds <= 0.8 for _, seconds in first) and first_at - started < 0.8
+    assert [label for label, _ in told[-1][1]] == ["kick T: S+B long"] and told[-1][1][0][1] >= 1.1
+    assert running_text([("a", 1.2), ("b", 3.6)]) == "running b (4 s); a (1 s)"
+
+
 def test_pipeline_rejects_missing_inputs(frame, config):
     spec = config.action("kick")
     pipeline = FeaturePipeline(spec, spec.tasks[0], "S+B+FF-Perfect", config)

@@ -74,7 +74,7 @@ def learn(
                 roles=("outfield", "goalie") if goalie else ("outfield",), states=not no_states,
                 write_clusters=not no_write, time_budget=time_budget, prior_run=prior_run, workers=workers,
                 explain=True,  # the report's predicted-vs-actual plot and importances of each team's best model
-                progress=lambda n, text: progress.update(bar, advance=n, description=text[:60]),
+                progress=lambda n, text: progress.update(bar, advance=n, description=text[:90]),
                 total=lambda n: progress.update(bar, total=n, description="fitting"),
             )
         result.write(out)

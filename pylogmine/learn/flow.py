@@ -174,6 +174,11 @@ class _GroupScoring:
         self._listeners: dict[tuple[str, str, str], list[Callable[[FitOutcome], None]]] = {}
         self.explaining = 0  # explanation fits submitted and not yet in
 
+    @property
+    def _who(self) -> str:
+        """The action and team, as every progress text and job label of the grid starts."""
+        return f"{self.spec.name} {self.group.team}"
+
     def fitted(self) -> bool:
         """Whether every fit of the grid is in (or its set was skipped)."""
         return not self._waiting and all(e.reason is not None or len(e.outcomes) == len(e.names)
@@ -199,7 +204,7 @@ class _GroupScoring:
                     if key not in self._waiting:  # the first set needing this classifier submits it
                         self._waiting[key] = []
                         pool.submit(fit_goal, goal, labels, X, done=partial(self._goal_fitted, pool, key),
-                                    priority=math.inf)
+                                    priority=math.inf, label=f"{self._who}: {goal.name}-AUTO goal classifier")
                     self._waiting[key].append(entry)
             if not entry.waiting:
                 self._release(entry, pool)
@@ -208,7 +213,7 @@ class _GroupScoring:
         entry.reason = reason
         for _ in entry.names:
             if self.progress:
-                self.progress(1, f"{self.spec.name} {self.group.team}: {entry.fs.name} skipped")
+                self.progress(1, f"{self._who}: {entry.fs.name} skipped")
 
     def _goal_fitted(self, pool: WorkerPool, key: GoalKey, outcome: GoalFeature | str) -> None:
         if not isinstance(outcome, str):
@@ -236,14 +241,15 @@ class _GroupScoring:
         n_targets = 1 if y_train.ndim == 1 else y_train.shape[1]
         for name in entry.names:
             pool.submit_fit((name, n_targets, cfg.seed, cfg.n_jobs, X_train, y_train, X_test, entry.y_test),
-                            done=partial(self._fitted, entry, name), priority=_fit_priority(X_train))
+                            done=partial(self._fitted, entry, name), priority=_fit_priority(X_train),
+                            label=f"{self._who}: {entry.fs.name} {name}")
 
     def _fitted(self, entry: _Entry, name: str, outcome: FitOutcome) -> None:
         entry.outcomes[name] = outcome
         for listener in self._listeners.pop((entry.task.name, entry.fs.name, name), []):
             listener(outcome)
         if self.progress:
-            self.progress(1, f"{self.spec.name} {self.group.team}: {entry.fs.name} {name}")
+            self.progress(1, f"{self._who}: {entry.fs.name} {name}")
 
     def when_fitted(self, key: tuple[str, str, str], listener: Callable[[FitOutcome], None]) -> bool:
         """Pass the outcome of fit (task, feature set, model) to `listener` once it is in; False when this grid
@@ -282,7 +288,7 @@ class _GroupScoring:
         progress step per task, also for a task with nothing to explain)."""
         for best in self.best():
             if best is None:
-                self._step(f"{self.spec.name} {self.group.team}: nothing to explain")
+                self._step(f"{self._who}: nothing to explain")
                 continue
             entry, name, score = best
             pipeline, cfg = entry.pipeline, self.config
@@ -298,11 +304,12 @@ class _GroupScoring:
             def done(outcome: dict[str, Any], record: dict[str, Any] = record) -> None:
                 record.update(outcome)
                 self.explaining -= 1
-                self._step(f"{self.spec.name} {self.group.team}: explained {record['model']}")
+                self._step(f"{self._who}: explained {record['model']}")
 
             self.explaining += 1
             pool.submit(explain_fit, name, n_targets, cfg.seed, cfg.n_jobs, X_train, y_train, X_test, entry.y_test,
-                        pipeline.feature_names_, done=done, priority=_fit_priority(X_train))
+                        pipeline.feature_names_, done=done, priority=_fit_priority(X_train),
+                        label=f"{self._who}: explaining {name}")
 
     def _step(self, text: str) -> None:
         if self.progress:
@@ -357,7 +364,7 @@ class _GroupClustering:
         for algorithm in ALGORITHMS:
             pool.submit(fit_algorithm, algorithm, cfg.clustering_params.get(algorithm, {}), cfg.seed,
                         cfg.max_fit_rows, self.values, done=partial(self._done, algorithm, then),
-                        priority=math.inf)
+                        priority=math.inf, label=f"{self.spec.name} {self.group.team}: clustering {algorithm}")
 
     def _done(self, algorithm: str, then: Callable[[ClusteringRun], None], outcome: ClusterOutcome) -> None:
         self.outcomes[algorithm] = outcome
@@ -384,7 +391,8 @@ def _submit_policies(pool: WorkerPool, scoring: _GroupScoring, labels: np.ndarra
     for name, args in plan.fits.items():
         if name == "single" and plan.single_key and scoring.when_fitted(plan.single_key, partial(arrived, name)):
             continue  # the grid fits this very model on this very split: its outcome serves both
-        pool.submit_fit(args, done=partial(arrived, name), priority=_fit_priority(args[4]))
+        pool.submit_fit(args, done=partial(arrived, name), priority=_fit_priority(args[4]),
+                        label=f"{spec.name} {group.team}: execution-state policy {name}")
 
 
 def evaluate_group(group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
@@ -406,6 +414,8 @@ def evaluate_groups(action_groups: Iterable[Group], spec: ActionSpec, config: Le
     with limited_threads(config.threads), ExitStack() as stack:
         if pool is None:
             pool = stack.enter_context(WorkerPool(config.workers))
+        if progress and pool.on_wait is None:
+            pool.on_wait = lambda running: progress(0, running_text(running))
         scorings = [_GroupScoring(group, spec, _for_pool(config, pool), feature_sets, models, progress)
                     for group in action_groups]
         for scoring in scorings:
@@ -472,6 +482,8 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                   for spec in specs]
         release_memory(con)  # and what the chains left, before the fits
         pool.start()  # not earlier: idle workers (scikit-learn imported) beside the chains would add to the peak
+        if progress:  # a fit of several seconds: say what runs rather than stand still
+            pool.on_wait = lambda running: progress(0, running_text(running))
         roles_of = [(spec, data, data.roles(roles)) for spec, data in staged]
         if teams and not any(roles_of[i][2] for i in range(len(specs))):  # before any fit
             _no_rows(con, specs, teams)
@@ -509,6 +521,12 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)
     return result
+
+
+def running_text(running: list[tuple[str, float]]) -> str:
+    """What the pool's workers are running, for a progress line: `kick T: S+B ExtraTrees (4 s)`, the longest first."""
+    return "running " + "; ".join(f"{label} ({seconds:.0f} s)" for label, seconds in
+                                  sorted(running, key=lambda r: -r[1]))
 
 
 class _TeamFit:

@@ -11,6 +11,9 @@ scikit-learn is imported once per worker while DuckDB computes the views.
 A Python thread cannot be stopped, so a fit that exceeds its budget kills its worker; it is reported as a timeout and
 a fresh worker takes the place. `workers=0` runs every job in this process, largest first (no budget possible).
 
+A fit can take seconds with nothing finishing meanwhile: `on_wait` hears, every WAIT_REPORT_SECONDS that no job
+ended, which jobs are running and for how long, so a progress bar names the work in hand instead of standing still.
+
 Jobs finish in an order that depends on the machine's load. Callers key every result by its job and assemble
 records in a fixed order, so what the flow writes does not depend on the scheduling.
 """
@@ -30,6 +33,9 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import RunError
+
+#: How long the pool waits with no job ending before it tells `on_wait` what is running
+WAIT_REPORT_SECONDS = 2.0
 
 
 @dataclass
@@ -94,6 +100,7 @@ class _Job:
     args: tuple[Any, ...] = field(compare=False)
     done: Callable[[Any], None] = field(compare=False)
     budget: float | None = field(compare=False, default=None)
+    label: str = field(compare=False, default="")
 
 
 class _Worker:
@@ -143,11 +150,15 @@ class WorkerPool:
         self._pumping = False
         #: per job function: [jobs done, their wall seconds in a worker summed] (what a floor is made of)
         self.tallies: dict[str, list[float]] = {}
+        #: told [(label, seconds running)] of the busy workers' jobs when none ended for WAIT_REPORT_SECONDS
+        self.on_wait: Callable[[list[tuple[str, float]]], None] | None = None
+        self._news = time.perf_counter()  # when a job last ended, or on_wait was last told
 
     def _count(self, job: _Job, seconds: float) -> None:
         tally = self.tallies.setdefault(job.fn.__name__, [0, 0.0])
         tally[0] += 1
         tally[1] += seconds
+        self._news = time.perf_counter()
 
     @property
     def inline(self) -> bool:
@@ -160,12 +171,15 @@ class WorkerPool:
         return bool(self._queue) or any(w.job is not None for w in self._pool)
 
     def submit(self, fn: Callable[..., Any], *args: Any, done: Callable[[Any], None],
-               priority: float = 0.0) -> None:
-        self._push(_Job((-priority, next(self._order)), fn, args, done))
+               priority: float = 0.0, label: str = "") -> None:
+        """`label` names the job to `on_wait` (default: the function's name)."""
+        self._push(_Job((-priority, next(self._order)), fn, args, done, label=label or fn.__name__))
 
-    def submit_fit(self, args: tuple[Any, ...], done: Callable[[FitOutcome], None], priority: float = 0.0) -> None:
+    def submit_fit(self, args: tuple[Any, ...], done: Callable[[FitOutcome], None], priority: float = 0.0,
+                   label: str = "") -> None:
         """`fit_and_predict(*args)`; past the budget, `done` gets a timeout outcome and the worker is replaced."""
-        self._push(_Job((-priority, next(self._order)), fit_and_predict, args, done, self.budget))
+        self._push(_Job((-priority, next(self._order)), fit_and_predict, args, done, self.budget,
+                        label or f"fit {args[0]}"))
 
     def _push(self, job: _Job) -> None:
         heapq.heappush(self._queue, job)
@@ -195,7 +209,18 @@ class WorkerPool:
                 return
             now = time.perf_counter()
             deadlines = [w.sent + w.job.budget - now for w in self._pool if w.job is not None and w.job.budget]
+            if self.on_wait is not None:
+                deadlines.append(self._news + WAIT_REPORT_SECONDS - now)
             self._pump(max(min(deadlines), 0.0) if deadlines else None, until is not None)
+            self._tell_waiting()
+
+    def _tell_waiting(self) -> None:
+        """Tell on_wait what runs, when no job ended (and it was not told) for WAIT_REPORT_SECONDS."""
+        now = time.perf_counter()
+        running = [(w.job.label, now - w.sent) for w in self._pool if w.job is not None]
+        if self.on_wait is not None and running and now - self._news >= WAIT_REPORT_SECONDS:
+            self._news = now
+            self.on_wait(running)
 
     def _pump(self, timeout: float | None, return_when_handed_out: bool = False) -> None:
         """Hand queued jobs to free workers, then take in what arrives within `timeout` (None: until something
