@@ -108,6 +108,55 @@ SHELL_TARGET_S = 1.0
 FROM_RAW_TARGET_S = 1.0
 
 
+#: The least SQL that says what each of the kickers' visuals showed: every object at every show with a visual, its
+#: distance and direction from the observer's face, kept where inside the cone or within the visible distance
+#: (perception's rule, without the identity, quantisation and velocity that follow)
+VISIBILITY = """
+    with kickers as (
+        select distinct side, unum from agent_action where sender = 'player' and action = 'kick'
+    ),
+    observers as (
+        select a.cycle, a.stopped, a.side, a.unum, a.x, a.y, a.body + a.neck as face, a.view_width
+        from agent_state as a
+        semi join floor_see_event as v using (log_id, cycle, stopped, side, unum)
+        semi join kickers as k using (side, unum)
+    ),
+    objects as (
+        select cycle, stopped, side, unum, x, y from agent_state where is_alive
+        union all
+        select cycle, stopped, null, null, ball_x, ball_y from env_state
+    ),
+    pairs as (
+        select
+            sqrt((b.x - o.x) * (b.x - o.x) + (b.y - o.y) * (b.y - o.y)) as distance,
+            degrees(atan2(b.y - o.y, b.x - o.x)) - o.face as raw_direction,
+            o.view_width,
+        from observers as o
+        inner join objects as b using (cycle, stopped)
+        where b.side is distinct from o.side or b.unum <> o.unum
+    )
+    select count(*) from pairs
+    where abs(raw_direction - 360.0 * floor((raw_direction + 180.0) / 360.0)) < view_width / 2.0
+        or distance <= ?
+"""
+
+
+def floor_from_raw(run: Run, ws: pylogmine.Workspace) -> None:
+    """What kick_dataset from the raw tables cannot skip, however written: which shows carried a visual to each
+    kicker (see_event: the server's send counter runs over every step since the player connected, so no show can be
+    left out) and what each of those visuals showed (the memory has no horizon: an object a kicker last saw at
+    kick-off is still in its world model, so every visual counts). Both timed on the same plain database."""
+    with run.measure("floor from raw: see_event (the visual counter over every step)") as counter:
+        ws.con.execute("create temp table floor_see_event as select * from see_event")
+    counter.extra.update(rows=ws.con.execute("select count(*) from floor_see_event").fetchone()[0])
+    with run.measure("floor from raw: what the kickers' visuals showed (geometry only)") as seen:
+        rows = ws.con.execute(VISIBILITY, [ws.domain["perception"]["visible_distance"]]).fetchone()[0]
+    seen.extra.update(rows=rows)
+    total = counter.wall + seen.wall
+    print(f"  floor of kick_dataset from the raw tables: {total:.2f} s wall ({counter.wall:.2f} + {seen.wall:.2f}), "
+          f"{counter.cpu + seen.cpu:.2f} s CPU; target {FROM_RAW_TARGET_S} s")
+
+
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--match", type=Path, default=FULL_MATCH, help="match file stem (.rcg.gz and .rcl.gz)")
@@ -155,7 +204,8 @@ def main() -> None:
             with run.measure("kick_dataset from the raw tables (every relation a view)") as step:
                 ws.con.execute("create temp table kicks as select * from kick_dataset")
             step.extra.update(rows=ws.con.execute("select count(*) from kicks").fetchone()[0])
-        print(f"  [{'ok' if step.wall <= FROM_RAW_TARGET_S else 'OVER TARGET'}: <= {FROM_RAW_TARGET_S} s]")
+            print(f"  [{'ok' if step.wall <= FROM_RAW_TARGET_S else 'OVER TARGET'}: <= {FROM_RAW_TARGET_S} s]")
+            floor_from_raw(run, ws)
     builds = [s for s in run.steps if s.label.startswith("build")]
     best = min(builds, key=lambda s: s.cpu)
     print(f"\nbest build of one full match: {best.wall:.2f} s wall, {best.cpu:.2f} s CPU, "

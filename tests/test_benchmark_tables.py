@@ -111,3 +111,23 @@ def test_the_committed_goal_budget_is_the_build_and_the_reading_steps() -> None:
     build, read = _step(record, "build the goal relations"), _step(record, "read all goal relations")
     assert [row[2] for row in record["tables"]["budget"]["rows"]] == [build["wall"], read["wall"]]
     assert [row[3] for row in record["tables"]["budget"]["rows"]] == [build["wall"] <= 5.0, read["wall"] <= 5.0]
+
+
+def test_the_feature_floor_looks_at_the_pairs_the_chain_keeps(full_match_db) -> None:
+    """benchmarks/features.py's floor of kick_dataset from the raw tables is the geometry alone; it must look at
+    the same (visual, object) pairs the chain keeps (sighting's ball and player rows of the kickers), or it
+    would be the floor of some other computation."""
+    import duckdb
+
+    features = load("features")
+    con = duckdb.connect(str(full_match_db), read_only=True)
+    con.execute("create temp table floor_see_event as select * from see_event")
+    (floor_rows,) = con.execute(features.VISIBILITY, [3.0]).fetchone()
+    (kept,) = con.execute("""
+        select count(*) from sighting
+        where object_kind <> 'goal'
+            and (observer_side, observer_unum) in (
+                select (side, unum) from agent_action where sender = 'player' and action = 'kick')
+        """).fetchone()
+    con.close()
+    assert floor_rows == kept > 500_000
