@@ -327,6 +327,8 @@ def test_worker_pool_says_what_runs_while_no_job_ends(monkeypatch):
     told: list[tuple[float, list[tuple[str, float]]]] = []
     with pool_module.WorkerPool(2) as pool:
         pool.start()
+        while not all(worker.ready for worker in pool._pool):  # both take a job at once below
+            pool._pump(0.1)
         pool.on_wait = lambda running: told.append((time.perf_counter(), running))
         pool.submit(time.sleep, 0.1, done=lambda _none: None, label="short")
         pool.run()  # the workers' start-up may report, the 0.1 s sleep alone cannot

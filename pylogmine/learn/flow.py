@@ -414,8 +414,8 @@ def evaluate_groups(action_groups: Iterable[Group], spec: ActionSpec, config: Le
     with limited_threads(config.threads), ExitStack() as stack:
         if pool is None:
             pool = stack.enter_context(WorkerPool(config.workers))
-        if progress and pool.on_wait is None:
-            pool.on_wait = lambda running: progress(0, running_text(running))
+        if pool.on_wait is None:
+            _say_what_runs(pool, progress)
         scorings = [_GroupScoring(group, spec, _for_pool(config, pool), feature_sets, models, progress)
                     for group in action_groups]
         for scoring in scorings:
@@ -482,8 +482,7 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
                   for spec in specs]
         release_memory(con)  # and what the chains left, before the fits
         pool.start()  # not earlier: idle workers (scikit-learn imported) beside the chains would add to the peak
-        if progress:  # a fit of several seconds: say what runs rather than stand still
-            pool.on_wait = lambda running: progress(0, running_text(running))
+        _say_what_runs(pool, progress)
         roles_of = [(spec, data, data.roles(roles)) for spec, data in staged]
         if teams and not any(roles_of[i][2] for i in range(len(specs))):  # before any fit
             _no_rows(con, specs, teams)
@@ -521,6 +520,12 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)
     return result
+
+
+def _say_what_runs(pool: WorkerPool, progress: Progress | None) -> None:
+    """A fit of several seconds ends no job: `progress` hears what runs meanwhile rather than nothing."""
+    if progress:
+        pool.on_wait = lambda running: progress(0, running_text(running))
 
 
 def running_text(running: list[tuple[str, float]]) -> str:
