@@ -306,6 +306,7 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
     sqlglot_version = installed("sqlglot")  # recorded beside each view; importing sqlglot costs 0.1 s
 
     report_progress(progress, VIEWS, 0, len(built.views))
+    rendered: list[list[Any]] = []  # rendered_view's new rows, written in one statement (48 took 0.2 s)
     con.execute("begin transaction")
     try:
         for i, view in enumerate(built.views):
@@ -341,13 +342,15 @@ def _create(con: duckdb.DuckDBPyConnection, built: Plan, report: BuildReport, pr
             if kind != "statement":
                 what = "table" if kind == "table" else "view"
                 con.execute(f"comment on {what} {view.qualified} is {_literal(view.grain)}")
-            con.execute(
-                "insert or replace into rendered_view values (?, ?, ?, ?, ?, ?, ?, ?, ?, current_timestamp)",
-                [view.name, schema, kind, view.sql, hashlib.blake2b(view.sql.encode(), digest_size=8).hexdigest(),
-                 fp, dhash, version, sqlglot_version],
-            )
+            rendered.append([view.name, schema, kind, view.sql,
+                             hashlib.blake2b(view.sql.encode(), digest_size=8).hexdigest(), fp, dhash, version,
+                             sqlglot_version])
             report.created.append(view.name)
             report_progress(progress, VIEWS, i + 1, len(built.views))
+        if rendered:
+            con.execute("insert or replace into rendered_view values "
+                        + ", ".join(["(?, ?, ?, ?, ?, ?, ?, ?, ?, current_timestamp)"] * len(rendered)),
+                        [value for row in rendered for value in row])
         for view in built.views:  # a match that left the database leaves nothing behind
             if built.kind(view) == "table" and view.name not in foreign and _has_orphans(con, view):
                 con.execute(f"delete from {view.qualified} where log_id not in (select log_id from log)")
