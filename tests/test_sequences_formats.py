@@ -155,3 +155,17 @@ def test_sequences_encode_as_ids_of_first_appearance_with_empty_lines_kept(tmp_p
         (0, 0, 2), (0, 1, 1), (0, 2, 2), (2, 0, 3), (2, 1, 1), (3, 0, 4)]
     assert encoded.n_sequences == 4
     assert {encoded.sid.dtype, encoded.pos.dtype, encoded.item.dtype} == {np.dtype("uint32")}
+
+
+def test_file_mode_renders_the_closure_without_the_shipped_domain(monkeypatch) -> None:
+    """`mine` on files needs only sql/sequences/taxonomy_closure.sql: loading and checking the shipped domain file
+    (its expressions through sqlglot) cost the command 0.1 s of start-up for nothing."""
+    from pylogmine import views
+    from pylogmine.sequences.session import closure_sql
+
+    def refuse() -> None:
+        raise AssertionError("the shipped domain file was loaded")
+
+    monkeypatch.setattr(views, "_default_domain", refuse)
+    sql = closure_sql("_mine_edge")
+    assert "_mine_edge" in sql and "recursive" in sql

@@ -133,28 +133,26 @@ def sequence_lines(path: str | Path, progress: Progress | None = None) -> Iterat
 
 
 def read_sequences(path: str | Path, vocabulary: Vocabulary, progress: Progress | None = None) -> EncodedSequences:
-    """Read a .seq file; every line is one sequence (an empty line is an empty sequence).
-
-    The items are gathered into one list and numbered in bulk (dict.fromkeys keeps the order of first appearance,
-    map looks each one up in C): a Python call per item took half a second on a 300k-item file."""
+    """Read a .seq file; every line is one sequence (an empty line is an empty sequence)."""
     path = Path(path)
-    tokens: list[str] = []
-    lengths: list[int] = []
-    for _, items in sequence_lines(path, progress):
-        tokens.extend(items)
-        lengths.append(len(items))
-    if not tokens:
+    sids: list[int] = []
+    positions: list[int] = []
+    items: list[int] = []
+    lookup = vocabulary.id
+    n = 0
+    for number, tokens in sequence_lines(path, progress):
+        n += 1
+        ids = [lookup(t) for t in tokens]
+        items.extend(ids)
+        sids.extend([number - 1] * len(ids))
+        positions.extend(range(len(ids)))
+    if not items:
         raise InputError(f"{path}: no sequences (the file has no items)")
-    ids = vocabulary.ids
-    new = [name for name in dict.fromkeys(tokens) if name not in ids]
-    ids.update(zip(new, range(len(ids) + 1, len(ids) + 1 + len(new))))
-    counts = np.asarray(lengths, dtype=np.int64)
-    starts = np.repeat(np.cumsum(counts) - counts, counts)
     return EncodedSequences(
-        np.repeat(np.arange(len(lengths), dtype=np.uint32), counts),
-        (np.arange(len(tokens), dtype=np.int64) - starts).astype(np.uint32),
-        np.fromiter(map(ids.__getitem__, tokens), dtype=np.uint32, count=len(tokens)),
-        len(lengths),
+        np.asarray(sids, dtype=np.uint32),
+        np.asarray(positions, dtype=np.uint32),
+        np.asarray(items, dtype=np.uint32),
+        n,
     )
 
 

@@ -68,7 +68,7 @@ def render_with(name: str, domain: dict[str, Any], relations: dict[str, str]) ->
     template = views._environment().from_string(views.catalog(domain)[name].path.read_text())
 
     def ref(target: str) -> str:
-        return relations.get(target, views.qualified(target))
+        return relations[target] if target in relations else views.qualified(target)
 
     return template.render(ref=ref, domain=domain, params={}).strip()
 
