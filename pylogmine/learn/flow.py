@@ -176,8 +176,7 @@ class _GroupScoring:
 
     @property
     def _who(self) -> str:
-        """The action and team, as every progress text and job label of the grid starts."""
-        return f"{self.spec.name} {self.group.team}"
+        return _team_label(self.spec, self.group)
 
     def fitted(self) -> bool:
         """Whether every fit of the grid is in (or its set was skipped)."""
@@ -364,7 +363,7 @@ class _GroupClustering:
         for algorithm in ALGORITHMS:
             pool.submit(fit_algorithm, algorithm, cfg.clustering_params.get(algorithm, {}), cfg.seed,
                         cfg.max_fit_rows, self.values, done=partial(self._done, algorithm, then),
-                        priority=math.inf, label=f"{self.spec.name} {self.group.team}: clustering {algorithm}")
+                        priority=math.inf, label=f"{_team_label(self.spec, self.group)}: clustering {algorithm}")
 
     def _done(self, algorithm: str, then: Callable[[ClusteringRun], None], outcome: ClusterOutcome) -> None:
         self.outcomes[algorithm] = outcome
@@ -392,7 +391,7 @@ def _submit_policies(pool: WorkerPool, scoring: _GroupScoring, labels: np.ndarra
         if name == "single" and plan.single_key and scoring.when_fitted(plan.single_key, partial(arrived, name)):
             continue  # the grid fits this very model on this very split: its outcome serves both
         pool.submit_fit(args, done=partial(arrived, name), priority=_fit_priority(args[4]),
-                        label=f"{spec.name} {group.team}: execution-state policy {name}")
+                        label=f"{_team_label(spec, group)}: execution-state policy {name}")
 
 
 def evaluate_group(group: Group, spec: ActionSpec, config: LearnConfig, feature_sets: Iterable[str],
@@ -520,6 +519,11 @@ def run_learning(con: duckdb.DuckDBPyConnection, domain: dict[str, Any], actions
     if states and labels_by_group:
         result.states = execution_states(labels_by_group, policies, config)
     return result
+
+
+def _team_label(spec: ActionSpec, group: Group) -> str:
+    """The action and team, as every progress text and job label of a team's work starts."""
+    return f"{spec.name} {group.team}"
 
 
 def _say_what_runs(pool: WorkerPool, progress: Progress | None) -> None:

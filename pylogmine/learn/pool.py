@@ -217,8 +217,10 @@ class WorkerPool:
     def _tell_waiting(self) -> None:
         """Tell on_wait what runs, when no job ended (and it was not told) for WAIT_REPORT_SECONDS."""
         now = time.perf_counter()
+        if self.on_wait is None or now - self._news < WAIT_REPORT_SECONDS:
+            return
         running = [(w.job.label, now - w.sent) for w in self._pool if w.job is not None]
-        if self.on_wait is not None and running and now - self._news >= WAIT_REPORT_SECONDS:
+        if running:
             self._news = now
             self.on_wait(running)
 
